@@ -1,0 +1,64 @@
+cmake_minimum_required(VERSION 3.20)
+project(handsynth VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HANDSYNTH_WITH_TESTS "Build the GoogleTest suite" ON)
+option(HANDSYNTH_WITH_BENCH "Build the Google Benchmark suite" ON)
+
+# Determinism: no FMA contraction, so the same expression gives the same bits in every
+# inlined copy (shared patch boundaries must evaluate bit-identically).
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+
+find_package(TBB REQUIRED)
+find_package(glm REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(OpenCL REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+message(STATUS "handsynth: TBB ${TBB_VERSION}, OpenEXR ${OpenEXR_VERSION}, OpenCL ${OpenCL_VERSION_STRING}")
+
+add_library(handsynth_core STATIC
+  host/dofs.cpp
+  host/profile.cpp
+  host/pose_io.cpp
+  host/topology.cpp
+  host/backend_tbb.cpp
+  host/mesh_io.cpp
+  host/file_util.cpp
+  host/generate.cpp
+)
+target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(handsynth_core PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
+  OpenEXR::OpenEXR)
+target_compile_definitions(handsynth_core PUBLIC
+  HANDSYNTH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+add_executable(handsynth cli/main.cpp)
+target_link_libraries(handsynth PRIVATE handsynth_core CLI11::CLI11)
+
+if(HANDSYNTH_WITH_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  file(GLOB HANDSYNTH_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
+  add_executable(handsynth_tests ${HANDSYNTH_TEST_SOURCES})
+  target_link_libraries(handsynth_tests PRIVATE handsynth_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(handsynth_tests PRIVATE
+    HANDSYNTH_CLI="$<TARGET_FILE:handsynth>"
+    HANDSYNTH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_dependencies(handsynth_tests handsynth)
+  include(GoogleTest)
+  gtest_discover_tests(handsynth_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+if(HANDSYNTH_WITH_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB HANDSYNTH_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
+  add_executable(handsynth_bench ${HANDSYNTH_BENCH_SOURCES})
+  target_link_libraries(handsynth_bench PRIVATE handsynth_core benchmark::benchmark)
+endif()

@@ -1,0 +1,54 @@
+// handsynth: mesh files (PLY, OBJ, NPY) and their readers (used by the tests and by users).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hs {
+
+// A mesh view: V vertices (positions and unit normals, 3 floats each, mm), F triangles
+// (3 uint32 indices each, counter-clockwise seen from outside), V part ids.
+struct MeshView {
+  const float* positions;
+  const float* normals;
+  const uint8_t* part_ids;
+  size_t vertex_count;
+  const uint32_t* indices;
+  size_t triangle_count;
+};
+
+// Owned mesh, as read back from a file.
+struct MeshData {
+  std::vector<float> positions, normals;
+  std::vector<uint8_t> part_ids; // empty for OBJ (OBJ has no per-vertex part id)
+  std::vector<uint32_t> indices;
+};
+
+// Binary little-endian PLY: vertex x y z nx ny nz (float), part (uchar); face
+// vertex_indices (list uchar int). Written atomically (hs::AtomicFile).
+void writePly(const std::string& path, const MeshView& mesh);
+// OBJ: v / vn lines (%.9g, round-trips floats exactly), f a//a b//b c//c (1-based).
+void writeObj(const std::string& path, const MeshView& mesh);
+
+// Readers for the files above; throw hs::Error naming the file on malformed input.
+MeshData readPly(const std::string& path);
+MeshData readObj(const std::string& path);
+
+// NPY (format 1.0, little-endian, C order).
+enum class NpyType { kFloat32, kFloat64, kInt32 };
+struct NpyArray {
+  NpyType type = NpyType::kFloat32;
+  std::vector<size_t> shape;
+  std::vector<unsigned char> data; // raw little-endian bytes, product(shape) * item size
+};
+size_t npyItemSize(NpyType type);
+// Serialize header + data to bytes (so callers can stream large arrays).
+std::string npyHeader(NpyType type, const std::vector<size_t>& shape);
+void writeNpy(const std::string& path, NpyType type, const std::vector<size_t>& shape,
+              const void* data);
+// Throws hs::Error naming the file: bad magic, unsupported version/dtype/order, truncated.
+NpyArray readNpy(const std::string& path);
+
+} // namespace hs

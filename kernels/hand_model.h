@@ -1,0 +1,474 @@
+/*
+ * handsynth: the hand model's math, written once.
+ *
+ * This header is a C subset that compiles both as C++ (the oneTBB path includes it) and as
+ * OpenCL C (the PoCL path prepends it to its kernel source). It holds:
+ *   - forward kinematics: pose vector -> 21 joints + a frame per bone      (hs_skeleton)
+ *   - the paper's control nets, joins, thumb, and our palm / caps           (hs_control_net)
+ *   - rational bicubic evaluation on a fixed (u,v) grid with normals        (hs_eval_patch_row)
+ *
+ * Equation and section numbers refer to ../shared/paper/MODEL.md ("MODEL").
+ * Units: millimetres; angles in radians (files carry degrees, the host converts).
+ * Conventions: right hand, wrist point 0 at the origin, fingers toward -z, back of the hand
+ * toward +y. Positive flexion bends toward the palm (-y): the paper's alpha = -flexion.
+ *
+ * Rules for this file: no C++ features (no references, templates, namespaces, overloads of our
+ * own), float only, every pointer parameter carries an address-space macro.
+ */
+#ifndef HANDSYNTH_KERNELS_HAND_MODEL_H
+#define HANDSYNTH_KERNELS_HAND_MODEL_H
+
+#ifdef __OPENCL_VERSION__
+#define HS_FN static inline
+#define HS_CONSTANT __constant
+#define HS_GLOBAL __global
+#define HS_PRIVATE __private
+#else
+#include <math.h>
+#define HS_FN static inline
+#define HS_CONSTANT
+#define HS_GLOBAL
+#define HS_PRIVATE
+#endif
+
+/* ---- Fixed topology ------------------------------------------------------------------ */
+
+/* Chains in joint order (MediaPipe/FreiHAND): 0 thumb, 1 index, 2 middle, 3 ring, 4 little. */
+#define HS_NUM_CHAINS 5
+/* Each chain: bone 0 is fixed to the hand (carpal base -> thumb CMC / finger MCP, our palm),
+ * bones 1..3 move (thumb: metacarpal, proximal, distal; finger: proximal, middle, distal). */
+#define HS_BONES_PER_CHAIN 4
+#define HS_NUM_BONES 20
+#define HS_NUM_JOINTS 21
+/* Canonical DOF vector: index, middle, ring, little (mcp_flex, mcp_abd, pip_flex, dip_flex),
+ * thumb (cmc_flex, cmc_abd, mcp_flex, ip_flex), rot_x, rot_y, rot_z, tx, ty, tz. */
+#define HS_NUM_DOFS 26
+#define HS_DOF_ROT_X 20
+#define HS_DOF_T_X 23
+
+/* Patches per chain: upper + bottom for each of the 4 bones, then tip cap (upper, bottom),
+ * then wrist cap (upper, bottom). */
+#define HS_PATCHES_PER_CHAIN 12
+#define HS_NUM_PATCHES 60
+#define HS_PATCH_TIP_CAP 8
+#define HS_PATCH_WRIST_CAP 10
+#define HS_CTRL_PER_PATCH 16
+
+/* Which grid row of a patch collapses to a point (cap apex), from the patch index. */
+#define HS_COLLAPSE_NONE 0
+#define HS_COLLAPSE_V0 1
+#define HS_COLLAPSE_V1 2
+
+/* First DOF of chain c in the canonical vector (thumb last in the file order). */
+HS_FN int hs_chain_dof(int c) { return c == 0 ? 16 : 4 * (c - 1); }
+/* Joint index of the chain's first movable joint (thumb CMC = 1, index MCP = 5, ...). */
+HS_FN int hs_chain_root_joint(int c) { return 4 * c + 1; }
+
+HS_FN int hs_patch_collapse(int patch) {
+  int local = patch % HS_PATCHES_PER_CHAIN;
+  if (local == HS_PATCH_TIP_CAP || local == HS_PATCH_WRIST_CAP) return HS_COLLAPSE_V1;
+  if (local == HS_PATCH_TIP_CAP + 1 || local == HS_PATCH_WRIST_CAP + 1) return HS_COLLAPSE_V0;
+  return HS_COLLAPSE_NONE;
+}
+
+/* ---- Hand profile as the kernels see it (flat floats; same layout in C++ and OpenCL C) -- */
+
+typedef struct HsRig {
+  float base[HS_NUM_CHAINS][3];        /* start of the fixed bone (carpal base), mm */
+  float root[HS_NUM_CHAINS][3];        /* first movable joint (thumb CMC, finger MCP), mm */
+  float fixed_dorsal[HS_NUM_CHAINS][3]; /* dorsal direction hint for the fixed bone */
+  float rest_e[HS_NUM_CHAINS][3];      /* kinematic rest frame of the movable bones: */
+  float rest_n[HS_NUM_CHAINS][3];      /*   e = flexion axis (flexion turns about -e), */
+  float rest_d[HS_NUM_CHAINS][3];      /*   n = abduction axis, d = bone direction */
+  float patch_roll_cos[HS_NUM_CHAINS]; /* patch frame = kinematic frame rolled about d */
+  float patch_roll_sin[HS_NUM_CHAINS];
+  float abd_sign[HS_NUM_CHAINS];       /* +1: positive abduction turns about +n */
+  float length[HS_NUM_CHAINS][3];      /* movable bone lengths, mm */
+  float half_width[HS_NUM_CHAINS][HS_BONES_PER_CHAIN];  /* w along e, mm */
+  float half_height[HS_NUM_CHAINS][HS_BONES_PER_CHAIN]; /* t along n, mm */
+  float section_weight[HS_NUM_CHAINS][4]; /* NURBS weight of control column i (all rows) */
+  float tip_cap[HS_NUM_CHAINS];        /* axial length of the fingertip dome, mm */
+  float wrist_cap[HS_NUM_CHAINS];      /* axial length of the wrist-end dome, mm */
+} HsRig;
+
+/* ---- Small vector algebra ------------------------------------------------------------- */
+
+typedef struct HsVec3 {
+  float x, y, z;
+} HsVec3;
+
+HS_FN HsVec3 hs_v3(float x, float y, float z) {
+  HsVec3 r;
+  r.x = x;
+  r.y = y;
+  r.z = z;
+  return r;
+}
+HS_FN HsVec3 hs_add(HsVec3 a, HsVec3 b) { return hs_v3(a.x + b.x, a.y + b.y, a.z + b.z); }
+HS_FN HsVec3 hs_sub(HsVec3 a, HsVec3 b) { return hs_v3(a.x - b.x, a.y - b.y, a.z - b.z); }
+HS_FN HsVec3 hs_scale(HsVec3 a, float s) { return hs_v3(a.x * s, a.y * s, a.z * s); }
+HS_FN float hs_dot(HsVec3 a, HsVec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+HS_FN HsVec3 hs_cross(HsVec3 a, HsVec3 b) {
+  return hs_v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+HS_FN HsVec3 hs_normalize(HsVec3 a) {
+  float len2 = hs_dot(a, a);
+  return len2 > 0.0f ? hs_scale(a, 1.0f / sqrt(len2)) : a;
+}
+HS_FN HsVec3 hs_load3(HS_CONSTANT const float* p) { return hs_v3(p[0], p[1], p[2]); }
+
+/* Rodrigues: v turned by angle (radians) about the unit axis a, right-handed. */
+HS_FN HsVec3 hs_rotate(HsVec3 v, HsVec3 a, float angle) {
+  float c = cos(angle), s = sin(angle);
+  HsVec3 r = hs_add(hs_scale(v, c), hs_scale(hs_cross(a, v), s));
+  return hs_add(r, hs_scale(a, hs_dot(a, v) * (1.0f - c)));
+}
+
+/* ---- Skeleton (MODEL section 2) ------------------------------------------------------- */
+
+/* One bone: start point, patch frame (unit d along the bone, n dorsal, e = d x n), length. */
+typedef struct HsBone {
+  HsVec3 start, d, n, e;
+  float length;
+} HsBone;
+
+typedef struct HsSkeleton {
+  HsVec3 joint[HS_NUM_JOINTS];
+  HsBone bone[HS_NUM_BONES]; /* bone index = chain * 4 + b */
+} HsSkeleton;
+
+/* A kinematic frame turned about a unit axis. */
+typedef struct HsFrame {
+  HsVec3 e, n, d;
+} HsFrame;
+
+HS_FN HsFrame hs_frame_rotate(HsFrame f, HsVec3 axis, float angle) {
+  HsFrame r;
+  r.e = hs_rotate(f.e, axis, angle);
+  r.n = hs_rotate(f.n, axis, angle);
+  r.d = hs_rotate(f.d, axis, angle);
+  return r;
+}
+
+/* Patch frame of a movable bone: the kinematic frame rolled about d (our addition; the paper's
+ * thumb, MODEL section 7, has its upper patch facing +y while it flexes in the xz plane). */
+HS_FN void hs_set_bone(HS_PRIVATE HsBone* b, HsVec3 start, HsFrame k, float length, float rc,
+                       float rs) {
+  b->start = start;
+  b->d = k.d;
+  b->n = hs_add(hs_scale(k.n, rc), hs_scale(k.e, rs));
+  b->e = hs_cross(b->d, b->n);
+  b->length = length;
+}
+
+/* Global rotation R = Rz(rot_z) * Ry(rot_y) * Rx(rot_x): x is applied first. */
+HS_FN HsVec3 hs_global_rotate(HsVec3 v, float rx, float ry, float rz) {
+  float c, s, t;
+  c = cos(rx); s = sin(rx);
+  t = v.y * c - v.z * s; v.z = v.y * s + v.z * c; v.y = t;
+  c = cos(ry); s = sin(ry);
+  t = v.x * c + v.z * s; v.z = -v.x * s + v.z * c; v.x = t;
+  c = cos(rz); s = sin(rz);
+  t = v.x * c - v.y * s; v.y = v.x * s + v.y * c; v.x = t;
+  return v;
+}
+
+/*
+ * Forward kinematics. dof: HS_NUM_DOFS values, radians and mm, canonical order.
+ * Fixed bone 0 of every chain runs from the carpal base to the root joint; bone 1 turns at the
+ * root by abduction (about the rest n) then flexion (about -e of the abducted frame); bones 2
+ * and 3 flex about -e of their parent (MODEL section 2: a bone's angle is the sum of the joint
+ * angles before it). Finally the global rotation and translation move everything.
+ */
+HS_FN void hs_skeleton(HS_CONSTANT const HsRig* rig, const HS_PRIVATE float* dof,
+                       HS_PRIVATE HsSkeleton* sk) {
+  int c, b;
+  float rx = dof[HS_DOF_ROT_X], ry = dof[HS_DOF_ROT_X + 1], rz = dof[HS_DOF_ROT_X + 2];
+  HsVec3 t = hs_v3(dof[HS_DOF_T_X], dof[HS_DOF_T_X + 1], dof[HS_DOF_T_X + 2]);
+  sk->joint[0] = hs_v3(0.0f, 0.0f, 0.0f);
+  for (c = 0; c < HS_NUM_CHAINS; ++c) {
+    const HS_PRIVATE float* q = dof + hs_chain_dof(c);
+    int j0 = hs_chain_root_joint(c);
+    float rc = rig->patch_roll_cos[c], rs = rig->patch_roll_sin[c];
+    HsVec3 base = hs_load3(rig->base[c]);
+    HsVec3 root = hs_load3(rig->root[c]);
+    HsVec3 p;
+    HsFrame k;
+    HS_PRIVATE HsBone* fixed = &sk->bone[c * HS_BONES_PER_CHAIN];
+
+    /* Fixed bone: direction base -> root, dorsal normal from the hint, orthogonalized. */
+    HsVec3 hint = hs_load3(rig->fixed_dorsal[c]);
+    fixed->start = base;
+    fixed->length = sqrt(hs_dot(hs_sub(root, base), hs_sub(root, base)));
+    fixed->d = hs_normalize(hs_sub(root, base));
+    fixed->n = hs_normalize(hs_sub(hint, hs_scale(fixed->d, hs_dot(hint, fixed->d))));
+    fixed->e = hs_cross(fixed->d, fixed->n);
+
+    k.e = hs_load3(rig->rest_e[c]);
+    k.n = hs_load3(rig->rest_n[c]);
+    k.d = hs_load3(rig->rest_d[c]);
+    k = hs_frame_rotate(k, k.n, rig->abd_sign[c] * q[1]);
+    p = root;
+    sk->joint[j0] = root;
+    for (b = 1; b < HS_BONES_PER_CHAIN; ++b) {
+      float flex = q[b == 1 ? 0 : b];
+      k = hs_frame_rotate(k, hs_scale(k.e, -1.0f), flex);
+      hs_set_bone(&sk->bone[c * HS_BONES_PER_CHAIN + b], p, k, rig->length[c][b - 1], rc, rs);
+      p = hs_add(p, hs_scale(k.d, rig->length[c][b - 1]));
+      sk->joint[j0 + b] = p;
+    }
+  }
+
+  /* Global rigid motion. */
+  for (c = 0; c < HS_NUM_JOINTS; ++c)
+    sk->joint[c] = hs_add(hs_global_rotate(sk->joint[c], rx, ry, rz), t);
+  for (b = 0; b < HS_NUM_BONES; ++b) {
+    HS_PRIVATE HsBone* bone = &sk->bone[b];
+    bone->start = hs_add(hs_global_rotate(bone->start, rx, ry, rz), t);
+    bone->d = hs_global_rotate(bone->d, rx, ry, rz);
+    bone->n = hs_global_rotate(bone->n, rx, ry, rz);
+    bone->e = hs_global_rotate(bone->e, rx, ry, rz);
+  }
+}
+
+/* ---- Control nets (MODEL sections 4-7) ------------------------------------------------ */
+
+/* Control points are stored per patch as 16 x (x, y, z, w), point [i][j] at (i * 4 + j) * 4:
+ * i = 0..3 across (parameter u), j = 0..3 along (parameter v). Cartesian, weight separate. */
+
+/* Cross-section polygon of MODEL section 4: s = (-1,-1,1,1), h = (0,1,1,0). */
+HS_FN float hs_section_s(int i) { return i < 2 ? -1.0f : 1.0f; }
+HS_FN float hs_section_h(int i) { return (i == 1 || i == 2) ? 1.0f : 0.0f; }
+
+HS_FN void hs_store_point(HS_GLOBAL float* patch, int i, int j, HsVec3 p, float w) {
+  HS_GLOBAL float* q = patch + (i * 4 + j) * 4;
+  q[0] = p.x;
+  q[1] = p.y;
+  q[2] = p.z;
+  q[3] = w;
+}
+HS_FN HsVec3 hs_fetch_point(HS_GLOBAL const float* patch, int i, int j) {
+  HS_GLOBAL const float* q = patch + (i * 4 + j) * 4;
+  return hs_v3(q[0], q[1], q[2]);
+}
+
+/* Upper patch of a bone, unjoined (MODEL section 4, vector form of eqs. (1)-(9)):
+ *   H[i][j] = start + (j/3) L d + s_i w e + h_i t n. */
+HS_FN HsVec3 hs_upper_point(HsBone b, float w, float t, int i, int j) {
+  HsVec3 p = hs_add(b.start, hs_scale(b.d, b.length * (float)j / 3.0f));
+  p = hs_add(p, hs_scale(b.e, hs_section_s(i) * w));
+  return hs_add(p, hs_scale(b.n, hs_section_h(i) * t));
+}
+
+/* Bottom patch from the upper one (MODEL eq. (10)): columns 0 and 3 are shared, columns 1 and
+ * 2 are the point reflection of the upper inner points through the shared side points, and v
+ * runs the other way, so D[i][3 - j] pairs with H[i][j] and the normal points out. */
+HS_FN void hs_reflect_bottom(HS_GLOBAL float* bottom, HS_GLOBAL const float* upper,
+                             HS_CONSTANT const float* weight) {
+  int j;
+  for (j = 0; j < 4; ++j) {
+    HsVec3 h0 = hs_fetch_point(upper, 0, j), h3 = hs_fetch_point(upper, 3, j);
+    HsVec3 d1 = hs_sub(hs_scale(h0, 2.0f), hs_fetch_point(upper, 1, j));
+    HsVec3 d2 = hs_sub(hs_scale(h3, 2.0f), hs_fetch_point(upper, 2, j));
+    hs_store_point(bottom, 0, 3 - j, h0, weight[0]);
+    hs_store_point(bottom, 1, 3 - j, d1, weight[1]);
+    hs_store_point(bottom, 2, 3 - j, d2, weight[2]);
+    hs_store_point(bottom, 3, 3 - j, h3, weight[3]);
+  }
+}
+
+/* Quarter-circle Bezier constant: 4/3 (sqrt(2) - 1). */
+#define HS_KAPPA 0.5522847498f
+
+/* Dome cap on the ring row `ring` of an upper patch (our addition, the paper has no caps):
+ * row 0 is the ring itself (shared bit for bit), rows 1-2 follow a quarter circle of axial
+ * length `len` along `axis`, row 3 collapses to the apex. `flip` reverses i so that the normal
+ * (d/du x d/dv) points out when the dome faces backwards along the bone (wrist end). */
+HS_FN void hs_cap_upper(HS_GLOBAL float* cap, HS_GLOBAL const float* upper, int ring, int flip,
+                        HsVec3 centre, HsVec3 axis, float len, HS_CONSTANT const float* weight) {
+  int i;
+  HsVec3 apex = hs_add(centre, hs_scale(axis, len));
+  for (i = 0; i < 4; ++i) {
+    int src = flip ? 3 - i : i;
+    HsVec3 r = hs_fetch_point(upper, src, ring);
+    HsVec3 off = hs_sub(r, centre);
+    hs_store_point(cap, i, 0, r, weight[src]);
+    hs_store_point(cap, i, 1, hs_add(r, hs_scale(axis, HS_KAPPA * len)), weight[src]);
+    hs_store_point(cap, i, 2, hs_add(apex, hs_scale(off, HS_KAPPA)), weight[src]);
+    hs_store_point(cap, i, 3, apex, weight[src]);
+  }
+}
+
+/*
+ * All control nets of one pose. out: HS_NUM_PATCHES * 16 * 4 floats.
+ * Per chain: bone patches unjoined (MODEL section 4, and section 7 for the thumb, which is the
+ * same formula in its own frame), then the joins of MODEL section 6 between consecutive bones
+ * (back: the shared row is the midpoint of H1[i][2] and H2[i][1], which makes the three points
+ * collinear -> C1; palm side: the bottom patches are reflected from the joined upper rows, so
+ * their boundary rows coincide -> C0 with a crease), then the caps.
+ */
+HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk,
+                          HS_GLOBAL float* out) {
+  int c, b, i, j;
+  for (c = 0; c < HS_NUM_CHAINS; ++c) {
+    HS_GLOBAL float* chain = out + c * HS_PATCHES_PER_CHAIN * HS_CTRL_PER_PATCH * 4;
+    HS_CONSTANT const float* weight = rig->section_weight[c];
+    /* Unjoined upper patches. */
+    for (b = 0; b < HS_BONES_PER_CHAIN; ++b) {
+      HsBone bone = sk->bone[c * HS_BONES_PER_CHAIN + b];
+      HS_GLOBAL float* upper = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
+      for (i = 0; i < 4; ++i)
+        for (j = 0; j < 4; ++j)
+          hs_store_point(upper, i, j,
+                         hs_upper_point(bone, rig->half_width[c][b], rig->half_height[c][b], i, j),
+                         weight[i]);
+    }
+    /* MODEL section 6: C1 midpoint join on the back. */
+    for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
+      HS_GLOBAL float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
+      HS_GLOBAL float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
+      for (i = 0; i < 4; ++i) {
+        HsVec3 m = hs_scale(hs_add(hs_fetch_point(h1, i, 2), hs_fetch_point(h2, i, 1)), 0.5f);
+        hs_store_point(h1, i, 3, m, weight[i]);
+        hs_store_point(h2, i, 0, m, weight[i]);
+      }
+    }
+    /* MODEL eq. (10): bottom patches; C0 across joins follows from the shared upper rows. */
+    for (b = 0; b < HS_BONES_PER_CHAIN; ++b)
+      hs_reflect_bottom(chain + (2 * b + 1) * HS_CTRL_PER_PATCH * 4,
+                        chain + (2 * b) * HS_CTRL_PER_PATCH * 4, weight);
+    /* Caps: fingertip on the distal bone's end row, wrist dome on the fixed bone's start row. */
+    {
+      HsBone tip = sk->bone[c * HS_BONES_PER_CHAIN + 3];
+      HsBone fixed = sk->bone[c * HS_BONES_PER_CHAIN];
+      HsVec3 tip_point = hs_add(tip.start, hs_scale(tip.d, tip.length));
+      HS_GLOBAL float* tip_cap = chain + HS_PATCH_TIP_CAP * HS_CTRL_PER_PATCH * 4;
+      HS_GLOBAL float* wrist_cap = chain + HS_PATCH_WRIST_CAP * HS_CTRL_PER_PATCH * 4;
+      hs_cap_upper(tip_cap, chain + 6 * HS_CTRL_PER_PATCH * 4, 3, 0, tip_point, tip.d,
+                   rig->tip_cap[c], weight);
+      hs_reflect_bottom(tip_cap + HS_CTRL_PER_PATCH * 4, tip_cap, weight);
+      hs_cap_upper(wrist_cap, chain, 0, 1, fixed.start, hs_scale(fixed.d, -1.0f),
+                   rig->wrist_cap[c], weight);
+      hs_reflect_bottom(wrist_cap + HS_CTRL_PER_PATCH * 4, wrist_cap, weight);
+    }
+  }
+}
+
+/* ---- Rational bicubic evaluation (MODEL section 3: one-span clamped NURBS = rational Bezier)
+ */
+
+/* Symmetric sum: reversing the order of the terms gives the same bits (IEEE addition is
+ * commutative), so a boundary shared by two patches that run it in opposite directions
+ * evaluates bit-identically. */
+HS_FN float hs_sum4(float t0, float t1, float t2, float t3) { return (t0 + t3) + (t1 + t2); }
+
+/* Homogeneous 4-vector (w x, w y, w z, w) as plain floats (OpenCL float4 would not compile as
+ * C++; PoCL vectorizes across work-items anyway). */
+typedef struct HsHom {
+  float x, y, z, w;
+} HsHom;
+
+HS_FN HsHom hs_combine4(const HS_PRIVATE float* basis, HsHom a, HsHom b, HsHom c, HsHom d) {
+  HsHom r;
+  r.x = hs_sum4(basis[0] * a.x, basis[1] * b.x, basis[2] * c.x, basis[3] * d.x);
+  r.y = hs_sum4(basis[0] * a.y, basis[1] * b.y, basis[2] * c.y, basis[3] * d.y);
+  r.z = hs_sum4(basis[0] * a.z, basis[1] * b.z, basis[2] * c.z, basis[3] * d.z);
+  r.w = hs_sum4(basis[0] * a.w, basis[1] * b.w, basis[2] * c.w, basis[3] * d.w);
+  return r;
+}
+
+/* Basis table for a grid of T+1 samples: B[k][0..3] Bernstein values at t = k/T and
+ * dB[k][0..3] their derivatives. Built from both ends so that B[T-k][j] == B[k][3-j] and
+ * dB[T-k][j] == -dB[k][3-j] bit for bit (see hs_sum4). Out: (T+1)*4 floats each. */
+HS_FN void hs_basis_table(int tess, HS_PRIVATE float* basis, HS_PRIVATE float* dbasis) {
+  int k, j;
+  for (k = 0; 2 * k <= tess; ++k) {
+    float t = (float)k / (float)tess, s = 1.0f - t;
+    float b[4], db[4];
+    b[0] = s * s * s;
+    b[1] = 3.0f * t * s * s;
+    b[2] = 3.0f * t * t * s;
+    b[3] = t * t * t;
+    db[0] = -3.0f * s * s;
+    db[1] = 3.0f * s * s - 6.0f * t * s;
+    db[2] = 6.0f * t * s - 3.0f * t * t;
+    db[3] = 3.0f * t * t;
+    for (j = 0; j < 4; ++j) {
+      basis[k * 4 + j] = b[j];
+      dbasis[k * 4 + j] = db[j];
+      basis[(tess - k) * 4 + 3 - j] = b[j];
+      dbasis[(tess - k) * 4 + 3 - j] = -db[j];
+    }
+  }
+}
+
+/*
+ * Evaluate one grid row v = vrow/T of a patch at u = k/T, k = 0..T: positions (mm) and unit
+ * normals d/du x d/dv, which point out of the hand by the patch orientation conventions above.
+ * ctrl: 16 x (x,y,z,w). basis/dbasis: tables from hs_basis_table. pos/nrm: (T+1)*3 floats.
+ * A row where the patch collapses to a point (cap apex) gets that point exactly and the
+ * limit normal: there d/du vanishes, d/du(u, v +- eps) ~ +-eps d2/dudv, so the normal is
+ * +-(d2/dudv x d/dv).
+ */
+HS_FN void hs_eval_patch_row(const HS_PRIVATE float* ctrl, int tess, int vrow, int collapse,
+                             const HS_PRIVATE float* basis, const HS_PRIVATE float* dbasis,
+                             HS_GLOBAL float* pos, HS_GLOBAL float* nrm) {
+  int i, k;
+  HsHom r[4], rv[4];
+  const HS_PRIVATE float* bv = basis + vrow * 4;
+  const HS_PRIVATE float* dbv = dbasis + vrow * 4;
+  int degenerate = (collapse == HS_COLLAPSE_V0 && vrow == 0) ||
+                   (collapse == HS_COLLAPSE_V1 && vrow == tess);
+  /* v-contraction once per row, reused for every u (row-wise evaluation). */
+  for (i = 0; i < 4; ++i) {
+    HsHom h[4];
+    int j;
+    for (j = 0; j < 4; ++j) {
+      const HS_PRIVATE float* q = ctrl + (i * 4 + j) * 4;
+      h[j].x = q[0] * q[3];
+      h[j].y = q[1] * q[3];
+      h[j].z = q[2] * q[3];
+      h[j].w = q[3];
+    }
+    r[i] = hs_combine4(bv, h[0], h[1], h[2], h[3]);
+    rv[i] = hs_combine4(dbv, h[0], h[1], h[2], h[3]);
+  }
+  for (k = 0; k <= tess; ++k) {
+    const HS_PRIVATE float* bu = basis + k * 4;
+    const HS_PRIVATE float* dbu = dbasis + k * 4;
+    HsHom s = hs_combine4(bu, r[0], r[1], r[2], r[3]);
+    HsHom su = hs_combine4(dbu, r[0], r[1], r[2], r[3]);
+    HsHom sv = hs_combine4(bu, rv[0], rv[1], rv[2], rv[3]);
+    float inv_w = 1.0f / s.w;
+    HsVec3 p = hs_v3(s.x * inv_w, s.y * inv_w, s.z * inv_w);
+    /* Derivatives of the rational surface: P_u = (A_u - P W_u) / W (positive factor dropped). */
+    HsVec3 pu = hs_sub(hs_v3(su.x, su.y, su.z), hs_scale(p, su.w));
+    HsVec3 pv = hs_sub(hs_v3(sv.x, sv.y, sv.z), hs_scale(p, sv.w));
+    HsVec3 n;
+    if (degenerate) {
+      /* With P_u = 0 on the row: P_uv ~ A_uv W + A_u W_v - A_v W_u - A W_uv (over W^2). */
+      HsHom suv = hs_combine4(dbu, rv[0], rv[1], rv[2], rv[3]);
+      HsVec3 a = hs_v3(s.x, s.y, s.z), au = hs_v3(su.x, su.y, su.z);
+      HsVec3 av = hs_v3(sv.x, sv.y, sv.z), auv = hs_v3(suv.x, suv.y, suv.z);
+      HsVec3 puv = hs_sub(hs_add(hs_scale(auv, s.w), hs_scale(au, sv.w)),
+                          hs_add(hs_scale(av, su.w), hs_scale(a, suv.w)));
+      n = hs_cross(puv, pv);
+      if (collapse == HS_COLLAPSE_V1) n = hs_scale(n, -1.0f);
+      p = hs_v3(ctrl[(0 * 4 + (vrow == 0 ? 0 : 3)) * 4 + 0],
+                ctrl[(0 * 4 + (vrow == 0 ? 0 : 3)) * 4 + 1],
+                ctrl[(0 * 4 + (vrow == 0 ? 0 : 3)) * 4 + 2]);
+    } else {
+      n = hs_cross(pu, pv);
+    }
+    n = hs_normalize(n);
+    /* + 0.0f turns -0 into +0 so equal positions are equal bit for bit. */
+    pos[k * 3 + 0] = p.x + 0.0f;
+    pos[k * 3 + 1] = p.y + 0.0f;
+    pos[k * 3 + 2] = p.z + 0.0f;
+    nrm[k * 3 + 0] = n.x;
+    nrm[k * 3 + 1] = n.y;
+    nrm[k * 3 + 2] = n.z;
+  }
+}
+
+#endif /* HANDSYNTH_KERNELS_HAND_MODEL_H */
