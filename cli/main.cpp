@@ -1,1 +1,101 @@
-int main() { return 0; }
+// handsynth command line: dofs, info, generate.
+#include "host/dofs.h"
+#include "host/error.h"
+#include "host/generate.h"
+#include "host/profile.h"
+#include "host/topology.h"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+
+namespace {
+
+int printDofs(const std::string& profile_name) {
+  hs::HandProfile prof = hs::loadProfile(profile_name);
+  std::printf("# profile: %s (%s)\n", prof.name.c_str(), prof.origin.c_str());
+  std::printf("%-3s %-18s %-4s %9s %9s %9s\n", "#", "name", "unit", "rest", "min", "max");
+  for (int i = 0; i < hs::kNumDofs; ++i) {
+    const hs::DofInfo& d = hs::dofTable()[i];
+    std::printf("%-3d %-18s %-4s %9.3f %9.3f %9.3f\n", i, d.name, hs::unitName(d.unit),
+                prof.rest[i], prof.limits[i].lo, prof.limits[i].hi);
+  }
+  return 0;
+}
+
+int printInfo(int tess) {
+  if (tess < hs::kMinTess || tess > hs::kMaxTess)
+    throw hs::Error("--tess: " + std::to_string(tess) + " outside " +
+                    std::to_string(hs::kMinTess) + ".." + std::to_string(hs::kMaxTess));
+  hs::Topology topo = hs::buildTopology(tess);
+  std::printf("tessellation T = %d (%d x %d samples per patch)\n", tess, topo.grid, topo.grid);
+  std::printf("patches  %d\n", HS_NUM_PATCHES);
+  std::printf("vertices %zu\n", topo.vertex_count);
+  std::printf("faces    %zu\n", topo.triangle_count);
+  std::printf("joints   %d (MediaPipe order)\n", HS_NUM_JOINTS);
+  std::printf("\npart id table (0 = background):\n");
+  const auto& parts = hs::partNames();
+  for (size_t i = 0; i < parts.size(); ++i) std::printf("%3zu  %s\n", i, parts[i].c_str());
+  std::printf("\npatch table:\n%3s  %-20s %-6s %4s %4s %4s\n", "#", "bone", "side", "from", "to",
+              "part");
+  for (size_t p = 0; p < topo.patches.size(); ++p) {
+    const hs::PatchInfo& info = topo.patches[p];
+    std::printf("%3zu  %-20s %-6s %4d %4d %4d\n", p, info.bone.c_str(), info.side, info.from,
+                info.to, info.part);
+  }
+  return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"handsynth: synthesize hand poses as NURBS surfaces, meshes and images"};
+  app.require_subcommand(1);
+
+  std::string dofs_profile = "default";
+  CLI::App* dofs = app.add_subcommand("dofs", "List every DOF with unit, rest value and limits");
+  dofs->add_option("--profile", dofs_profile, "Hand profile name (default, paper) or .json path");
+
+  int info_tess = hs::kDefaultTess;
+  CLI::App* info = app.add_subcommand("info", "Print vertex, face and patch counts, part ids");
+  info->add_option("--tess", info_tess, "Quads per patch side");
+
+  hs::GenerateOptions gen;
+  std::string mesh_format = "ply";
+  CLI::App* generate = app.add_subcommand("generate", "Poses -> meshes, control nets, manifest");
+  generate->add_option("--poses", gen.poses_path, "Pose file (.csv or .npy)")->required();
+  generate->add_option("--out", gen.out_dir, "Output directory (created if missing)")->required();
+  generate->add_option("--profile", gen.profile, "Hand profile name (default, paper) or .json");
+  generate->add_option("--tess", gen.tess, "Quads per patch side (2..64, default 8)");
+  generate->add_option("--mesh", mesh_format, "Mesh output: ply, obj, npy or none");
+  generate->add_option("--threads", gen.threads, "Worker threads (0 = all cores)");
+  generate->add_flag("--clamp", gen.clamp, "Clamp values outside the joint limits (else: error)");
+  generate->add_flag("--controlnets", gen.controlnets, "Also write controlnets/<index>.json");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  try {
+    if (*dofs) return printDofs(dofs_profile);
+    if (*info) return printInfo(info_tess);
+    if (*generate) {
+      gen.mesh = hs::parseMeshFormat(mesh_format);
+      if (gen.threads < 0) throw hs::Error("--threads: must be >= 0");
+      hs::GenerateReport r = hs::runGenerate(gen, stderr);
+      std::fprintf(stderr, "handsynth: %zu poses, %zu files written to %s\n", r.poses, r.files,
+                   gen.out_dir.c_str());
+      return 0;
+    }
+  } catch (const hs::Error& e) {
+    std::fprintf(stderr, "handsynth: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "handsynth: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
