@@ -1,1 +1,129 @@
-// placeholder, filled in by the foundation work
+#include "host/file_util.h"
+
+#include "host/error.h"
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace hs {
+
+namespace {
+
+// Process-wide, so two AtomicFiles for the same path (threads included) get distinct temporaries.
+std::atomic<unsigned long> temp_counter{0};
+
+[[noreturn]] void writeFailed(const std::string& path, int err) {
+  throw Error(path + ": write failed: " + std::strerror(err));
+}
+
+} // namespace
+
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
+  // O_EXCL: never truncate a file we did not create (a stale temporary from a reused pid).
+  const std::string prefix = path_ + ".tmp." + std::to_string(long(getpid())) + ".";
+  for (int attempt = 0;; ++attempt) {
+    std::string candidate = prefix + std::to_string(temp_counter.fetch_add(1));
+    int fd = ::open(candidate.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0) {
+      if (errno == EEXIST && attempt < 100) continue;
+      writeFailed(path_, errno);
+    }
+    temp_path_ = std::move(candidate);
+    file_ = ::fdopen(fd, "wb");
+    if (!file_) {
+      int err = errno;
+      ::close(fd);
+      ::unlink(temp_path_.c_str());
+      temp_path_.clear();
+      writeFailed(path_, err);
+    }
+    return;
+  }
+}
+
+AtomicFile::~AtomicFile() {
+  if (file_) std::fclose(file_);
+  if (!committed_ && !temp_path_.empty()) ::unlink(temp_path_.c_str());
+}
+
+void AtomicFile::write(const void* data, size_t size) {
+  if (committed_ || !file_) throw Error(path_ + ": write failed: file already closed");
+  if (size == 0) return;
+  errno = 0;
+  if (std::fwrite(data, 1, size, file_) != size) writeFailed(path_, errno ? errno : EIO);
+}
+
+void AtomicFile::commit() {
+  if (committed_) return;
+  if (!file_) throw Error(path_ + ": write failed: file already closed");
+  // Buffered data reaches the disk only here: a full disk usually shows up in fflush/fclose.
+  errno = 0;
+  if (std::fflush(file_) != 0) writeFailed(path_, errno ? errno : EIO);
+  std::FILE* f = file_;
+  file_ = nullptr; // fclose releases the stream even when it fails
+  errno = 0;
+  if (std::fclose(f) != 0) writeFailed(path_, errno ? errno : EIO);
+  if (std::rename(temp_path_.c_str(), path_.c_str()) != 0) writeFailed(path_, errno);
+  committed_ = true;
+}
+
+void writeFileAtomic(const std::string& path, const std::string& contents) {
+  AtomicFile file(path);
+  file.write(contents);
+  file.commit();
+}
+
+std::string readFile(const std::string& path) {
+  auto cannotRead = [&](int err) {
+    return Error(path + ": cannot read: " + std::strerror(err ? err : EIO));
+  };
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw cannotRead(errno);
+  std::string contents;
+  struct stat st;
+  if (::fstat(::fileno(f), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)
+    contents.reserve(size_t(st.st_size));
+  char buffer[1 << 16];
+  for (;;) {
+    errno = 0;
+    size_t n = std::fread(buffer, 1, sizeof buffer, f);
+    contents.append(buffer, n);
+    if (n < sizeof buffer) {
+      if (std::ferror(f)) {
+        int err = errno; // a directory gives EISDIR here, not at fopen
+        std::fclose(f);
+        throw cannotRead(err);
+      }
+      break;
+    }
+  }
+  std::fclose(f);
+  return contents;
+}
+
+void makeDirectories(const std::string& dir) {
+  const std::string target = dir.empty() ? "." : dir;
+  // Create each prefix in turn; EEXIST is fine as long as it is a directory.
+  for (size_t pos = 0; pos != std::string::npos;) {
+    pos = target.find('/', pos + 1);
+    std::string prefix = target.substr(0, pos);
+    if (prefix.empty() || prefix.back() == '/') continue; // leading or doubled slash
+    if (::mkdir(prefix.c_str(), 0777) == 0) continue;
+    int err = errno;
+    struct stat st;
+    if (err == EEXIST && ::stat(prefix.c_str(), &st) == 0) {
+      if (S_ISDIR(st.st_mode)) continue;
+      err = ENOTDIR;
+    }
+    std::string where = prefix == target ? "" : " ('" + prefix + "')";
+    throw Error(target + ": cannot create directory" + where + ": " + std::strerror(err));
+  }
+  if (::access(target.c_str(), W_OK) != 0)
+    throw Error(target + ": directory is not writable: " + std::strerror(errno));
+}
+
+} // namespace hs

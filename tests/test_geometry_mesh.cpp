@@ -113,7 +113,11 @@ TEST_P(MeshClosure, ClosedManifoldOutwardPositiveVolume) {
 
 INSTANTIATE_TEST_SUITE_P(Profiles, MeshClosure,
                          ::testing::Combine(::testing::Values("default", "paper"),
-                                            ::testing::Values(2, 4, 8, 16)));
+                                            ::testing::Values(2, 4, 8, 16)),
+                         [](const auto& info) {
+                           return std::string(std::get<0>(info.param)) + "_T" +
+                                  std::to_string(std::get<1>(info.param));
+                         });
 
 // Every referenced vertex's analytic normal agrees with the winding of the triangles around it.
 TEST(MeshNormals, AgreeWithTriangleWinding) {

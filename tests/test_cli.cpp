@@ -1,0 +1,286 @@
+// End-to-end tests of the handsynth binary: file counts, manifest, control-net JSON, bad input
+// (clear message, non-zero exit, nothing written), determinism across thread counts.
+#include "host/backend_tbb.h"
+#include "host/dofs.h"
+#include "host/mesh_io.h"
+#include "host/profile.h"
+#include "host/topology.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunResult {
+  int status;
+  std::string output; // stdout + stderr
+};
+
+RunResult run(const std::string& args) {
+  std::string cmd = std::string(HANDSYNTH_CLI) + " " + args + " 2>&1";
+  RunResult r{0, {}};
+  FILE* pipe = popen(cmd.c_str(), "r");
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  int raw = pclose(pipe);
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return r;
+}
+
+std::string data(const std::string& name) { return std::string(HANDSYNTH_SOURCE_DIR) + "/data/" + name; }
+
+class TempDir {
+public:
+  TempDir() {
+    char tmpl[] = "/tmp/handsynth_cli_XXXXXX";
+    path_ = mkdtemp(tmpl);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+  const std::string& path() const { return path_; }
+
+private:
+  std::string path_;
+};
+
+size_t countFiles(const std::string& dir, const std::string& ext) {
+  if (!fs::exists(dir)) return 0;
+  size_t n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) n += e.path().extension() == ext;
+  return n;
+}
+
+std::vector<std::string> lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+size_t dataRows(const std::string& csv) { return lines(csv).size() - 1; }
+
+void writeText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+TEST(Cli, GesturesProduceOneMeshAndControlNetPerPose) {
+  TempDir tmp;
+  RunResult r = run("generate --poses " + data("gestures.csv") + " --out " + tmp.path() +
+                    " --controlnets");
+  ASSERT_EQ(r.status, 0) << r.output;
+  size_t rows = dataRows(data("gestures.csv"));
+  EXPECT_GE(rows, 10u);
+  EXPECT_EQ(countFiles(tmp / "meshes", ".ply"), rows);
+  EXPECT_EQ(countFiles(tmp / "controlnets", ".json"), rows);
+  std::vector<std::string> manifest = lines(tmp / "manifest.jsonl");
+  ASSERT_EQ(manifest.size(), rows);
+  nlohmann::json first = nlohmann::json::parse(manifest[0]);
+  EXPECT_EQ(first["index"], 0);
+  EXPECT_EQ(first["id"], "open");
+  EXPECT_EQ(first["files"]["mesh"], "meshes/000000.ply");
+  EXPECT_EQ(first["dofs"].size(), size_t(hs::kNumDofs));
+  // Every file the manifest names exists; nothing temporary is left behind.
+  for (const std::string& line : manifest) {
+    nlohmann::json rec = nlohmann::json::parse(line);
+    for (auto& [key, value] : rec["files"].items())
+      EXPECT_TRUE(fs::exists(tmp / value.get<std::string>())) << key;
+  }
+  for (const auto& e : fs::recursive_directory_iterator(tmp.path()))
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST(Cli, MainCommandPoseFileGivesBatchedNpy) {
+  TempDir tmp;
+  RunResult r = run("generate --poses " + data("poses.csv") + " --out " + tmp.path() +
+                    " --mesh npy");
+  ASSERT_EQ(r.status, 0) << r.output;
+  size_t rows = dataRows(data("poses.csv"));
+  EXPECT_GE(rows, 1000u);
+  EXPECT_EQ(lines(tmp / "manifest.jsonl").size(), rows);
+  hs::Topology topo = hs::buildTopology(hs::kDefaultTess);
+  hs::NpyArray v = hs::readNpy(tmp / "vertices.npy");
+  EXPECT_EQ(v.shape, (std::vector<size_t>{rows, topo.vertex_count, 3}));
+  hs::NpyArray n = hs::readNpy(tmp / "normals.npy");
+  EXPECT_EQ(n.shape, v.shape);
+  hs::NpyArray f = hs::readNpy(tmp / "faces.npy");
+  EXPECT_EQ(f.type, hs::NpyType::kInt32);
+  EXPECT_EQ(f.shape, (std::vector<size_t>{topo.triangle_count, 3}));
+  // 4 npy files + the manifest, no per-pose files.
+  size_t entries = 0;
+  for (auto it = fs::directory_iterator(tmp.path()); it != fs::directory_iterator(); ++it) ++entries;
+  EXPECT_EQ(entries, 5u);
+}
+
+TEST(Cli, PlyMatchesLibraryEvaluationAndControlNetJson) {
+  TempDir tmp;
+  ASSERT_EQ(run("generate --poses " + data("gestures.csv") + " --out " + tmp.path() +
+                " --controlnets --tess 6")
+                .status,
+            0);
+  hs::HandProfile prof = hs::loadProfile("default");
+  hs::Topology topo = hs::buildTopology(6);
+  // Gesture row 2 ("point") from the CSV, evaluated through the library.
+  std::vector<std::string> csv = lines(data("gestures.csv"));
+  std::stringstream header(csv[0]), row(csv[3]);
+  std::vector<float> pose(prof.rest.begin(), prof.rest.end());
+  std::string name, field;
+  std::vector<std::string> names;
+  while (std::getline(header, name, ',')) names.push_back(name);
+  for (size_t k = 0; std::getline(row, field, ','); ++k)
+    if (names[k] != "id") pose[size_t(hs::findDof(names[k]))] = std::stof(field);
+  float dof[HS_NUM_DOFS];
+  hs::poseToKernelUnits(dof, pose.data());
+  std::vector<float> ctrl(hs::kCtrlFloatsPerPose), joints(hs::kJointFloatsPerPose);
+  hs::controlNetsSerial(ctrl.data(), joints.data(), prof.rig, dof, 1);
+  std::vector<float> pos(topo.vertex_count * 3), nrm(pos.size());
+  hs::surfacesSerial(pos.data(), nrm.data(), topo, ctrl.data(), 1);
+
+  hs::MeshData mesh = hs::readPly(tmp / "meshes/000002.ply");
+  EXPECT_EQ(mesh.positions, pos);
+  EXPECT_EQ(mesh.normals, nrm);
+  EXPECT_EQ(mesh.indices, topo.indices);
+  EXPECT_EQ(mesh.part_ids, topo.part_ids);
+
+  nlohmann::json cn = nlohmann::json::parse(slurp(tmp / "controlnets/000002.json"));
+  ASSERT_EQ(cn["joints"].size(), 21u);
+  for (int j = 0; j < 21; ++j)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(cn["joints"][j][k].get<float>(), joints[j * 3 + k]);
+  ASSERT_EQ(cn["patches"].size(), size_t(HS_NUM_PATCHES));
+  for (size_t p = 0; p < HS_NUM_PATCHES; ++p) {
+    const auto& patch = cn["patches"][p];
+    EXPECT_EQ(patch["bone"], topo.patches[p].bone);
+    EXPECT_EQ(patch["side"], topo.patches[p].side);
+    EXPECT_EQ(patch["from"], topo.patches[p].from);
+    EXPECT_EQ(patch["to"], topo.patches[p].to);
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+        for (int k = 0; k < 4; ++k)
+          EXPECT_EQ(patch["points"][i][j][k].get<float>(), ctrl[((p * 16) + i * 4 + j) * 4 + k]);
+    // e = d x n, unit, orthogonal.
+    auto v = [&](const char* key) {
+      return std::array<double, 3>{patch["frame"][key][0], patch["frame"][key][1],
+                                   patch["frame"][key][2]};
+    };
+    auto d = v("d"), e = v("e"), n = v("n");
+    EXPECT_NEAR(d[1] * n[2] - d[2] * n[1], e[0], 1e-5);
+    EXPECT_NEAR(d[2] * n[0] - d[0] * n[2], e[1], 1e-5);
+    EXPECT_NEAR(d[0] * n[1] - d[1] * n[0], e[2], 1e-5);
+  }
+}
+
+TEST(Cli, SameBytesWhateverTheThreadCount) {
+  TempDir a, b;
+  ASSERT_EQ(run("generate --poses " + data("gestures.csv") + " --out " + a.path() +
+                " --threads 1 --controlnets")
+                .status,
+            0);
+  ASSERT_EQ(run("generate --poses " + data("gestures.csv") + " --out " + b.path() +
+                " --threads 2 --controlnets")
+                .status,
+            0);
+  for (const auto& e : fs::recursive_directory_iterator(a.path())) {
+    if (!e.is_regular_file()) continue;
+    std::string rel = fs::relative(e.path(), a.path()).string();
+    EXPECT_EQ(slurp(e.path().string()), slurp(b / rel)) << rel;
+  }
+}
+
+struct BadCase {
+  const char* name;
+  std::string csv;
+  std::vector<std::string> expect_in_message;
+};
+
+class CliBadInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(CliBadInput, ClearErrorNonZeroExitNothingWritten) {
+  TempDir tmp;
+  const BadCase& c = GetParam();
+  std::string poses = tmp / "bad.csv";
+  writeText(poses, c.csv);
+  std::string out = tmp / "out";
+  RunResult r = run("generate --poses " + poses + " --out " + out);
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("bad.csv"), std::string::npos) << r.output;
+  for (const std::string& s : c.expect_in_message)
+    EXPECT_NE(r.output.find(s), std::string::npos) << "missing '" << s << "' in: " << r.output;
+  EXPECT_FALSE(fs::exists(out)) << "output written despite the error";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, CliBadInput,
+    ::testing::Values(
+        BadCase{"unknown_column", "id,index_mcp_flex,bogus\na,1,2\n", {"bogus"}},
+        BadCase{"non_numeric", "index_mcp_flex,ring_pip_flex\n1,2\n3,abc\n",
+                {"row 2", "ring_pip_flex"}},
+        BadCase{"nan", "index_mcp_flex,ring_pip_flex\n1,nan\n", {"row 1", "ring_pip_flex"}},
+        BadCase{"wrong_count", "index_mcp_flex,ring_pip_flex\n1,2\n3\n", {"row 2"}},
+        BadCase{"out_of_range", "index_mcp_flex,ring_pip_flex\n1,2\n3,4\n500,1\n",
+                {"row 3", "index_mcp_flex", "--clamp"}}),
+    [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.name); });
+
+TEST(Cli, ClampCountsAndSucceeds) {
+  TempDir tmp;
+  std::string poses = tmp / "p.csv";
+  writeText(poses, "index_mcp_flex,ring_pip_flex\n500,1\n3,-400\n4,5\n");
+  RunResult r = run("generate --poses " + poses + " --out " + (tmp / "out") + " --clamp");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("clamped 2 values"), std::string::npos) << r.output;
+  EXPECT_EQ(countFiles(tmp / "out/meshes", ".ply"), 3u);
+}
+
+TEST(Cli, BadOptionsAndPaths) {
+  TempDir tmp;
+  RunResult r = run("generate --poses " + (tmp / "missing.csv") + " --out " + (tmp / "o"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("missing.csv"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(tmp / "o"));
+
+  r = run("generate --poses " + data("gestures.csv") + " --out " + (tmp / "o") +
+          " --profile nosuchprofile");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("nosuchprofile"), std::string::npos) << r.output;
+
+  r = run("generate --poses " + data("gestures.csv") + " --out " + (tmp / "o") + " --mesh stl");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("stl"), std::string::npos) << r.output;
+
+  r = run("generate --poses " + data("gestures.csv") + " --out " + (tmp / "o") + " --tess 0");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("--tess"), std::string::npos) << r.output;
+
+  // Output under a regular file cannot be created.
+  writeText(tmp / "afile", "x");
+  r = run("generate --poses " + data("gestures.csv") + " --out " + (tmp / "afile/sub"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("afile"), std::string::npos) << r.output;
+}
+
+TEST(Cli, DofsAndInfo) {
+  RunResult r = run("dofs");
+  ASSERT_EQ(r.status, 0);
+  for (const auto& d : hs::dofTable()) EXPECT_NE(r.output.find(d.name), std::string::npos);
+  r = run("info --tess 8");
+  ASSERT_EQ(r.status, 0);
+  hs::Topology topo = hs::buildTopology(8);
+  EXPECT_NE(r.output.find("vertices " + std::to_string(topo.vertex_count)), std::string::npos);
+  EXPECT_NE(r.output.find("faces    " + std::to_string(topo.triangle_count)), std::string::npos);
+  for (const std::string& part : hs::partNames()) EXPECT_NE(r.output.find(part), std::string::npos);
+}
+
+} // namespace
