@@ -26,8 +26,8 @@ int printDofs(const std::string& profile_name) {
 
 int printInfo(int tess) {
   if (tess < hs::kMinTess || tess > hs::kMaxTess)
-    throw hs::Error("--tess: " + std::to_string(tess) + " outside " +
-                    std::to_string(hs::kMinTess) + ".." + std::to_string(hs::kMaxTess));
+    throw hs::Error("--tess: " + std::to_string(tess) + " outside " + std::to_string(hs::kMinTess) +
+                    ".." + std::to_string(hs::kMaxTess));
   hs::Topology topo = hs::buildTopology(tess);
   std::printf("tessellation T = %d (%d x %d samples per patch)\n", tess, topo.grid, topo.grid);
   std::printf("patches  %d\n", HS_NUM_PATCHES);

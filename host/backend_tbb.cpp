@@ -24,17 +24,17 @@ void controlNetOne(float* ctrl, float* joints, const HsRig& rig, const float* do
 void controlNetsSerial(float* ctrl, float* joints, const HsRig& rig, const float* dofs,
                        size_t count) {
   for (size_t i = 0; i < count; ++i)
-    controlNetOne(ctrl + i * kCtrlFloatsPerPose, joints ? joints + i * kJointFloatsPerPose : nullptr,
-                  rig, dofs + i * HS_NUM_DOFS);
+    controlNetOne(ctrl + i * kCtrlFloatsPerPose,
+                  joints ? joints + i * kJointFloatsPerPose : nullptr, rig, dofs + i * HS_NUM_DOFS);
 }
 
-void controlNetsTbb(float* ctrl, float* joints, const HsRig& rig, const float* dofs,
-                    size_t count) {
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 16), [&](const tbb::blocked_range<size_t>& r) {
-    controlNetsSerial(ctrl + r.begin() * kCtrlFloatsPerPose,
-                      joints ? joints + r.begin() * kJointFloatsPerPose : nullptr, rig,
-                      dofs + r.begin() * HS_NUM_DOFS, r.size());
-  });
+void controlNetsTbb(float* ctrl, float* joints, const HsRig& rig, const float* dofs, size_t count) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 16),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      controlNetsSerial(ctrl + r.begin() * kCtrlFloatsPerPose,
+                                        joints ? joints + r.begin() * kJointFloatsPerPose : nullptr,
+                                        rig, dofs + r.begin() * HS_NUM_DOFS, r.size());
+                    });
 }
 
 void evaluatePatch(float* positions, float* normals, const Topology& topo, const float* patch_ctrl,

@@ -30,7 +30,9 @@ int findDof(std::string_view name) {
   return -1;
 }
 
-const char* unitName(DofUnit unit) { return unit == DofUnit::kDegrees ? "deg" : "mm"; }
+const char* unitName(DofUnit unit) {
+  return unit == DofUnit::kDegrees ? "deg" : "mm";
+}
 
 void poseToKernelUnits(float* out, const float* file_units) {
   const auto& table = dofTable();

@@ -164,14 +164,18 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
       const std::string name = indexName(first + i);
       const float* pos = &positions[i * topo.vertex_count * 3];
       const float* nrm = &normals[i * topo.vertex_count * 3];
-      MeshView view{pos,         nrm, topo.part_ids.data(), topo.vertex_count, topo.indices.data(),
+      MeshView view{pos,
+                    nrm,
+                    topo.part_ids.data(),
+                    topo.vertex_count,
+                    topo.indices.data(),
                     topo.triangle_count};
       if (opt.mesh == MeshFormat::kPly) writePly(mesh_dir + "/" + name + ".ply", view);
       if (opt.mesh == MeshFormat::kObj) writeObj(mesh_dir + "/" + name + ".obj", view);
       if (opt.controlnets)
-        writeFileAtomic(ctrl_dir + "/" + name + ".json",
-                        controlNetJson(topo, prof.rig, &dofs[i * HS_NUM_DOFS],
-                                       &ctrl[i * kCtrlFloatsPerPose]));
+        writeFileAtomic(
+            ctrl_dir + "/" + name + ".json",
+            controlNetJson(topo, prof.rig, &dofs[i * HS_NUM_DOFS], &ctrl[i * kCtrlFloatsPerPose]));
     });
     if (npy_pos) {
       npy_pos->write(positions.data(), n * topo.vertex_count * 3 * sizeof(float));

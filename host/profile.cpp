@@ -14,8 +14,8 @@ namespace hs {
 using nlohmann::json;
 
 const std::array<const char*, HS_NUM_CHAINS>& chainNames() {
-  static const std::array<const char*, HS_NUM_CHAINS> names = {"thumb", "index", "middle",
-                                                                "ring", "little"};
+  static const std::array<const char*, HS_NUM_CHAINS> names = {"thumb", "index", "middle", "ring",
+                                                               "little"};
   return names;
 }
 
@@ -70,8 +70,8 @@ void restFrame(double yaw, double pitch, double roll, float* e, float* n, float*
   double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch);
   double cr = std::cos(roll), sr = std::sin(roll);
   auto apply = [&](double x, double y, double z, float* out) {
-    double x1 = x * cr - y * sr, y1 = x * sr + y * cr, z1 = z;      // Rz
-    double y2 = y1 * cp - z1 * sp, z2 = y1 * sp + z1 * cp, x2 = x1; // Rx
+    double x1 = x * cr - y * sr, y1 = x * sr + y * cr, z1 = z;       // Rz
+    double y2 = y1 * cp - z1 * sp, z2 = y1 * sp + z1 * cp, x2 = x1;  // Rx
     double x3 = x2 * cy + z2 * sy, z3 = -x2 * sy + z2 * cy, y3 = y2; // Ry
     out[0] = float(x3), out[1] = float(y3), out[2] = float(z3);
   };
@@ -175,9 +175,9 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
 
 HandProfile loadProfile(const std::string& name_or_path) {
   std::string path = name_or_path;
-  bool is_path = name_or_path.find('/') != std::string::npos ||
-                 (name_or_path.size() > 5 &&
-                  name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
+  bool is_path =
+      name_or_path.find('/') != std::string::npos ||
+      (name_or_path.size() > 5 && name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
   if (!is_path) {
     path = profileDir() + "/" + name_or_path + ".json";
     struct stat st;

@@ -17,8 +17,8 @@ struct HandProfile {
   std::string name;   // "default", "paper", or the file stem
   std::string origin; // file it was read from
   HsRig rig{};
-  std::array<float, kNumDofs> rest{};       // rest value per DOF, file units
-  std::array<DofLimit, kNumDofs> limits{};  // joint limits, file units
+  std::array<float, kNumDofs> rest{};      // rest value per DOF, file units
+  std::array<DofLimit, kNumDofs> limits{}; // joint limits, file units
 };
 
 // Chain names in HsRig order: thumb, index, middle, ring, little.

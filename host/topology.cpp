@@ -46,8 +46,8 @@ std::vector<PatchInfo> patchTable() {
       table.push_back({chain + "_tip", side, c, c * HS_BONES_PER_CHAIN + 3, root + 3, root + 3,
                        bonePart(c, 3), HS_COLLAPSE_NONE});
     for (const char* side : {"upper", "bottom"})
-      table.push_back({chain + "_wrist", side, c, c * HS_BONES_PER_CHAIN, 0, 0, 1,
-                       HS_COLLAPSE_NONE});
+      table.push_back(
+          {chain + "_wrist", side, c, c * HS_BONES_PER_CHAIN, 0, 0, 1, HS_COLLAPSE_NONE});
   }
   for (size_t p = 0; p < table.size(); ++p) table[p].collapse = hs_patch_collapse(int(p));
   return table;

@@ -31,8 +31,8 @@ struct Topology {
                            // a = v row, b = u column
   size_t triangle_count = 0;
   std::vector<PatchInfo> patches;
-  std::vector<uint32_t> indices; // 3 per triangle, counter-clockwise seen from outside
-  std::vector<uint8_t> part_ids; // per vertex
+  std::vector<uint32_t> indices;    // 3 per triangle, counter-clockwise seen from outside
+  std::vector<uint8_t> part_ids;    // per vertex
   std::vector<float> basis, dbasis; // (T+1) x 4 each, from hs_basis_table
 };
 

@@ -37,7 +37,9 @@ RunResult run(const std::string& args) {
   return r;
 }
 
-std::string data(const std::string& name) { return std::string(HANDSYNTH_SOURCE_DIR) + "/data/" + name; }
+std::string data(const std::string& name) {
+  return std::string(HANDSYNTH_SOURCE_DIR) + "/data/" + name;
+}
 
 class TempDir {
 public:
@@ -74,14 +76,18 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
-size_t dataRows(const std::string& csv) { return lines(csv).size() - 1; }
+size_t dataRows(const std::string& csv) {
+  return lines(csv).size() - 1;
+}
 
-void writeText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+void writeText(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
 
 TEST(Cli, GesturesProduceOneMeshAndControlNetPerPose) {
   TempDir tmp;
-  RunResult r = run("generate --poses " + data("gestures.csv") + " --out " + tmp.path() +
-                    " --controlnets");
+  RunResult r =
+      run("generate --poses " + data("gestures.csv") + " --out " + tmp.path() + " --controlnets");
   ASSERT_EQ(r.status, 0) << r.output;
   size_t rows = dataRows(data("gestures.csv"));
   EXPECT_GE(rows, 10u);
@@ -106,8 +112,8 @@ TEST(Cli, GesturesProduceOneMeshAndControlNetPerPose) {
 
 TEST(Cli, MainCommandPoseFileGivesBatchedNpy) {
   TempDir tmp;
-  RunResult r = run("generate --poses " + data("poses.csv") + " --out " + tmp.path() +
-                    " --mesh npy");
+  RunResult r =
+      run("generate --poses " + data("poses.csv") + " --out " + tmp.path() + " --mesh npy");
   ASSERT_EQ(r.status, 0) << r.output;
   size_t rows = dataRows(data("poses.csv"));
   EXPECT_GE(rows, 1000u);
@@ -122,7 +128,8 @@ TEST(Cli, MainCommandPoseFileGivesBatchedNpy) {
   EXPECT_EQ(f.shape, (std::vector<size_t>{topo.triangle_count, 3}));
   // 4 npy files + the manifest, no per-pose files.
   size_t entries = 0;
-  for (auto it = fs::directory_iterator(tmp.path()); it != fs::directory_iterator(); ++it) ++entries;
+  for (auto it = fs::directory_iterator(tmp.path()); it != fs::directory_iterator(); ++it)
+    ++entries;
   EXPECT_EQ(entries, 5u);
 }
 
@@ -226,11 +233,13 @@ INSTANTIATE_TEST_SUITE_P(
     Cases, CliBadInput,
     ::testing::Values(
         BadCase{"unknown_column", "id,index_mcp_flex,bogus\na,1,2\n", {"bogus"}},
-        BadCase{"non_numeric", "index_mcp_flex,ring_pip_flex\n1,2\n3,abc\n",
+        BadCase{"non_numeric",
+                "index_mcp_flex,ring_pip_flex\n1,2\n3,abc\n",
                 {"row 2", "ring_pip_flex"}},
         BadCase{"nan", "index_mcp_flex,ring_pip_flex\n1,nan\n", {"row 1", "ring_pip_flex"}},
         BadCase{"wrong_count", "index_mcp_flex,ring_pip_flex\n1,2\n3\n", {"row 2"}},
-        BadCase{"out_of_range", "index_mcp_flex,ring_pip_flex\n1,2\n3,4\n500,1\n",
+        BadCase{"out_of_range",
+                "index_mcp_flex,ring_pip_flex\n1,2\n3,4\n500,1\n",
                 {"row 3", "index_mcp_flex", "--clamp"}}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.name); });
 
