@@ -23,7 +23,21 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 message(STATUS "handsynth: TBB ${TBB_VERSION}, OpenEXR ${OpenEXR_VERSION}, OpenCL ${OpenCL_VERSION_STRING}")
 
+# Kernel sources travel inside the binary: kernels/*.{h,cl} -> a generated header of raw string
+# literals, regenerated whenever a kernel file changes.
+set(HANDSYNTH_KERNEL_FILES kernels/hand_model.h kernels/hand_model.cl)
+set(HANDSYNTH_KERNEL_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.h)
+add_custom_command(
+  OUTPUT ${HANDSYNTH_KERNEL_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${HANDSYNTH_KERNEL_HEADER}
+          -DKERNEL_DIR=${CMAKE_CURRENT_SOURCE_DIR}/kernels
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${HANDSYNTH_KERNEL_FILES} cmake/embed_kernels.cmake
+  COMMENT "Embedding OpenCL kernel sources")
+
 add_library(handsynth_core STATIC
+  ${HANDSYNTH_KERNEL_HEADER}
+  host/backend_opencl.cpp
   host/dofs.cpp
   host/profile.cpp
   host/pose_io.cpp
@@ -33,9 +47,11 @@ add_library(handsynth_core STATIC
   host/file_util.cpp
   host/generate.cpp
 )
-target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(handsynth_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(handsynth_core PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
-  OpenEXR::OpenEXR)
+  OpenEXR::OpenEXR OpenCL::OpenCL)
 target_compile_definitions(handsynth_core PUBLIC
   HANDSYNTH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 

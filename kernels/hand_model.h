@@ -19,16 +19,37 @@
 #define HANDSYNTH_KERNELS_HAND_MODEL_H
 
 #ifdef __OPENCL_VERSION__
+/* Same rounding as the C++ build (-ffp-contract=off): no fused multiply-add. */
+#pragma OPENCL FP_CONTRACT OFF
+#ifdef cl_khr_fp64
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+#define HS_HAVE_DOUBLE 1
+#endif
 #define HS_FN static inline
 #define HS_CONSTANT __constant
 #define HS_GLOBAL __global
 #define HS_PRIVATE __private
+#define HS_BASIS __constant
 #else
 #include <math.h>
 #define HS_FN static inline
 #define HS_CONSTANT
 #define HS_GLOBAL
 #define HS_PRIVATE
+#define HS_BASIS
+#define HS_HAVE_DOUBLE 1
+#endif
+
+/* Angles go through double-precision sin/cos rounded to float: both libms (glibc, PoCL) are
+ * then accurate enough that the two back ends get the same float almost always, which keeps
+ * ill-conditioned normals (folds on the palm side of a strongly bent finger) in agreement.
+ * Everything else is IEEE float arithmetic (+ - * / sqrt correctly rounded, no contraction). */
+#ifdef HS_HAVE_DOUBLE
+HS_FN float hs_cos(float a) { return (float)cos((double)a); }
+HS_FN float hs_sin(float a) { return (float)sin((double)a); }
+#else
+HS_FN float hs_cos(float a) { return cos(a); }
+HS_FN float hs_sin(float a) { return sin(a); }
 #endif
 
 /* ---- Fixed topology ------------------------------------------------------------------ */
@@ -65,9 +86,9 @@ HS_FN int hs_chain_dof(int c) { return c == 0 ? 16 : 4 * (c - 1); }
 HS_FN int hs_chain_root_joint(int c) { return 4 * c + 1; }
 
 HS_FN int hs_patch_collapse(int patch) {
-  int local = patch % HS_PATCHES_PER_CHAIN;
-  if (local == HS_PATCH_TIP_CAP || local == HS_PATCH_WRIST_CAP) return HS_COLLAPSE_V1;
-  if (local == HS_PATCH_TIP_CAP + 1 || local == HS_PATCH_WRIST_CAP + 1) return HS_COLLAPSE_V0;
+  int slot = patch % HS_PATCHES_PER_CHAIN;
+  if (slot == HS_PATCH_TIP_CAP || slot == HS_PATCH_WRIST_CAP) return HS_COLLAPSE_V1;
+  if (slot == HS_PATCH_TIP_CAP + 1 || slot == HS_PATCH_WRIST_CAP + 1) return HS_COLLAPSE_V0;
   return HS_COLLAPSE_NONE;
 }
 
@@ -119,7 +140,7 @@ HS_FN HsVec3 hs_load3(HS_CONSTANT const float* p) { return hs_v3(p[0], p[1], p[2
 
 /* Rodrigues: v turned by angle (radians) about the unit axis a, right-handed. */
 HS_FN HsVec3 hs_rotate(HsVec3 v, HsVec3 a, float angle) {
-  float c = cos(angle), s = sin(angle);
+  float c = hs_cos(angle), s = hs_sin(angle);
   HsVec3 r = hs_add(hs_scale(v, c), hs_scale(hs_cross(a, v), s));
   return hs_add(r, hs_scale(a, hs_dot(a, v) * (1.0f - c)));
 }
@@ -164,11 +185,11 @@ HS_FN void hs_set_bone(HS_PRIVATE HsBone* b, HsVec3 start, HsFrame k, float leng
 /* Global rotation R = Rz(rot_z) * Ry(rot_y) * Rx(rot_x): x is applied first. */
 HS_FN HsVec3 hs_global_rotate(HsVec3 v, float rx, float ry, float rz) {
   float c, s, t;
-  c = cos(rx); s = sin(rx);
+  c = hs_cos(rx); s = hs_sin(rx);
   t = v.y * c - v.z * s; v.z = v.y * s + v.z * c; v.y = t;
-  c = cos(ry); s = sin(ry);
+  c = hs_cos(ry); s = hs_sin(ry);
   t = v.x * c + v.z * s; v.z = -v.x * s + v.z * c; v.x = t;
-  c = cos(rz); s = sin(rz);
+  c = hs_cos(rz); s = hs_sin(rz);
   t = v.x * c - v.y * s; v.y = v.x * s + v.y * c; v.x = t;
   return v;
 }
@@ -304,8 +325,8 @@ HS_FN void hs_cap_upper(HS_GLOBAL float* cap, HS_GLOBAL const float* upper, int 
  * Per chain: bone patches unjoined (MODEL section 4, and section 7 for the thumb, which is the
  * same formula in its own frame), then the joins of MODEL section 6 between consecutive bones
  * (back: the shared row is the midpoint of H1[i][2] and H2[i][1], which makes the three points
- * collinear -> C1; palm side: the bottom patches are reflected from the joined upper rows, so
- * their boundary rows coincide -> C0 with a crease), then the caps.
+ * collinear -> C1; palm side: one shared boundary row on the palm side of the joint -> C0 with
+ * a crease), then the caps.
  */
 HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk,
                           HS_GLOBAL float* out) {
@@ -323,7 +344,32 @@ HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkele
                          hs_upper_point(bone, rig->half_width[c][b], rig->half_height[c][b], i, j),
                          weight[i]);
     }
-    /* MODEL section 6: C1 midpoint join on the back. */
+    /* MODEL section 6, palm side: the bottom patches meet C0, with a crease when the joint
+     * bends. Their shared boundary row keeps the side points of the joined back row (the seam
+     * must close); its two inner points move from the C1 position (the reflection of the joined
+     * back row, the midpoint of their neighbours) toward Q, the mean of the two bones' unjoined
+     * bottom end points (eq. (10) on the unjoined rows, on the palm side of the joint), by
+     * f = 1 - cos(bend) clamped to [0, 1]: smooth when straight, a sharp crease at 90 deg. */
+    HsVec3 crease[HS_BONES_PER_CHAIN - 1][2];
+    for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
+      HS_GLOBAL const float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
+      HS_GLOBAL const float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
+      float f = 1.0f - hs_dot(sk->bone[c * HS_BONES_PER_CHAIN + b].d,
+                              sk->bone[c * HS_BONES_PER_CHAIN + b + 1].d);
+      f = f < 0.0f ? 0.0f : (f > 1.0f ? 1.0f : f);
+      for (i = 1; i <= 2; ++i) {
+        int side = i == 1 ? 0 : 3;
+        HsVec3 s1 = hs_fetch_point(h1, side, 2), s2 = hs_fetch_point(h2, side, 1);
+        HsVec3 m_side = hs_scale(hs_add(s1, s2), 0.5f);
+        HsVec3 m_in = hs_scale(hs_add(hs_fetch_point(h1, i, 2), hs_fetch_point(h2, i, 1)), 0.5f);
+        HsVec3 smooth = hs_sub(hs_scale(m_side, 2.0f), m_in);
+        HsVec3 u1 = hs_sub(hs_scale(hs_fetch_point(h1, side, 3), 2.0f), hs_fetch_point(h1, i, 3));
+        HsVec3 u2 = hs_sub(hs_scale(hs_fetch_point(h2, side, 0), 2.0f), hs_fetch_point(h2, i, 0));
+        HsVec3 q = hs_scale(hs_add(u1, u2), 0.5f);
+        crease[b][i - 1] = hs_add(smooth, hs_scale(hs_sub(q, smooth), f));
+      }
+    }
+    /* MODEL section 6, back: C1 midpoint join. */
     for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
       HS_GLOBAL float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
       HS_GLOBAL float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
@@ -333,10 +379,18 @@ HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkele
         hs_store_point(h2, i, 0, m, weight[i]);
       }
     }
-    /* MODEL eq. (10): bottom patches; C0 across joins follows from the shared upper rows. */
+    /* MODEL eq. (10): bottom patches by reflection, then the crease rows at the joints (the
+     * bottom patch runs v backwards: its row j = 0 is at the bone's end). */
     for (b = 0; b < HS_BONES_PER_CHAIN; ++b)
       hs_reflect_bottom(chain + (2 * b + 1) * HS_CTRL_PER_PATCH * 4,
                         chain + (2 * b) * HS_CTRL_PER_PATCH * 4, weight);
+    for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b)
+      for (i = 1; i <= 2; ++i) {
+        hs_store_point(chain + (2 * b + 1) * HS_CTRL_PER_PATCH * 4, i, 0, crease[b][i - 1],
+                       weight[i]);
+        hs_store_point(chain + (2 * b + 3) * HS_CTRL_PER_PATCH * 4, i, 3, crease[b][i - 1],
+                       weight[i]);
+      }
     /* Caps: fingertip on the distal bone's end row, wrist dome on the fixed bone's start row. */
     {
       HsBone tip = sk->bone[c * HS_BONES_PER_CHAIN + 3];
@@ -368,14 +422,17 @@ typedef struct HsHom {
   float x, y, z, w;
 } HsHom;
 
-HS_FN HsHom hs_combine4(const HS_PRIVATE float* basis, HsHom a, HsHom b, HsHom c, HsHom d) {
+/* b0..b3: the four basis values at one parameter. */
+HS_FN HsHom hs_combine4(float b0, float b1, float b2, float b3, HsHom a, HsHom b, HsHom c,
+                        HsHom d) {
   HsHom r;
-  r.x = hs_sum4(basis[0] * a.x, basis[1] * b.x, basis[2] * c.x, basis[3] * d.x);
-  r.y = hs_sum4(basis[0] * a.y, basis[1] * b.y, basis[2] * c.y, basis[3] * d.y);
-  r.z = hs_sum4(basis[0] * a.z, basis[1] * b.z, basis[2] * c.z, basis[3] * d.z);
-  r.w = hs_sum4(basis[0] * a.w, basis[1] * b.w, basis[2] * c.w, basis[3] * d.w);
+  r.x = hs_sum4(b0 * a.x, b1 * b.x, b2 * c.x, b3 * d.x);
+  r.y = hs_sum4(b0 * a.y, b1 * b.y, b2 * c.y, b3 * d.y);
+  r.z = hs_sum4(b0 * a.z, b1 * b.z, b2 * c.z, b3 * d.z);
+  r.w = hs_sum4(b0 * a.w, b1 * b.w, b2 * c.w, b3 * d.w);
   return r;
 }
+#define HS_COMBINE(tab, a, b, c, d) hs_combine4((tab)[0], (tab)[1], (tab)[2], (tab)[3], a, b, c, d)
 
 /* Basis table for a grid of T+1 samples: B[k][0..3] Bernstein values at t = k/T and
  * dB[k][0..3] their derivatives. Built from both ends so that B[T-k][j] == B[k][3-j] and
@@ -410,13 +467,13 @@ HS_FN void hs_basis_table(int tess, HS_PRIVATE float* basis, HS_PRIVATE float* d
  * limit normal: there d/du vanishes, d/du(u, v +- eps) ~ +-eps d2/dudv, so the normal is
  * +-(d2/dudv x d/dv).
  */
-HS_FN void hs_eval_patch_row(const HS_PRIVATE float* ctrl, int tess, int vrow, int collapse,
-                             const HS_PRIVATE float* basis, const HS_PRIVATE float* dbasis,
+HS_FN void hs_eval_patch_row(HS_GLOBAL const float* ctrl, int tess, int vrow, int collapse,
+                             HS_BASIS const float* basis, HS_BASIS const float* dbasis,
                              HS_GLOBAL float* pos, HS_GLOBAL float* nrm) {
   int i, k;
   HsHom r[4], rv[4];
-  const HS_PRIVATE float* bv = basis + vrow * 4;
-  const HS_PRIVATE float* dbv = dbasis + vrow * 4;
+  HS_BASIS const float* bv = basis + vrow * 4;
+  HS_BASIS const float* dbv = dbasis + vrow * 4;
   int degenerate = (collapse == HS_COLLAPSE_V0 && vrow == 0) ||
                    (collapse == HS_COLLAPSE_V1 && vrow == tess);
   /* v-contraction once per row, reused for every u (row-wise evaluation). */
@@ -424,21 +481,21 @@ HS_FN void hs_eval_patch_row(const HS_PRIVATE float* ctrl, int tess, int vrow, i
     HsHom h[4];
     int j;
     for (j = 0; j < 4; ++j) {
-      const HS_PRIVATE float* q = ctrl + (i * 4 + j) * 4;
+      HS_GLOBAL const float* q = ctrl + (i * 4 + j) * 4;
       h[j].x = q[0] * q[3];
       h[j].y = q[1] * q[3];
       h[j].z = q[2] * q[3];
       h[j].w = q[3];
     }
-    r[i] = hs_combine4(bv, h[0], h[1], h[2], h[3]);
-    rv[i] = hs_combine4(dbv, h[0], h[1], h[2], h[3]);
+    r[i] = HS_COMBINE(bv, h[0], h[1], h[2], h[3]);
+    rv[i] = HS_COMBINE(dbv, h[0], h[1], h[2], h[3]);
   }
   for (k = 0; k <= tess; ++k) {
-    const HS_PRIVATE float* bu = basis + k * 4;
-    const HS_PRIVATE float* dbu = dbasis + k * 4;
-    HsHom s = hs_combine4(bu, r[0], r[1], r[2], r[3]);
-    HsHom su = hs_combine4(dbu, r[0], r[1], r[2], r[3]);
-    HsHom sv = hs_combine4(bu, rv[0], rv[1], rv[2], rv[3]);
+    HS_BASIS const float* bu = basis + k * 4;
+    HS_BASIS const float* dbu = dbasis + k * 4;
+    HsHom s = HS_COMBINE(bu, r[0], r[1], r[2], r[3]);
+    HsHom su = HS_COMBINE(dbu, r[0], r[1], r[2], r[3]);
+    HsHom sv = HS_COMBINE(bu, rv[0], rv[1], rv[2], rv[3]);
     float inv_w = 1.0f / s.w;
     HsVec3 p = hs_v3(s.x * inv_w, s.y * inv_w, s.z * inv_w);
     /* Derivatives of the rational surface: P_u = (A_u - P W_u) / W (positive factor dropped). */
@@ -447,7 +504,7 @@ HS_FN void hs_eval_patch_row(const HS_PRIVATE float* ctrl, int tess, int vrow, i
     HsVec3 n;
     if (degenerate) {
       /* With P_u = 0 on the row: P_uv ~ A_uv W + A_u W_v - A_v W_u - A W_uv (over W^2). */
-      HsHom suv = hs_combine4(dbu, rv[0], rv[1], rv[2], rv[3]);
+      HsHom suv = HS_COMBINE(dbu, rv[0], rv[1], rv[2], rv[3]);
       HsVec3 a = hs_v3(s.x, s.y, s.z), au = hs_v3(su.x, su.y, su.z);
       HsVec3 av = hs_v3(sv.x, sv.y, sv.z), auv = hs_v3(suv.x, suv.y, suv.z);
       HsVec3 puv = hs_sub(hs_add(hs_scale(auv, s.w), hs_scale(au, sv.w)),

@@ -1,0 +1,12 @@
+# Writes OUT: one raw string literal per kernel source file in KERNEL_DIR, named after the
+# file (hand_model.h -> kSource_hand_model_h).
+set(SOURCES ${KERNEL_DIR}/hand_model.h ${KERNEL_DIR}/hand_model.cl)
+set(text "// Generated from kernels/ by cmake/embed_kernels.cmake. Do not edit.\n#pragma once\n")
+foreach(src IN LISTS SOURCES)
+  get_filename_component(name "${src}" NAME)
+  string(MAKE_C_IDENTIFIER "${name}" id)
+  file(READ "${src}" body)
+  string(APPEND text "static const char kSource_${id}[] = R\"HSKERNEL(${body})HSKERNEL\";\n")
+endforeach()
+file(WRITE "${OUT}.tmp" "${text}")
+file(RENAME "${OUT}.tmp" "${OUT}")
