@@ -1,4 +1,5 @@
 // handsynth command line: dofs, info, generate.
+#include "host/backend_opencl.h"
 #include "host/dofs.h"
 #include "host/error.h"
 #include "host/generate.h"
@@ -8,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 
 namespace {
@@ -47,6 +49,24 @@ int printInfo(int tess) {
   return 0;
 }
 
+int printDevices() {
+  std::vector<hs::ClDeviceInfo> devices = hs::listClDevices();
+  if (devices.empty()) {
+    std::printf("no OpenCL platform or device found; 'auto' uses oneTBB\n");
+    return 0;
+  }
+  int pick = hs::defaultClDevice();
+  std::printf("%-3s %-28s %-40s %-5s %3s %6s %6s\n", "#", "platform", "device", "type", "CU",
+              "vecf", "natf");
+  for (const hs::ClDeviceInfo& d : devices)
+    std::printf("%-3d %-28s %-40s %-5s %3u %6u %6u%s\n", d.index, d.platform.c_str(),
+                d.name.c_str(), d.type.c_str(), d.compute_units, d.vector_width_float,
+                d.native_width_float, d.index == pick ? "  <- auto" : "");
+  if (pick >= int(devices.size()))
+    std::printf("HANDSYNTH_CL_DEVICE=%d names no device: 'auto' falls back to oneTBB\n", pick);
+  return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -61,7 +81,10 @@ int main(int argc, char** argv) {
   CLI::App* info = app.add_subcommand("info", "Print vertex, face and patch counts, part ids");
   info->add_option("--tess", info_tess, "Quads per patch side");
 
+  app.add_subcommand("devices", "List OpenCL platforms and devices, and the one 'auto' takes");
+
   hs::GenerateOptions gen;
+  std::string backend = "auto";
   std::string mesh_format = "ply";
   CLI::App* generate = app.add_subcommand("generate", "Poses -> meshes, control nets, manifest");
   generate->add_option("--poses", gen.poses_path, "Pose file (.csv or .npy)")->required();
@@ -72,6 +95,10 @@ int main(int argc, char** argv) {
   generate->add_option("--threads", gen.threads, "Worker threads (0 = all cores)");
   generate->add_flag("--clamp", gen.clamp, "Clamp values outside the joint limits (else: error)");
   generate->add_flag("--controlnets", gen.controlnets, "Also write controlnets/<index>.json");
+  generate->add_option("--backend", backend, "auto (OpenCL if usable, else oneTBB), opencl, tbb");
+  generate->add_option("--cl-device", gen.cl_device,
+                       "OpenCL device index (see 'handsynth devices'; default "
+                       "$HANDSYNTH_CL_DEVICE or 0)");
 
   try {
     app.parse(argc, argv);
@@ -82,12 +109,16 @@ int main(int argc, char** argv) {
   try {
     if (*dofs) return printDofs(dofs_profile);
     if (*info) return printInfo(info_tess);
+    if (app.got_subcommand("devices")) return printDevices();
     if (*generate) {
       gen.mesh = hs::parseMeshFormat(mesh_format);
+      gen.backend = hs::parseBackend(backend);
       if (gen.threads < 0) throw hs::Error("--threads: must be >= 0");
+      // PoCL reads its thread cap when the platform is first opened: set it before that.
+      if (gen.threads > 0) setenv("POCL_MAX_PTHREAD_COUNT", std::to_string(gen.threads).c_str(), 1);
       hs::GenerateReport r = hs::runGenerate(gen, stderr);
-      std::fprintf(stderr, "handsynth: %zu poses, %zu files written to %s\n", r.poses, r.files,
-                   gen.out_dir.c_str());
+      std::fprintf(stderr, "handsynth: %zu poses, %zu files written to %s (%s)\n", r.poses, r.files,
+                   gen.out_dir.c_str(), r.backend.c_str());
       return 0;
     }
   } catch (const hs::Error& e) {

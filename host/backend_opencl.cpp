@@ -65,6 +65,10 @@ std::vector<FlatDevice> allDevices() {
   return out;
 }
 
+// Work-group sizes: a multiple of the 16 float lanes PoCL vectorizes across on AVX-512.
+constexpr size_t kNetsGroup = 16;
+constexpr size_t kSurfacesGroup = 64;
+
 // A cl_mem that releases itself (error paths included).
 struct Mem {
   cl_mem m = nullptr;
@@ -235,10 +239,12 @@ void ClBackend::controlNets(float* ctrl, float* joints, const HsRig& rig, const 
   check(clSetKernelArg(im.k_nets, 2, sizeof(cl_mem), &ctrl_mem.m), "clSetKernelArg");
   check(clSetKernelArg(im.k_nets, 3, sizeof(cl_mem), &joint_mem.m), "clSetKernelArg");
   check(clSetKernelArg(im.k_nets, 4, sizeof(cl_int), &n), "clSetKernelArg");
-  size_t global = count;
-  check(clEnqueueNDRangeKernel(im.queue, im.k_nets, 1, nullptr, &global, nullptr, 0, nullptr,
-                               nullptr),
-        "clEnqueueNDRangeKernel(hs_control_nets)");
+  // A fixed work-group size (global size padded, the kernel ignores the tail) so PoCL builds
+  // one work-group function per run whatever the batch size, and its disk cache stays warm.
+  size_t local = kNetsGroup, global = (count + local - 1) / local * local;
+  check(
+      clEnqueueNDRangeKernel(im.queue, im.k_nets, 1, nullptr, &global, &local, 0, nullptr, nullptr),
+      "clEnqueueNDRangeKernel(hs_control_nets)");
   im.syncToHost(ctrl_mem, ctrl_bytes);
   im.syncToHost(joint_mem, joint_bytes);
   check(clFinish(im.queue), "clFinish");
@@ -259,8 +265,9 @@ void ClBackend::surfaces(float* positions, float* normals, const float* ctrl, si
   check(clSetKernelArg(im.k_surfaces, 3, sizeof(cl_mem), &pos_mem.m), "clSetKernelArg");
   check(clSetKernelArg(im.k_surfaces, 4, sizeof(cl_mem), &nrm_mem.m), "clSetKernelArg");
   check(clSetKernelArg(im.k_surfaces, 5, sizeof(cl_int), &n), "clSetKernelArg");
-  size_t global = count * HS_NUM_PATCHES * size_t(im.tess + 1);
-  check(clEnqueueNDRangeKernel(im.queue, im.k_surfaces, 1, nullptr, &global, nullptr, 0, nullptr,
+  size_t local = kSurfacesGroup;
+  size_t global = (count * HS_NUM_PATCHES * size_t(im.tess + 1) + local - 1) / local * local;
+  check(clEnqueueNDRangeKernel(im.queue, im.k_surfaces, 1, nullptr, &global, &local, 0, nullptr,
                                nullptr),
         "clEnqueueNDRangeKernel(hs_surfaces)");
   im.syncToHost(pos_mem, out_bytes);

@@ -1,5 +1,6 @@
 #include "host/generate.h"
 
+#include "host/backend_opencl.h"
 #include "host/backend_tbb.h"
 #include "host/error.h"
 #include "host/file_util.h"
@@ -23,7 +24,38 @@ MeshFormat parseMeshFormat(const std::string& name) {
   throw Error("--mesh: unknown format '" + name + "' (ply, obj, npy, none)");
 }
 
+BackendChoice parseBackend(const std::string& name) {
+  if (name == "auto") return BackendChoice::kAuto;
+  if (name == "opencl") return BackendChoice::kOpenCl;
+  if (name == "tbb") return BackendChoice::kTbb;
+  throw Error("--backend: unknown back end '" + name + "' (auto, opencl, tbb)");
+}
+
 namespace {
+
+// The one place that picks the back end. auto: OpenCL when a device is found and the program
+// builds, else oneTBB, with one line on stderr saying which and why; opencl: failure is an error.
+std::unique_ptr<ClBackend> selectBackend(const GenerateOptions& opt, const Topology& topo,
+                                         std::FILE* log, std::string* name) {
+  *name = "tbb";
+  if (opt.backend == BackendChoice::kTbb) return nullptr;
+  try {
+    auto cl =
+        std::make_unique<ClBackend>(opt.cl_device >= 0 ? opt.cl_device : defaultClDevice(), topo);
+    *name = "opencl (" + cl->deviceName() + ")";
+    if (log && opt.backend == BackendChoice::kAuto)
+      std::fprintf(log, "handsynth: back end: OpenCL on %s\n", cl->deviceName().c_str());
+    return cl;
+  } catch (const Error& e) {
+    if (opt.backend == BackendChoice::kOpenCl)
+      throw Error(std::string("--backend opencl: ") + e.what());
+    std::string why = e.what();
+    if (size_t nl = why.find('\n'); nl != std::string::npos) why = why.substr(0, nl) + " ...";
+    if (log)
+      std::fprintf(log, "handsynth: back end: oneTBB (OpenCL unavailable: %s)\n", why.c_str());
+    return nullptr;
+  }
+}
 
 // Shortest decimal that reads back to the same float.
 void appendFloat(std::string& out, float v) {
@@ -133,6 +165,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   if (opt.clamp && log) std::fprintf(log, "handsynth: clamped %zu values\n", report.clamped);
 
   const Topology topo = buildTopology(opt.tess);
+  std::unique_ptr<ClBackend> cl = selectBackend(opt, topo, log, &report.backend);
   makeDirectories(opt.out_dir);
   const std::string mesh_dir = opt.out_dir + "/meshes", ctrl_dir = opt.out_dir + "/controlnets";
   if (opt.mesh == MeshFormat::kPly || opt.mesh == MeshFormat::kObj) makeDirectories(mesh_dir);
@@ -156,8 +189,13 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   for (size_t first = 0; first < batch.count; first += chunk) {
     const size_t n = std::min(chunk, batch.count - first);
     for (size_t i = 0; i < n; ++i) poseToKernelUnits(&dofs[i * HS_NUM_DOFS], batch.pose(first + i));
-    controlNetsTbb(ctrl.data(), nullptr, prof.rig, dofs.data(), n);
-    surfacesTbb(positions.data(), normals.data(), topo, ctrl.data(), n);
+    if (cl) {
+      cl->controlNets(ctrl.data(), nullptr, prof.rig, dofs.data(), n);
+      cl->surfaces(positions.data(), normals.data(), ctrl.data(), n);
+    } else {
+      controlNetsTbb(ctrl.data(), nullptr, prof.rig, dofs.data(), n);
+      surfacesTbb(positions.data(), normals.data(), topo, ctrl.data(), n);
+    }
 
     // Per-pose files in parallel; each is complete or absent.
     tbb::parallel_for(size_t(0), n, [&](size_t i) {

@@ -11,6 +11,10 @@
 namespace hs {
 
 enum class MeshFormat { kPly, kObj, kNpy, kNone };
+enum class BackendChoice { kAuto, kOpenCl, kTbb };
+
+// Parses "auto" | "opencl" | "tbb"; throws hs::Error otherwise.
+BackendChoice parseBackend(const std::string& name);
 
 // Parses "ply" | "obj" | "npy" | "none"; throws hs::Error otherwise.
 MeshFormat parseMeshFormat(const std::string& name);
@@ -25,10 +29,13 @@ struct GenerateOptions {
   bool clamp = false;
   bool controlnets = false;
   size_t chunk = 256; // poses computed together before their files are written
+  BackendChoice backend = BackendChoice::kAuto;
+  int cl_device = -1; // -1: defaultClDevice()
 };
 
 struct GenerateReport {
   size_t poses = 0, files = 0, clamped = 0;
+  std::string backend; // "opencl (<device>)" or "tbb"
 };
 
 // Runs the job. All input is read and validated before the first file is written; every file is

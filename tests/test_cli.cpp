@@ -1,5 +1,6 @@
 // End-to-end tests of the handsynth binary: file counts, manifest, control-net JSON, bad input
 // (clear message, non-zero exit, nothing written), determinism across thread counts.
+#include "host/backend_opencl.h"
 #include "host/backend_tbb.h"
 #include "host/dofs.h"
 #include "host/mesh_io.h"
@@ -9,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -25,8 +27,9 @@ struct RunResult {
   std::string output; // stdout + stderr
 };
 
-RunResult run(const std::string& args) {
-  std::string cmd = std::string(HANDSYNTH_CLI) + " " + args + " 2>&1";
+// Runs the binary with `env` ("NAME=value " pairs, may be empty) in front of it.
+RunResult run_env(const std::string& env, const std::string& args) {
+  std::string cmd = env + std::string(HANDSYNTH_CLI) + " " + args + " 2>&1";
   RunResult r{0, {}};
   FILE* pipe = popen(cmd.c_str(), "r");
   char buf[4096];
@@ -35,6 +38,10 @@ RunResult run(const std::string& args) {
   int raw = pclose(pipe);
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   return r;
+}
+
+RunResult run(const std::string& args) {
+  return run_env("", args);
 }
 
 std::string data(const std::string& name) {
@@ -290,6 +297,112 @@ TEST(Cli, DofsAndInfo) {
   EXPECT_NE(r.output.find("vertices " + std::to_string(topo.vertex_count)), std::string::npos);
   EXPECT_NE(r.output.find("faces    " + std::to_string(topo.triangle_count)), std::string::npos);
   for (const std::string& part : hs::partNames()) EXPECT_NE(r.output.find(part), std::string::npos);
+}
+
+} // namespace
+
+namespace {
+
+// OpenCL fallback rules, through the binary. An empty ICD vendor directory hides every
+// OpenCL platform from the loader.
+TEST(CliBackend, AutoFallsBackToTbbWithOneLineNotice) {
+  TempDir tmp;
+  fs::create_directories(tmp / "no_vendors");
+  std::string env = "OCL_ICD_VENDORS=" + (tmp / "no_vendors") + " ";
+  std::string cmd = "generate --poses " + data("gestures.csv") + " --controlnets --out ";
+  RunResult fallback = run_env(env, cmd + (tmp / "auto"));
+  ASSERT_EQ(fallback.status, 0) << fallback.output;
+  EXPECT_NE(fallback.output.find("back end: oneTBB (OpenCL unavailable: "), std::string::npos)
+      << fallback.output;
+  RunResult tbb = run_env("", cmd + (tmp / "tbb") + " --backend tbb");
+  ASSERT_EQ(tbb.status, 0) << tbb.output;
+  for (const auto& e : fs::recursive_directory_iterator(tmp / "tbb")) {
+    if (!e.is_regular_file()) continue;
+    std::string rel = fs::relative(e.path(), tmp / "tbb").string();
+    EXPECT_EQ(slurp(e.path().string()), slurp(tmp / ("auto/" + rel))) << rel;
+  }
+
+  RunResult forced = run_env(env, cmd + (tmp / "forced") + " --backend opencl");
+  EXPECT_NE(forced.status, 0);
+  EXPECT_NE(forced.output.find("--backend opencl: OpenCL: no platform"), std::string::npos)
+      << forced.output;
+  EXPECT_FALSE(fs::exists(tmp / "forced"));
+}
+
+TEST(CliBackend, OpenClOutputAgreesWithTbb) {
+  if (hs::listClDevices().empty()) {
+    const char* req = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
+    if (req && std::string(req) == "1")
+      FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";
+    GTEST_SKIP() << "no OpenCL device; skipped";
+  }
+  TempDir tmp;
+  std::string cmd = "generate --poses " + data("gestures.csv") + " --tess 16 --out ";
+  ASSERT_EQ(run_env("", cmd + (tmp / "cl") + " --backend opencl").status, 0);
+  ASSERT_EQ(run_env("", cmd + (tmp / "tbb") + " --backend tbb").status, 0);
+  for (int i = 0; i < 13; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "meshes/%06d.ply", i);
+    hs::MeshData a = hs::readPly(tmp / ("cl/" + std::string(name)));
+    hs::MeshData b = hs::readPly(tmp / ("tbb/" + std::string(name)));
+    ASSERT_EQ(a.positions.size(), b.positions.size());
+    EXPECT_EQ(a.indices, b.indices);
+    EXPECT_EQ(a.part_ids, b.part_ids);
+    for (size_t k = 0; k < a.positions.size(); ++k) {
+      EXPECT_NEAR(a.positions[k], b.positions[k], 1e-3) << name << " " << k;
+      EXPECT_NEAR(a.normals[k], b.normals[k], 1e-4) << name << " " << k;
+    }
+  }
+  RunResult bad = run_env("", cmd + (tmp / "bad") + " --backend opencl --cl-device 42");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("no device 42"), std::string::npos) << bad.output;
+}
+
+TEST(CliBackend, DevicesCommand) {
+  RunResult r = run_env("", "devices");
+  ASSERT_EQ(r.status, 0) << r.output;
+  if (hs::listClDevices().empty())
+    EXPECT_NE(r.output.find("no OpenCL platform"), std::string::npos) << r.output;
+  else
+    EXPECT_NE(r.output.find("<- auto"), std::string::npos) << r.output;
+}
+
+} // namespace
+
+namespace {
+
+// PoCL's on-disk kernel cache: the second run with the same tessellation compiles nothing new.
+TEST(CliBackend, SecondRunReusesPoclKernelCache) {
+  if (hs::listClDevices().empty()) {
+    const char* req = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
+    if (req && std::string(req) == "1")
+      FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";
+    GTEST_SKIP() << "no OpenCL device; skipped";
+  }
+  TempDir tmp;
+  fs::create_directories(tmp / "cache");
+  std::string env = "POCL_CACHE_DIR=" + (tmp / "cache") + " ";
+  auto snapshot = [&] {
+    std::vector<std::string> files;
+    for (const auto& e : fs::recursive_directory_iterator(tmp / "cache"))
+      // PoCL leaves an empty tempfile_* behind on every run; compiled kernels are *.so / *.bc.
+      if (e.is_regular_file() && e.path().filename().string().rfind("tempfile_", 0) != 0)
+        files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+    return files;
+  };
+  std::string cmd =
+      "generate --poses " + data("gestures.csv") + " --backend opencl --tess 5 --out ";
+  ASSERT_EQ(run_env(env, cmd + (tmp / "a")).status, 0);
+  std::vector<std::string> first = snapshot();
+  EXPECT_FALSE(first.empty()) << "PoCL wrote nothing to its cache";
+  // A different batch size (one pose) must not need another compiled kernel either.
+  writeText(tmp / "one.csv", "index_mcp_flex\n10\n");
+  ASSERT_EQ(run_env(env, "generate --poses " + (tmp / "one.csv") +
+                             " --backend opencl --tess 5 --out " + (tmp / "b"))
+                .status,
+            0);
+  EXPECT_EQ(snapshot(), first) << "the second run compiled the program again";
 }
 
 } // namespace
