@@ -10,10 +10,14 @@ endif()
 
 option(HANDSYNTH_WITH_TESTS "Build the GoogleTest suite" ON)
 option(HANDSYNTH_WITH_BENCH "Build the Google Benchmark suite" ON)
+option(HANDSYNTH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 
 # Determinism: no FMA contraction, so the same expression gives the same bits in every
 # inlined copy (shared patch boundaries must evaluate bit-identically).
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(HANDSYNTH_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 find_package(TBB REQUIRED)
 find_package(glm REQUIRED)

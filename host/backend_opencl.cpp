@@ -146,7 +146,8 @@ struct ClBackend::Impl {
   }
 };
 
-ClBackend::ClBackend(int device_index, const Topology& topo) : impl_(std::make_unique<Impl>()) {
+ClBackend::ClBackend(int device_index, const Topology& topo, const std::string& source_suffix)
+    : impl_(std::make_unique<Impl>()) {
   Impl& im = *impl_;
   std::vector<FlatDevice> devices = allDevices();
   if (devices.empty())
@@ -172,6 +173,7 @@ ClBackend::ClBackend(int device_index, const Topology& topo) : impl_(std::make_u
   std::string source = "#define HS_TESS " + std::to_string(topo.tess) + "\n";
   source += kSource_hand_model_h;
   source += kSource_hand_model_cl;
+  source += source_suffix;
   const char* text = source.c_str();
   size_t length = source.size();
   im.program = clCreateProgramWithSource(im.context, 1, &text, &length, &err);

@@ -33,7 +33,10 @@ public:
   // Context, queue and program for device `device_index` (see listClDevices), specialized for
   // the topology's tessellation. Throws hs::Error with the reason (no platform, no such
   // device, build failure with the build log).
-  ClBackend(int device_index, const Topology& topo);
+  ClBackend(int device_index, const Topology& topo) : ClBackend(device_index, topo, "") {}
+  // As above, with `source_suffix` appended to the program source (benchmarks use a unique
+  // comment to force a cold, uncached build).
+  ClBackend(int device_index, const Topology& topo, const std::string& source_suffix);
   ~ClBackend();
   ClBackend(const ClBackend&) = delete;
   ClBackend& operator=(const ClBackend&) = delete;
