@@ -12,9 +12,10 @@ option(HANDSYNTH_WITH_TESTS "Build the GoogleTest suite" ON)
 option(HANDSYNTH_WITH_BENCH "Build the Google Benchmark suite" ON)
 option(HANDSYNTH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 
+# -fno-math-errno: sqrt without an errno branch, so the evaluation loops vectorize.
 # Determinism: no FMA contraction, so the same expression gives the same bits in every
 # inlined copy (shared patch boundaries must evaluate bit-identically).
-add_compile_options(-Wall -Wextra -ffp-contract=off)
+add_compile_options(-Wall -Wextra -ffp-contract=off -fno-math-errno)
 if(HANDSYNTH_NATIVE)
   add_compile_options(-march=native)
 endif()

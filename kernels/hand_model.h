@@ -30,6 +30,7 @@
 #define HS_GLOBAL __global
 #define HS_PRIVATE __private
 #define HS_BASIS __constant
+#define HS_RESTRICT restrict
 #else
 #include <math.h>
 #define HS_FN static inline
@@ -37,6 +38,7 @@
 #define HS_GLOBAL
 #define HS_PRIVATE
 #define HS_BASIS
+#define HS_RESTRICT __restrict__
 #define HS_HAVE_DOUBLE 1
 #endif
 
@@ -45,11 +47,19 @@
  * ill-conditioned normals (folds on the palm side of a strongly bent finger) in agreement.
  * Everything else is IEEE float arithmetic (+ - * / sqrt correctly rounded, no contraction). */
 #ifdef HS_HAVE_DOUBLE
-HS_FN float hs_cos(float a) { return (float)cos((double)a); }
-HS_FN float hs_sin(float a) { return (float)sin((double)a); }
+HS_FN float hs_cos(float a) {
+  return (float)cos((double)a);
+}
+HS_FN float hs_sin(float a) {
+  return (float)sin((double)a);
+}
 #else
-HS_FN float hs_cos(float a) { return cos(a); }
-HS_FN float hs_sin(float a) { return sin(a); }
+HS_FN float hs_cos(float a) {
+  return cos(a);
+}
+HS_FN float hs_sin(float a) {
+  return sin(a);
+}
 #endif
 
 /* ---- Fixed topology ------------------------------------------------------------------ */
@@ -81,9 +91,13 @@ HS_FN float hs_sin(float a) { return sin(a); }
 #define HS_COLLAPSE_V1 2
 
 /* First DOF of chain c in the canonical vector (thumb last in the file order). */
-HS_FN int hs_chain_dof(int c) { return c == 0 ? 16 : 4 * (c - 1); }
+HS_FN int hs_chain_dof(int c) {
+  return c == 0 ? 16 : 4 * (c - 1);
+}
 /* Joint index of the chain's first movable joint (thumb CMC = 1, index MCP = 5, ...). */
-HS_FN int hs_chain_root_joint(int c) { return 4 * c + 1; }
+HS_FN int hs_chain_root_joint(int c) {
+  return 4 * c + 1;
+}
 
 HS_FN int hs_patch_collapse(int patch) {
   int slot = patch % HS_PATCHES_PER_CHAIN;
@@ -95,21 +109,21 @@ HS_FN int hs_patch_collapse(int patch) {
 /* ---- Hand profile as the kernels see it (flat floats; same layout in C++ and OpenCL C) -- */
 
 typedef struct HsRig {
-  float base[HS_NUM_CHAINS][3];        /* start of the fixed bone (carpal base), mm */
-  float root[HS_NUM_CHAINS][3];        /* first movable joint (thumb CMC, finger MCP), mm */
+  float base[HS_NUM_CHAINS][3];         /* start of the fixed bone (carpal base), mm */
+  float root[HS_NUM_CHAINS][3];         /* first movable joint (thumb CMC, finger MCP), mm */
   float fixed_dorsal[HS_NUM_CHAINS][3]; /* dorsal direction hint for the fixed bone */
-  float rest_e[HS_NUM_CHAINS][3];      /* kinematic rest frame of the movable bones: */
-  float rest_n[HS_NUM_CHAINS][3];      /*   e = flexion axis (flexion turns about -e), */
-  float rest_d[HS_NUM_CHAINS][3];      /*   n = abduction axis, d = bone direction */
-  float patch_roll_cos[HS_NUM_CHAINS]; /* patch frame = kinematic frame rolled about d */
+  float rest_e[HS_NUM_CHAINS][3];       /* kinematic rest frame of the movable bones: */
+  float rest_n[HS_NUM_CHAINS][3];       /*   e = flexion axis (flexion turns about -e), */
+  float rest_d[HS_NUM_CHAINS][3];       /*   n = abduction axis, d = bone direction */
+  float patch_roll_cos[HS_NUM_CHAINS];  /* patch frame = kinematic frame rolled about d */
   float patch_roll_sin[HS_NUM_CHAINS];
-  float abd_sign[HS_NUM_CHAINS];       /* +1: positive abduction turns about +n */
-  float length[HS_NUM_CHAINS][3];      /* movable bone lengths, mm */
+  float abd_sign[HS_NUM_CHAINS];                        /* +1: positive abduction turns about +n */
+  float length[HS_NUM_CHAINS][3];                       /* movable bone lengths, mm */
   float half_width[HS_NUM_CHAINS][HS_BONES_PER_CHAIN];  /* w along e, mm */
   float half_height[HS_NUM_CHAINS][HS_BONES_PER_CHAIN]; /* t along n, mm */
   float section_weight[HS_NUM_CHAINS][4]; /* NURBS weight of control column i (all rows) */
-  float tip_cap[HS_NUM_CHAINS];        /* axial length of the fingertip dome, mm */
-  float wrist_cap[HS_NUM_CHAINS];      /* axial length of the wrist-end dome, mm */
+  float tip_cap[HS_NUM_CHAINS];           /* axial length of the fingertip dome, mm */
+  float wrist_cap[HS_NUM_CHAINS];         /* axial length of the wrist-end dome, mm */
 } HsRig;
 
 /* ---- Small vector algebra ------------------------------------------------------------- */
@@ -125,10 +139,18 @@ HS_FN HsVec3 hs_v3(float x, float y, float z) {
   r.z = z;
   return r;
 }
-HS_FN HsVec3 hs_add(HsVec3 a, HsVec3 b) { return hs_v3(a.x + b.x, a.y + b.y, a.z + b.z); }
-HS_FN HsVec3 hs_sub(HsVec3 a, HsVec3 b) { return hs_v3(a.x - b.x, a.y - b.y, a.z - b.z); }
-HS_FN HsVec3 hs_scale(HsVec3 a, float s) { return hs_v3(a.x * s, a.y * s, a.z * s); }
-HS_FN float hs_dot(HsVec3 a, HsVec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+HS_FN HsVec3 hs_add(HsVec3 a, HsVec3 b) {
+  return hs_v3(a.x + b.x, a.y + b.y, a.z + b.z);
+}
+HS_FN HsVec3 hs_sub(HsVec3 a, HsVec3 b) {
+  return hs_v3(a.x - b.x, a.y - b.y, a.z - b.z);
+}
+HS_FN HsVec3 hs_scale(HsVec3 a, float s) {
+  return hs_v3(a.x * s, a.y * s, a.z * s);
+}
+HS_FN float hs_dot(HsVec3 a, HsVec3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 HS_FN HsVec3 hs_cross(HsVec3 a, HsVec3 b) {
   return hs_v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
@@ -136,7 +158,9 @@ HS_FN HsVec3 hs_normalize(HsVec3 a) {
   float len2 = hs_dot(a, a);
   return len2 > 0.0f ? hs_scale(a, 1.0f / sqrt(len2)) : a;
 }
-HS_FN HsVec3 hs_load3(HS_CONSTANT const float* p) { return hs_v3(p[0], p[1], p[2]); }
+HS_FN HsVec3 hs_load3(HS_CONSTANT const float* p) {
+  return hs_v3(p[0], p[1], p[2]);
+}
 
 /* Rodrigues: v turned by angle (radians) about the unit axis a, right-handed. */
 HS_FN HsVec3 hs_rotate(HsVec3 v, HsVec3 a, float angle) {
@@ -185,12 +209,21 @@ HS_FN void hs_set_bone(HS_PRIVATE HsBone* b, HsVec3 start, HsFrame k, float leng
 /* Global rotation R = Rz(rot_z) * Ry(rot_y) * Rx(rot_x): x is applied first. */
 HS_FN HsVec3 hs_global_rotate(HsVec3 v, float rx, float ry, float rz) {
   float c, s, t;
-  c = hs_cos(rx); s = hs_sin(rx);
-  t = v.y * c - v.z * s; v.z = v.y * s + v.z * c; v.y = t;
-  c = hs_cos(ry); s = hs_sin(ry);
-  t = v.x * c + v.z * s; v.z = -v.x * s + v.z * c; v.x = t;
-  c = hs_cos(rz); s = hs_sin(rz);
-  t = v.x * c - v.y * s; v.y = v.x * s + v.y * c; v.x = t;
+  c = hs_cos(rx);
+  s = hs_sin(rx);
+  t = v.y * c - v.z * s;
+  v.z = v.y * s + v.z * c;
+  v.y = t;
+  c = hs_cos(ry);
+  s = hs_sin(ry);
+  t = v.x * c + v.z * s;
+  v.z = -v.x * s + v.z * c;
+  v.x = t;
+  c = hs_cos(rz);
+  s = hs_sin(rz);
+  t = v.x * c - v.y * s;
+  v.y = v.x * s + v.y * c;
+  v.x = t;
   return v;
 }
 
@@ -258,8 +291,12 @@ HS_FN void hs_skeleton(HS_CONSTANT const HsRig* rig, const HS_PRIVATE float* dof
  * i = 0..3 across (parameter u), j = 0..3 along (parameter v). Cartesian, weight separate. */
 
 /* Cross-section polygon of MODEL section 4: s = (-1,-1,1,1), h = (0,1,1,0). */
-HS_FN float hs_section_s(int i) { return i < 2 ? -1.0f : 1.0f; }
-HS_FN float hs_section_h(int i) { return (i == 1 || i == 2) ? 1.0f : 0.0f; }
+HS_FN float hs_section_s(int i) {
+  return i < 2 ? -1.0f : 1.0f;
+}
+HS_FN float hs_section_h(int i) {
+  return (i == 1 || i == 2) ? 1.0f : 0.0f;
+}
 
 HS_FN void hs_store_point(HS_GLOBAL float* patch, int i, int j, HsVec3 p, float w) {
   HS_GLOBAL float* q = patch + (i * 4 + j) * 4;
@@ -401,8 +438,8 @@ HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkele
       hs_cap_upper(tip_cap, chain + 6 * HS_CTRL_PER_PATCH * 4, 3, 0, tip_point, tip.d,
                    rig->tip_cap[c], weight);
       hs_reflect_bottom(tip_cap + HS_CTRL_PER_PATCH * 4, tip_cap, weight);
-      hs_cap_upper(wrist_cap, chain, 0, 1, fixed.start, hs_scale(fixed.d, -1.0f),
-                   rig->wrist_cap[c], weight);
+      hs_cap_upper(wrist_cap, chain, 0, 1, fixed.start, hs_scale(fixed.d, -1.0f), rig->wrist_cap[c],
+                   weight);
       hs_reflect_bottom(wrist_cap + HS_CTRL_PER_PATCH * 4, wrist_cap, weight);
     }
   }
@@ -414,7 +451,9 @@ HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkele
 /* Symmetric sum: reversing the order of the terms gives the same bits (IEEE addition is
  * commutative), so a boundary shared by two patches that run it in opposite directions
  * evaluates bit-identically. */
-HS_FN float hs_sum4(float t0, float t1, float t2, float t3) { return (t0 + t3) + (t1 + t2); }
+HS_FN float hs_sum4(float t0, float t1, float t2, float t3) {
+  return (t0 + t3) + (t1 + t2);
+}
 
 /* Homogeneous 4-vector (w x, w y, w z, w) as plain floats (OpenCL float4 would not compile as
  * C++; PoCL vectorizes across work-items anyway). */
@@ -432,11 +471,14 @@ HS_FN HsHom hs_combine4(float b0, float b1, float b2, float b3, HsHom a, HsHom b
   r.w = hs_sum4(b0 * a.w, b1 * b.w, b2 * c.w, b3 * d.w);
   return r;
 }
-#define HS_COMBINE(tab, a, b, c, d) hs_combine4((tab)[0], (tab)[1], (tab)[2], (tab)[3], a, b, c, d)
+/* tab: a basis table column (see hs_basis_table), g = T + 1 its stride. */
+#define HS_COMBINE(tab, g, a, b, c, d)                                                             \
+  hs_combine4((tab)[0], (tab)[g], (tab)[2 * (g)], (tab)[3 * (g)], a, b, c, d)
 
-/* Basis table for a grid of T+1 samples: B[k][0..3] Bernstein values at t = k/T and
- * dB[k][0..3] their derivatives. Built from both ends so that B[T-k][j] == B[k][3-j] and
- * dB[T-k][j] == -dB[k][3-j] bit for bit (see hs_sum4). Out: (T+1)*4 floats each. */
+/* Basis table for a grid of T+1 samples: B_j(k/T) Bernstein values at [j * (T+1) + k] and
+ * their derivatives dB likewise (j-major, so a loop over k reads each table with unit stride).
+ * Built from both ends so that B_j((T-k)/T) == B_{3-j}(k/T) and dB_j((T-k)/T) ==
+ * -dB_{3-j}(k/T) bit for bit (see hs_sum4). Out: (T+1)*4 floats each. */
 HS_FN void hs_basis_table(int tess, HS_PRIVATE float* basis, HS_PRIVATE float* dbasis) {
   int k, j;
   for (k = 0; 2 * k <= tess; ++k) {
@@ -451,10 +493,10 @@ HS_FN void hs_basis_table(int tess, HS_PRIVATE float* basis, HS_PRIVATE float* d
     db[2] = 6.0f * t * s - 3.0f * t * t;
     db[3] = 3.0f * t * t;
     for (j = 0; j < 4; ++j) {
-      basis[k * 4 + j] = b[j];
-      dbasis[k * 4 + j] = db[j];
-      basis[(tess - k) * 4 + 3 - j] = b[j];
-      dbasis[(tess - k) * 4 + 3 - j] = -db[j];
+      basis[j * (tess + 1) + k] = b[j];
+      dbasis[j * (tess + 1) + k] = db[j];
+      basis[(3 - j) * (tess + 1) + tess - k] = b[j];
+      dbasis[(3 - j) * (tess + 1) + tess - k] = -db[j];
     }
   }
 }
@@ -467,15 +509,17 @@ HS_FN void hs_basis_table(int tess, HS_PRIVATE float* basis, HS_PRIVATE float* d
  * limit normal: there d/du vanishes, d/du(u, v +- eps) ~ +-eps d2/dudv, so the normal is
  * +-(d2/dudv x d/dv).
  */
-HS_FN void hs_eval_patch_row(HS_GLOBAL const float* ctrl, int tess, int vrow, int collapse,
-                             HS_BASIS const float* basis, HS_BASIS const float* dbasis,
-                             HS_GLOBAL float* pos, HS_GLOBAL float* nrm) {
+HS_FN void hs_eval_patch_row(HS_GLOBAL const float* HS_RESTRICT ctrl, int tess, int vrow,
+                             int collapse, HS_BASIS const float* HS_RESTRICT basis,
+                             HS_BASIS const float* HS_RESTRICT dbasis,
+                             HS_GLOBAL float* HS_RESTRICT pos, HS_GLOBAL float* HS_RESTRICT nrm) {
   int i, k;
   HsHom r[4], rv[4];
-  HS_BASIS const float* bv = basis + vrow * 4;
-  HS_BASIS const float* dbv = dbasis + vrow * 4;
-  int degenerate = (collapse == HS_COLLAPSE_V0 && vrow == 0) ||
-                   (collapse == HS_COLLAPSE_V1 && vrow == tess);
+  const int g = tess + 1;
+  HS_BASIS const float* bv = basis + vrow;
+  HS_BASIS const float* dbv = dbasis + vrow;
+  int degenerate =
+      (collapse == HS_COLLAPSE_V0 && vrow == 0) || (collapse == HS_COLLAPSE_V1 && vrow == tess);
   /* v-contraction once per row, reused for every u (row-wise evaluation). */
   for (i = 0; i < 4; ++i) {
     HsHom h[4];
@@ -487,38 +531,59 @@ HS_FN void hs_eval_patch_row(HS_GLOBAL const float* ctrl, int tess, int vrow, in
       h[j].z = q[2] * q[3];
       h[j].w = q[3];
     }
-    r[i] = HS_COMBINE(bv, h[0], h[1], h[2], h[3]);
-    rv[i] = HS_COMBINE(dbv, h[0], h[1], h[2], h[3]);
+    r[i] = HS_COMBINE(bv, g, h[0], h[1], h[2], h[3]);
+    rv[i] = HS_COMBINE(dbv, g, h[0], h[1], h[2], h[3]);
   }
+  /* Regular samples: no branch in this loop, unit-stride table columns, so it vectorizes
+   * along u. */
+  HS_BASIS const float* b0 = basis;
+  HS_BASIS const float* b1 = basis + g;
+  HS_BASIS const float* b2 = basis + 2 * g;
+  HS_BASIS const float* b3 = basis + 3 * g;
+  HS_BASIS const float* d0 = dbasis;
+  HS_BASIS const float* d1 = dbasis + g;
+  HS_BASIS const float* d2 = dbasis + 2 * g;
+  HS_BASIS const float* d3 = dbasis + 3 * g;
+  HsHom r0 = r[0], r1 = r[1], r2 = r[2], r3 = r[3];
+  HsHom rv0 = rv[0], rv1 = rv[1], rv2 = rv[2], rv3 = rv[3];
   for (k = 0; k <= tess; ++k) {
-    HS_BASIS const float* bu = basis + k * 4;
-    HS_BASIS const float* dbu = dbasis + k * 4;
-    HsHom s = HS_COMBINE(bu, r[0], r[1], r[2], r[3]);
-    HsHom su = HS_COMBINE(dbu, r[0], r[1], r[2], r[3]);
-    HsHom sv = HS_COMBINE(bu, rv[0], rv[1], rv[2], rv[3]);
+    HsHom s = hs_combine4(b0[k], b1[k], b2[k], b3[k], r0, r1, r2, r3);
+    HsHom su = hs_combine4(d0[k], d1[k], d2[k], d3[k], r0, r1, r2, r3);
+    HsHom sv = hs_combine4(b0[k], b1[k], b2[k], b3[k], rv0, rv1, rv2, rv3);
     float inv_w = 1.0f / s.w;
     HsVec3 p = hs_v3(s.x * inv_w, s.y * inv_w, s.z * inv_w);
     /* Derivatives of the rational surface: P_u = (A_u - P W_u) / W (positive factor dropped). */
     HsVec3 pu = hs_sub(hs_v3(su.x, su.y, su.z), hs_scale(p, su.w));
     HsVec3 pv = hs_sub(hs_v3(sv.x, sv.y, sv.z), hs_scale(p, sv.w));
-    HsVec3 n;
-    if (degenerate) {
-      /* With P_u = 0 on the row: P_uv ~ A_uv W + A_u W_v - A_v W_u - A W_uv (over W^2). */
-      HsHom suv = HS_COMBINE(dbu, rv[0], rv[1], rv[2], rv[3]);
-      HsVec3 a = hs_v3(s.x, s.y, s.z), au = hs_v3(su.x, su.y, su.z);
-      HsVec3 av = hs_v3(sv.x, sv.y, sv.z), auv = hs_v3(suv.x, suv.y, suv.z);
-      HsVec3 puv = hs_sub(hs_add(hs_scale(auv, s.w), hs_scale(au, sv.w)),
-                          hs_add(hs_scale(av, su.w), hs_scale(a, suv.w)));
-      n = hs_cross(puv, pv);
-      if (collapse == HS_COLLAPSE_V1) n = hs_scale(n, -1.0f);
-      p = hs_v3(ctrl[(0 * 4 + (vrow == 0 ? 0 : 3)) * 4 + 0],
-                ctrl[(0 * 4 + (vrow == 0 ? 0 : 3)) * 4 + 1],
-                ctrl[(0 * 4 + (vrow == 0 ? 0 : 3)) * 4 + 2]);
-    } else {
-      n = hs_cross(pu, pv);
-    }
-    n = hs_normalize(n);
+    HsVec3 n = hs_cross(pu, pv);
+    float inv_len = 1.0f / sqrt(hs_dot(n, n));
     /* + 0.0f turns -0 into +0 so equal positions are equal bit for bit. */
+    pos[k * 3 + 0] = p.x + 0.0f;
+    pos[k * 3 + 1] = p.y + 0.0f;
+    pos[k * 3 + 2] = p.z + 0.0f;
+    nrm[k * 3 + 0] = n.x * inv_len;
+    nrm[k * 3 + 1] = n.y * inv_len;
+    nrm[k * 3 + 2] = n.z * inv_len;
+  }
+  if (!degenerate) return;
+  /* Collapsed row (cap apex): the point itself and the limit normal. With P_u = 0 on the row,
+   * P_uv ~ A_uv W + A_u W_v - A_v W_u - A W_uv (over W^2). */
+  for (k = 0; k <= tess; ++k) {
+    HS_BASIS const float* bu = basis + k;
+    HS_BASIS const float* dbu = dbasis + k;
+    HsHom s = HS_COMBINE(bu, g, r[0], r[1], r[2], r[3]);
+    HsHom su = HS_COMBINE(dbu, g, r[0], r[1], r[2], r[3]);
+    HsHom sv = HS_COMBINE(bu, g, rv[0], rv[1], rv[2], rv[3]);
+    HsHom suv = HS_COMBINE(dbu, g, rv[0], rv[1], rv[2], rv[3]);
+    HS_GLOBAL const float* apex = ctrl + (vrow == 0 ? 0 : 3) * 4;
+    HsVec3 p = hs_v3(apex[0], apex[1], apex[2]);
+    HsVec3 a = hs_v3(s.x, s.y, s.z), au = hs_v3(su.x, su.y, su.z);
+    HsVec3 av = hs_v3(sv.x, sv.y, sv.z), auv = hs_v3(suv.x, suv.y, suv.z);
+    HsVec3 pv = hs_sub(av, hs_scale(hs_scale(a, 1.0f / s.w), sv.w));
+    HsVec3 puv = hs_sub(hs_add(hs_scale(auv, s.w), hs_scale(au, sv.w)),
+                        hs_add(hs_scale(av, su.w), hs_scale(a, suv.w)));
+    HsVec3 n = hs_normalize(hs_cross(puv, pv));
+    if (collapse == HS_COLLAPSE_V1) n = hs_scale(n, -1.0f);
     pos[k * 3 + 0] = p.x + 0.0f;
     pos[k * 3 + 1] = p.y + 0.0f;
     pos[k * 3 + 2] = p.z + 0.0f;

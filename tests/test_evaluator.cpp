@@ -206,8 +206,9 @@ TEST(Evaluator, MatchesDoublePrecisionReferenceOnRandomRationalPatches) {
 TEST(Evaluator, BasisTablePartitionOfUnitySymmetryEndpoints) {
   for (int tess : {2, 3, 8, 16}) {
     Basis basis(tess);
-    auto B = [&](int k, int j) { return basis.b[size_t(k * 4 + j)]; };
-    auto dB = [&](int k, int j) { return basis.db[size_t(k * 4 + j)]; };
+    // Table layout: B_j(k/T) at [j * (T+1) + k].
+    auto B = [&](int k, int j) { return basis.b[size_t(j * (tess + 1) + k)]; };
+    auto dB = [&](int k, int j) { return basis.db[size_t(j * (tess + 1) + k)]; };
     for (int k = 0; k <= tess; ++k) {
       double t = double(k) / tess, s = 1.0 - t;
       const double bern[4] = {s * s * s, 3 * t * s * s, 3 * t * t * s, t * t * t};
