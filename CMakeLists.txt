@@ -26,6 +26,7 @@ find_package(OpenEXR REQUIRED)
 find_package(OpenCL REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
 message(STATUS "handsynth: TBB ${TBB_VERSION}, OpenEXR ${OpenEXR_VERSION}, OpenCL ${OpenCL_VERSION_STRING}")
 
 # Kernel sources travel inside the binary: kernels/*.{h,cl} -> a generated header of raw string
@@ -51,12 +52,17 @@ add_library(handsynth_core STATIC
   host/mesh_io.cpp
   host/file_util.cpp
   host/generate.cpp
+  host/pose_stream.cpp
+  host/camera.cpp
+  host/raster.cpp
+  host/exr_io.cpp
+  host/preview.cpp
 )
 target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(handsynth_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(handsynth_core PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
-  OpenEXR::OpenEXR OpenCL::OpenCL)
+  OpenEXR::OpenEXR OpenCL::OpenCL PNG::PNG)
 target_compile_definitions(handsynth_core PUBLIC
   HANDSYNTH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 

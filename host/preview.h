@@ -1,0 +1,31 @@
+// handsynth: PNG previews for people: shaded normals next to coloured depth, and a contact sheet.
+#pragma once
+
+#include "host/raster.h"
+
+#include <string>
+#include <vector>
+
+namespace hs {
+
+// RGB8 image, row-major, 3 bytes per pixel.
+struct Rgb8Image {
+  int width = 0, height = 0;
+  std::vector<unsigned char> pixels;
+};
+
+// Side by side: left the normal map shaded (Lambert with a fixed light from the camera, plus the
+// normal as colour), right the depth as a colour ramp normalized to the foreground's own min/max
+// depth; background dark grey. Output width 2 * maps.width, height maps.height.
+Rgb8Image previewImage(const RasterMaps& maps);
+
+// Contact sheet: images (all the same size) in a grid `columns` wide, 2-pixel gutters.
+Rgb8Image contactSheet(const std::vector<Rgb8Image>& images, int columns);
+
+// Write a PNG with libpng, atomically (temporary + rename); hs::Error naming the file on failure.
+void writePng(const std::string& path, const Rgb8Image& image);
+
+// Read back (for tests): throws hs::Error on a bad file.
+Rgb8Image readPng(const std::string& path);
+
+} // namespace hs
