@@ -1,13 +1,16 @@
 // handsynth command line: dofs, info, generate.
 #include "host/backend_opencl.h"
+#include "host/camera.h"
 #include "host/dofs.h"
 #include "host/error.h"
+#include "host/exr_io.h"
 #include "host/generate.h"
 #include "host/profile.h"
 #include "host/topology.h"
 
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -84,21 +87,34 @@ int main(int argc, char** argv) {
   app.add_subcommand("devices", "List OpenCL platforms and devices, and the one 'auto' takes");
 
   hs::GenerateOptions gen;
-  std::string backend = "auto";
-  std::string mesh_format = "ply";
-  CLI::App* generate = app.add_subcommand("generate", "Poses -> meshes, control nets, manifest");
+  std::string backend = "auto", mesh_format = "ply", maps = "exr", size = "256x256";
+  std::string codec = hs::exrCodecName(hs::kDefaultExrCodec);
+  CLI::App* generate =
+      app.add_subcommand("generate", "Poses -> meshes, maps, control nets, manifest");
   generate->add_option("--poses", gen.poses_path, "Pose file (.csv or .npy)")->required();
   generate->add_option("--out", gen.out_dir, "Output directory (created if missing)")->required();
   generate->add_option("--profile", gen.profile, "Hand profile name (default, paper) or .json");
   generate->add_option("--tess", gen.tess, "Quads per patch side (2..64, default 8)");
   generate->add_option("--mesh", mesh_format, "Mesh output: ply, obj, npy or none");
+  generate->add_option("--maps", maps, "Depth/normal/part maps: exr (default) or none");
+  generate->add_option("--camera", gen.cameras,
+                       "Camera preset (back, palm, thumb, little, tips), 'all', a comma list, or "
+                       "a camera JSON file");
+  generate->add_option("--size", size, "Map size WxH (default 256x256)");
+  generate->add_option("--exr-compression", codec, "EXR codec: none, rle, zips, zip, piz");
+  generate->add_flag("--float-normals", gen.float_normals, "Normals as FLOAT (default HALF)");
+  generate->add_flag("--geometry-image", gen.geometry_image,
+                     "Also write the mesh as an EXR geometry image per pose");
+  generate->add_flag("--preview", gen.preview, "Also write PNG previews and a contact sheet");
   generate->add_option("--threads", gen.threads, "Worker threads (0 = all cores)");
+  generate->add_option("--chunk", gen.chunk, "Poses per pipeline chunk (default 64)");
   generate->add_flag("--clamp", gen.clamp, "Clamp values outside the joint limits (else: error)");
   generate->add_flag("--controlnets", gen.controlnets, "Also write controlnets/<index>.json");
   generate->add_option("--backend", backend, "auto (OpenCL if usable, else oneTBB), opencl, tbb");
   generate->add_option("--cl-device", gen.cl_device,
                        "OpenCL device index (see 'handsynth devices'; default "
                        "$HANDSYNTH_CL_DEVICE or 0)");
+  generate->add_flag("--quiet", gen.quiet, "No progress and no summary on stderr");
 
   try {
     app.parse(argc, argv);
@@ -113,12 +129,30 @@ int main(int argc, char** argv) {
     if (*generate) {
       gen.mesh = hs::parseMeshFormat(mesh_format);
       gen.backend = hs::parseBackend(backend);
+      if (maps != "exr" && maps != "none")
+        throw hs::Error("--maps: unknown value '" + maps + "' (exr, none)");
+      gen.maps = maps == "exr";
+      std::array<int, 2> wh = hs::parseSize(size);
+      gen.width = wh[0];
+      gen.height = wh[1];
+      gen.exr_codec = hs::parseExrCodec(codec);
+      if (gen.chunk == 0) throw hs::Error("--chunk: must be >= 1");
       if (gen.threads < 0) throw hs::Error("--threads: must be >= 0");
       // PoCL reads its thread cap when the platform is first opened: set it before that.
       if (gen.threads > 0) setenv("POCL_MAX_PTHREAD_COUNT", std::to_string(gen.threads).c_str(), 1);
       hs::GenerateReport r = hs::runGenerate(gen, stderr);
-      std::fprintf(stderr, "handsynth: %zu poses, %zu files written to %s (%s)\n", r.poses, r.files,
-                   gen.out_dir.c_str(), r.backend.c_str());
+      if (!gen.quiet) {
+        double total = r.read_s + r.compute_s + r.write_s + r.record_s;
+        auto share = [&](double x) { return total > 0 ? 100.0 * x / total : 0.0; };
+        std::fprintf(stderr,
+                     "handsynth: %zu poses, %zu files, %.1f MB in %s, %.2f s, %.0f poses/s "
+                     "(%s)\n"
+                     "handsynth: stage time shares: read %.0f%%, compute %.0f%%, rasterize+write "
+                     "%.0f%%, record %.0f%%\n",
+                     r.poses, r.files, double(r.bytes) / 1e6, gen.out_dir.c_str(), r.seconds,
+                     r.seconds > 0 ? double(r.poses) / r.seconds : 0.0, r.backend.c_str(),
+                     share(r.read_s), share(r.compute_s), share(r.write_s), share(r.record_s));
+      }
       return 0;
     }
   } catch (const hs::Error& e) {

@@ -57,6 +57,14 @@ void AtomicFile::write(const void* data, size_t size) {
   if (std::fwrite(data, 1, size, file_) != size) writeFailed(path_, errno ? errno : EIO);
 }
 
+void AtomicFile::rewriteAt(size_t offset, const void* data, size_t size) {
+  if (committed_ || !file_) throw Error(path_ + ": write failed: file already closed");
+  errno = 0;
+  if (std::fseek(file_, long(offset), SEEK_SET) != 0) writeFailed(path_, errno ? errno : EIO);
+  if (size > 0 && std::fwrite(data, 1, size, file_) != size) writeFailed(path_, errno ? errno : EIO);
+  if (std::fseek(file_, 0, SEEK_END) != 0) writeFailed(path_, errno ? errno : EIO);
+}
+
 void AtomicFile::commit() {
   if (committed_) return;
   if (!file_) throw Error(path_ + ": write failed: file already closed");

@@ -20,6 +20,9 @@ public:
 
   void write(const void* data, size_t size);
   void write(const std::string& text) { write(text.data(), text.size()); }
+  // Overwrite bytes already written at `offset` (e.g. a header whose counts are known only at
+  // the end), then continue appending at the end.
+  void rewriteAt(size_t offset, const void* data, size_t size);
   void commit();
   const std::string& path() const { return path_; }
 

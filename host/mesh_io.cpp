@@ -4,6 +4,7 @@
 #include "host/error.h"
 #include "host/file_util.h"
 
+#include <algorithm>
 #include <cassert>
 #include <charconv>
 #include <cstring>
@@ -441,7 +442,7 @@ size_t npyItemSize(NpyType type) {
   return type == NpyType::kFloat64 ? 8 : 4;
 }
 
-std::string npyHeader(NpyType type, const std::vector<size_t>& shape) {
+std::string npyHeader(NpyType type, const std::vector<size_t>& shape, size_t min_total) {
   std::string dict = "{'descr': '";
   dict += npyDescr(type);
   dict += "', 'fortran_order': False, 'shape': (";
@@ -457,7 +458,7 @@ std::string npyHeader(NpyType type, const std::vector<size_t>& shape) {
   size_t prefix = kNpyMagic.size() + 2 + 2;
   bool v2 = prefix + dict.size() + 1 > 0xffff;
   if (v2) prefix += 2;
-  size_t total = (prefix + dict.size() + 1 + 63) / 64 * 64;
+  size_t total = (std::max(prefix + dict.size() + 1, min_total) + 63) / 64 * 64;
   dict.append(total - prefix - dict.size() - 1, ' ');
   dict += '\n';
   size_t length = dict.size();

@@ -45,7 +45,9 @@ struct NpyArray {
 };
 size_t npyItemSize(NpyType type);
 // Serialize header + data to bytes (so callers can stream large arrays).
-std::string npyHeader(NpyType type, const std::vector<size_t>& shape);
+// The header is padded with spaces to a multiple of 64 bytes and to at least min_total bytes
+// (so a header can be rewritten in place once the final count is known).
+std::string npyHeader(NpyType type, const std::vector<size_t>& shape, size_t min_total = 0);
 void writeNpy(const std::string& path, NpyType type, const std::vector<size_t>& shape,
               const void* data);
 // Throws hs::Error naming the file: bad magic, unsupported version/dtype/order, truncated.

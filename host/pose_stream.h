@@ -22,8 +22,9 @@ public:
   PoseStream& operator=(const PoseStream&) = delete;
 
   // Fills `out` with up to max_poses poses (out.count == 0 at the end of the file). Throws
-  // hs::Error naming the file, the 1-based row and the column on the first bad row; rows before
-  // it were returned by earlier calls.
+  // hs::Error naming the file, the 1-based row and the column on the first bad row: the chunks
+  // before it were returned by earlier calls; the call whose chunk holds the bad row throws and
+  // returns nothing (so a chunk is processed whole or not at all), and so do later calls.
   void next(PoseBatch& out, size_t max_poses);
 
   size_t rowsRead() const;     // data rows returned so far

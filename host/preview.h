@@ -19,7 +19,9 @@ struct Rgb8Image {
 // depth; background dark grey. Output width 2 * maps.width, height maps.height.
 Rgb8Image previewImage(const RasterMaps& maps);
 
-// Contact sheet: images (all the same size) in a grid `columns` wide, 2-pixel gutters.
+// Contact sheet: images (all the same size) in a grid `columns` wide: image k at
+// x = (k % cols) (w + 2), y = (k / cols) (h + 2) with cols = min(columns, count); 2-pixel black
+// gutters between images, empty cells black. columns < 1 throws hs::Error.
 Rgb8Image contactSheet(const std::vector<Rgb8Image>& images, int columns);
 
 // Write a PNG with libpng, atomically (temporary + rename); hs::Error naming the file on failure.

@@ -21,11 +21,21 @@ struct RasterMaps {
   void clear();
 };
 
+// Per-vertex record of the rasterizer's set-up (an implementation detail, in the header only so
+// that RasterScratch can own it): fixed-point pixel coordinates, 8 subpixel bits; x == INT32_MIN
+// marks a vertex that needs clipping (z < kNearMm, far off-screen, or not finite).
+struct RasterVertex {
+  int32_t x = 0, y = 0;
+};
+
 // Reusable per-thread scratch (camera-space vertices etc.), so rasterizing allocates nothing per
 // triangle and nothing per pose once warmed up.
 struct RasterScratch {
-  std::vector<float> cam; // camera-space positions, 3 per vertex
+  std::vector<float> cam; // camera-space positions, 3 per vertex (filled only when clipping)
   std::vector<float> cam_normal;
+  std::vector<RasterVertex> screen; // one per vertex
+  std::vector<float> attr;          // 1/z, normal/z: 4 per vertex
+  std::vector<uint32_t> keep;       // triangles that survive culling
 };
 
 // Rasterize one mesh (positions and normals in hand space, mm; `indices` 3 per triangle,

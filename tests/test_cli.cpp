@@ -112,6 +112,9 @@ TEST(Cli, GesturesProduceOneMeshAndControlNetPerPose) {
     nlohmann::json rec = nlohmann::json::parse(line);
     for (auto& [key, value] : rec["files"].items())
       EXPECT_TRUE(fs::exists(tmp / value.get<std::string>())) << key;
+    ASSERT_EQ(rec["views"].size(), 1u);
+    EXPECT_TRUE(fs::exists(tmp / rec["views"][0]["file"].get<std::string>()));
+    EXPECT_EQ(rec["keypoints_hand"].size(), 21u);
   }
   for (const auto& e : fs::recursive_directory_iterator(tmp.path()))
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
@@ -133,11 +136,12 @@ TEST(Cli, MainCommandPoseFileGivesBatchedNpy) {
   hs::NpyArray f = hs::readNpy(tmp / "faces.npy");
   EXPECT_EQ(f.type, hs::NpyType::kInt32);
   EXPECT_EQ(f.shape, (std::vector<size_t>{topo.triangle_count, 3}));
-  // 4 npy files + the manifest, no per-pose files.
+  // 4 npy files + the manifest + maps/ with one EXR per pose (default camera "back").
   size_t entries = 0;
   for (auto it = fs::directory_iterator(tmp.path()); it != fs::directory_iterator(); ++it)
     ++entries;
-  EXPECT_EQ(entries, 5u);
+  EXPECT_EQ(entries, 6u);
+  EXPECT_EQ(countFiles(tmp / "maps", ".exr"), rows);
 }
 
 TEST(Cli, PlyMatchesLibraryEvaluationAndControlNetJson) {
@@ -403,6 +407,67 @@ TEST(CliBackend, SecondRunReusesPoclKernelCache) {
                 .status,
             0);
   EXPECT_EQ(snapshot(), first) << "the second run compiled the program again";
+}
+
+} // namespace
+
+namespace {
+
+std::vector<std::string> filesUnder(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out.push_back(fs::relative(e.path(), dir).string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Streaming pipeline: the same bytes and manifest whatever the thread count and chunk size
+// (1, 7 and 64: 7 does not divide the 13 gestures).
+TEST(CliStream, SameBytesForThreadsAndChunkSizes) {
+  TempDir tmp;
+  std::string base = "generate --poses " + data("gestures.csv") +
+                     " --controlnets --camera back,tips --quiet --out ";
+  ASSERT_EQ(run(base + (tmp / "ref") + " --threads 1 --chunk 1").status, 0);
+  std::vector<std::string> ref_files = filesUnder(tmp / "ref");
+  ASSERT_FALSE(ref_files.empty());
+  for (const char* threads : {"1", "2"})
+    for (const char* chunk : {"1", "7", "64"}) {
+      std::string dir = tmp / (std::string("t") + threads + "_c" + chunk);
+      ASSERT_EQ(run(base + dir + " --threads " + threads + " --chunk " + chunk).status, 0);
+      ASSERT_EQ(filesUnder(dir), ref_files) << dir;
+      for (const std::string& rel : ref_files)
+        EXPECT_EQ(slurp(tmp / ("ref/" + rel)), slurp(dir + "/" + rel)) << dir << " " << rel;
+    }
+}
+
+// A malformed row in the middle of a file larger than one chunk: the error names the row, the
+// exit is non-zero, every pose of the chunks before it is complete and listed, no partial file.
+TEST(CliStream, MalformedRowMidFileStopsCleanly) {
+  TempDir tmp;
+  std::string csv = "id,index_mcp_flex,middle_pip_flex\n";
+  for (int r = 1; r <= 40; ++r)
+    csv += "p" + std::to_string(r) + "," + std::to_string(r) + "," +
+           (r == 23 ? std::string("oops") : std::to_string(r % 30)) + "\n";
+  writeText(tmp / "poses.csv", csv);
+  RunResult r =
+      run("generate --poses " + (tmp / "poses.csv") + " --chunk 8 --out " + (tmp / "out"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("row 23"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("middle_pip_flex"), std::string::npos) << r.output;
+  std::vector<std::string> manifest = lines(tmp / "out/manifest.jsonl");
+  // Rows 1-16 form the two chunks before the bad one.
+  ASSERT_EQ(manifest.size(), 16u);
+  for (size_t i = 0; i < manifest.size(); ++i) {
+    nlohmann::json rec = nlohmann::json::parse(manifest[i]);
+    EXPECT_EQ(rec["index"], i);
+    hs::MeshData mesh = hs::readPly(tmp / ("out/" + rec["files"]["mesh"].get<std::string>()));
+    EXPECT_FALSE(mesh.positions.empty());
+    EXPECT_TRUE(fs::exists(tmp / ("out/" + rec["views"][0]["file"].get<std::string>())));
+  }
+  EXPECT_EQ(countFiles(tmp / "out/meshes", ".ply"), 16u);
+  EXPECT_EQ(countFiles(tmp / "out/maps", ".exr"), 16u);
+  for (const std::string& rel : filesUnder(tmp / "out"))
+    EXPECT_EQ(rel.find(".tmp"), std::string::npos) << rel;
 }
 
 } // namespace

@@ -1,0 +1,123 @@
+// Rasterizer benchmarks: the default hand at T = 8 (7,520 triangles) through the "back" preset,
+// one view per iteration on one thread, and 16 poses x 5 presets serially and in parallel with
+// oneTBB.
+// Target: 40 M triangles/s at 256 x 256 on one thread.
+#include "host/backend_tbb.h"
+#include "host/camera.h"
+#include "host/dofs.h"
+#include "host/profile.h"
+#include "host/raster.h"
+#include "host/topology.h"
+
+#include <benchmark/benchmark.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <random>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct HandBatch {
+  hs::Topology topo;
+  size_t count = 0;
+  std::vector<float> pos, nrm; // count x V x 3
+};
+
+// 16 poses: the rest pose first, then random finger poses inside the limits with global
+// rotations in [-30, 30] deg (the range of data/poses.csv), no translation.
+const HandBatch& hands() {
+  static HandBatch batch = [] {
+    const hs::HandProfile prof = hs::loadProfile("default");
+    HandBatch b;
+    b.topo = hs::buildTopology(hs::kDefaultTess);
+    b.count = 16;
+    std::mt19937 rng(11);
+    std::vector<float> dofs(b.count * HS_NUM_DOFS);
+    for (size_t p = 0; p < b.count; ++p) {
+      float pose[HS_NUM_DOFS];
+      for (int i = 0; i < HS_NUM_DOFS; ++i) {
+        const hs::DofLimit& lim = prof.limits[i];
+        float lo = lim.lo, hi = lim.hi;
+        if (i >= HS_DOF_ROT_X) lo = -30, hi = 30;
+        if (i >= HS_DOF_T_X) lo = hi = 0;
+        pose[i] = p == 0 ? (i >= HS_DOF_ROT_X ? 0 : prof.rest[i])
+                         : lo + (hi - lo) * float(rng() % 10000) / 10000.f;
+      }
+      hs::poseToKernelUnits(&dofs[p * HS_NUM_DOFS], pose);
+    }
+    std::vector<float> ctrl(b.count * hs::kCtrlFloatsPerPose);
+    hs::controlNetsSerial(ctrl.data(), nullptr, prof.rig, dofs.data(), b.count);
+    b.pos.resize(b.count * b.topo.vertex_count * 3);
+    b.nrm.resize(b.pos.size());
+    hs::surfacesSerial(b.pos.data(), b.nrm.data(), b.topo, ctrl.data(), b.count);
+    return b;
+  }();
+  return batch;
+}
+
+void BM_RasterHand(benchmark::State& state) {
+  const int size = int(state.range(0));
+  const HandBatch& b = hands();
+  const hs::Camera cam = hs::presetCamera("back", size, size);
+  hs::RasterMaps maps;
+  hs::RasterScratch scratch;
+  for (auto _ : state) {
+    hs::rasterize(maps, scratch, cam, b.pos.data(), b.nrm.data(), b.topo.vertex_count,
+                  b.topo.indices.data(), b.topo.triangle_count, b.topo.part_ids.data());
+    benchmark::DoNotOptimize(maps.depth.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["triangles/s"] = benchmark::Counter(double(b.topo.triangle_count),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["views/s"] =
+      benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_RasterHand)->Arg(256)->Arg(128)->Unit(benchmark::kMicrosecond);
+
+// 16 poses x 5 presets per iteration: kParallel, one task per (pose, preset) with
+// tbb::parallel_for, each thread with its own maps and scratch; else the same views in a loop
+// on one thread (the baseline of the parallel speed-up).
+template <bool kParallel> void BM_RasterPosesPresets(benchmark::State& state) {
+  const int size = int(state.range(0));
+  const HandBatch& b = hands();
+  std::vector<hs::Camera> cams;
+  for (const std::string& name : hs::cameraPresetNames())
+    cams.push_back(hs::presetCamera(name, size, size));
+  struct Local {
+    hs::RasterMaps maps;
+    hs::RasterScratch scratch;
+  };
+  tbb::enumerable_thread_specific<Local> locals;
+  const size_t tasks = b.count * cams.size();
+  const size_t v3 = b.topo.vertex_count * 3;
+  auto view = [&](size_t task) {
+    Local& l = locals.local();
+    const size_t pose = task / cams.size();
+    hs::rasterize(l.maps, l.scratch, cams[task % cams.size()], &b.pos[pose * v3], &b.nrm[pose * v3],
+                  b.topo.vertex_count, b.topo.indices.data(), b.topo.triangle_count,
+                  b.topo.part_ids.data());
+    benchmark::DoNotOptimize(l.maps.depth.data());
+  };
+  for (auto _ : state) {
+    if (kParallel)
+      tbb::parallel_for(size_t(0), tasks, view);
+    else
+      for (size_t task = 0; task < tasks; ++task) view(task);
+  }
+  state.counters["triangles/s"] = benchmark::Counter(double(tasks * b.topo.triangle_count),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["views/s"] =
+      benchmark::Counter(double(tasks), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK_TEMPLATE(BM_RasterPosesPresets, false)
+    ->Arg(256)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_TEMPLATE(BM_RasterPosesPresets, true)
+    ->Arg(256)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+} // namespace

@@ -1,0 +1,437 @@
+#include "host/error.h"
+#include "host/pose_io.h"
+#include "host/pose_stream.h"
+#include "host/profile.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <sys/stat.h>
+#include <thread>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+public:
+  TempDir() {
+    char templ[] = "/tmp/hs_pose_stream_XXXXXX";
+    const char* made = mkdtemp(templ);
+    if (!made) throw std::runtime_error("mkdtemp failed");
+    path_ = made;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+private:
+  std::string path_;
+};
+
+void writeBytes(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), std::streamsize(bytes.size()));
+  ASSERT_TRUE(out.good()) << path;
+}
+
+const hs::HandProfile& defaultProfile() {
+  static const hs::HandProfile profile = hs::loadProfile("default");
+  return profile;
+}
+
+template <class Fn> std::string errorOf(Fn&& fn) {
+  try {
+    fn();
+  } catch (const hs::Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected hs::Error";
+  return "";
+}
+
+// Values inside the default profile's limits (each DOF's range scaled into [lo, hi]).
+std::vector<float> sampleValues(size_t rows) {
+  const hs::HandProfile& p = defaultProfile();
+  std::vector<float> v(rows * hs::kNumDofs);
+  for (size_t r = 0; r < rows; ++r)
+    for (int i = 0; i < hs::kNumDofs; ++i) {
+      float t = float((r * 31 + size_t(i) * 7) % 101) / 100.0f;
+      v[r * hs::kNumDofs + size_t(i)] = p.limits[i].lo + t * (p.limits[i].hi - p.limits[i].lo);
+    }
+  return v;
+}
+
+// A CSV with a BOM, CRLF, an id column, the DOFs in reverse order less two (the rest take rest
+// values) and trailing blank lines. `edit(row, line)` may change a row's line (row 1-based).
+template <class Edit>
+std::string csvText(const std::vector<float>& values, size_t rows, Edit&& edit) {
+  std::vector<int> columns;
+  for (int i = hs::kNumDofs - 1; i >= 0; --i)
+    if (i != 3 && i != 17) columns.push_back(i); // two DOFs left to the profile
+  std::string text = "\xEF\xBB\xBFid";
+  for (int c : columns) text += std::string(",") + hs::dofTable()[c].name;
+  text += "\r\n";
+  char buf[40];
+  for (size_t r = 0; r < rows; ++r) {
+    std::string line = "pose_" + std::to_string(r);
+    for (int c : columns) {
+      std::snprintf(buf, sizeof buf, ",%.9g", double(values[r * hs::kNumDofs + size_t(c)]));
+      line += buf;
+    }
+    edit(r + 1, line);
+    text += line + "\r\n";
+  }
+  return text + "\r\n \n\n";
+}
+
+std::string csvText(const std::vector<float>& values, size_t rows) {
+  return csvText(values, rows, [](size_t, std::string&) {});
+}
+
+template <class T>
+std::string npyFile(const std::vector<T>& values, size_t rows, const std::string& descr) {
+  std::string dict = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': (" +
+                     std::to_string(rows) + ", 26), }";
+  size_t total = 10 + dict.size() + 1;
+  dict.append((64 - total % 64) % 64, ' ');
+  dict += '\n';
+  std::string out("\x93NUMPY\x01\x00", 8);
+  out += char(dict.size() & 0xff);
+  out += char(dict.size() >> 8);
+  return out + dict +
+         std::string(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
+}
+
+// Reads the whole stream in chunks of `chunk`, checking each chunk's size.
+hs::PoseBatch readAll(hs::PoseStream& stream, size_t chunk, size_t total) {
+  hs::PoseBatch all, part;
+  for (;;) {
+    stream.next(part, chunk);
+    EXPECT_EQ(part.count, std::min(chunk, total - all.count));
+    EXPECT_EQ(part.values.size(), part.count * hs::kNumDofs);
+    EXPECT_EQ(part.ids.size(), part.count);
+    if (part.count == 0) break;
+    all.values.insert(all.values.end(), part.values.begin(), part.values.end());
+    all.ids.insert(all.ids.end(), part.ids.begin(), part.ids.end());
+    all.count += part.count;
+    EXPECT_EQ(stream.rowsRead(), all.count);
+  }
+  stream.next(part, chunk); // the end stays the end
+  EXPECT_EQ(part.count, 0u);
+  return all;
+}
+
+const size_t kChunks[] = {1, 7, 64, 100000};
+
+TEST(PoseStream, CsvMatchesReadPosesForEveryChunkSize) {
+  TempDir dir;
+  const size_t rows = 2000; // ~400 KB: lines cross the 64 KiB read buffer many times
+  std::string path = dir.file("poses.csv");
+  writeBytes(path, csvText(sampleValues(rows), rows));
+  hs::PoseBatch whole = hs::readPoses(path, defaultProfile());
+  ASSERT_EQ(whole.count, rows);
+  EXPECT_EQ(whole.ids[0], "pose_0"); // the BOM is not part of the first id
+  EXPECT_EQ(whole.pose(5)[3], defaultProfile().rest[3]);
+  for (size_t chunk : kChunks) {
+    hs::PoseStream stream(path, defaultProfile(), false);
+    EXPECT_EQ(stream.knownTotal(), 0u);
+    EXPECT_EQ(stream.path(), path);
+    hs::PoseBatch all = readAll(stream, chunk, rows);
+    EXPECT_EQ(all.count, rows) << chunk;
+    EXPECT_EQ(all.values, whole.values) << chunk;
+    EXPECT_EQ(all.ids, whole.ids) << chunk;
+    EXPECT_EQ(stream.clampedCount(), 0u);
+  }
+}
+
+TEST(PoseStream, NpyMatchesReadPosesForEveryChunkSize) {
+  TempDir dir;
+  const size_t rows = 300;
+  std::vector<float> values = sampleValues(rows);
+  std::vector<double> wide(values.begin(), values.end());
+  const std::pair<std::string, std::string> files[] = {
+      {dir.file("f4.npy"), npyFile(values, rows, "<f4")},
+      {dir.file("f8.npy"), npyFile(wide, rows, "<f8")}};
+  for (const auto& [path, bytes] : files) {
+    writeBytes(path, bytes);
+    hs::PoseBatch whole = hs::readPoses(path, defaultProfile());
+    EXPECT_EQ(whole.values, values);
+    for (size_t chunk : kChunks) {
+      hs::PoseStream stream(path, defaultProfile(), false);
+      EXPECT_EQ(stream.knownTotal(), rows);
+      hs::PoseBatch all = readAll(stream, chunk, rows);
+      EXPECT_EQ(all.values, whole.values) << path << " " << chunk;
+      EXPECT_EQ(all.ids, std::vector<std::string>(rows, "")) << chunk;
+    }
+  }
+}
+
+TEST(PoseStream, ChunkMemoryIsBoundedByTheChunk) {
+  TempDir dir;
+  const size_t rows = 2000;
+  std::string csv = dir.file("p.csv"), npy = dir.file("p.npy");
+  writeBytes(csv, csvText(sampleValues(rows), rows));
+  writeBytes(npy, npyFile(sampleValues(rows), rows, "<f4"));
+  for (const std::string& path : {csv, npy}) {
+    hs::PoseStream stream(path, defaultProfile(), false);
+    hs::PoseBatch part;
+    size_t total = 0;
+    do {
+      stream.next(part, 7);
+      total += part.count;
+      EXPECT_LE(part.values.capacity(), 16u * hs::kNumDofs) << path;
+    } while (part.count > 0);
+    EXPECT_EQ(total, rows);
+  }
+}
+
+// Reads chunks of `chunk` until the stream throws; returns the message. Every whole chunk
+// before the one holding `bad_row` (1-based) comes out, in order, with the expected values;
+// the chunk holding it throws and returns none of its rows.
+std::string rowsThenError(hs::PoseStream& stream, size_t chunk, size_t bad_row,
+                          const hs::PoseBatch& expected) {
+  const size_t good_rows = (bad_row - 1) / chunk * chunk;
+  hs::PoseBatch part;
+  size_t got = 0;
+  std::string msg = errorOf([&] {
+    for (;;) {
+      stream.next(part, chunk);
+      EXPECT_GT(part.count, 0u) << "end of stream before the error";
+      if (part.count == 0) return;
+      EXPECT_EQ(part.count, chunk);
+      for (size_t r = 0; r < part.count; ++r) {
+        EXPECT_TRUE(std::equal(part.pose(r), part.pose(r) + hs::kNumDofs, expected.pose(got + r)))
+            << "row " << got + r + 1;
+        EXPECT_EQ(part.ids[r], expected.ids[got + r]);
+      }
+      got += part.count;
+    }
+  });
+  EXPECT_EQ(part.count, 0u); // the failed call hands out nothing
+  EXPECT_EQ(got, good_rows) << "chunk " << chunk;
+  EXPECT_EQ(stream.rowsRead(), good_rows);
+  // Sticky: the stream does not skip the bad row.
+  EXPECT_EQ(errorOf([&] { stream.next(part, chunk); }), msg);
+  return msg;
+}
+
+TEST(PoseStream, CsvBadRowInTheMiddle) {
+  TempDir dir;
+  const size_t rows = 300;
+  std::vector<float> values = sampleValues(rows);
+  std::string good = dir.file("good.csv"), bad = dir.file("poses.csv"),
+              blank = dir.file("blank.csv");
+  writeBytes(good, csvText(values, rows));
+  writeBytes(bad, csvText(values, rows, [](size_t row, std::string& line) {
+               if (row == 150) line.replace(line.rfind(','), std::string::npos, ",abc");
+             }));
+  writeBytes(blank, csvText(values, rows, [](size_t row, std::string& line) {
+               if (row == 150) line = "  ";
+             }));
+  hs::PoseBatch expected = hs::readPoses(good, defaultProfile());
+  const std::string last_column = hs::dofTable()[0].name; // columns are written in reverse
+  const std::string want =
+      bad + ": row 150 (line 151), column '" + last_column + "': not a number ('abc')";
+  EXPECT_EQ(errorOf([&] { hs::readPoses(bad, defaultProfile()); }), want);
+  const std::string want_blank = blank + ": row 150 (line 151): expected 25 fields, found 0";
+  EXPECT_EQ(errorOf([&] { hs::readPoses(blank, defaultProfile()); }), want_blank);
+  for (size_t chunk : kChunks) {
+    hs::PoseStream stream(bad, defaultProfile(), false);
+    EXPECT_EQ(rowsThenError(stream, chunk, 150, expected), want) << chunk;
+    hs::PoseStream blank_stream(blank, defaultProfile(), false);
+    EXPECT_EQ(rowsThenError(blank_stream, chunk, 150, expected), want_blank) << chunk;
+  }
+}
+
+// A limit error at row 140 and a parse error at row 150 in one chunk: the earlier row wins.
+TEST(PoseStream, EarliestErrorInAChunkWins) {
+  TempDir dir;
+  const size_t rows = 300;
+  std::vector<float> values = sampleValues(rows);
+  std::string good = dir.file("good.csv"), bad = dir.file("both.csv");
+  writeBytes(good, csvText(values, rows));
+  hs::PoseBatch expected = hs::readPoses(good, defaultProfile());
+  values[139 * hs::kNumDofs + size_t(hs::findDof("index_pip_flex"))] = 1000.0f;
+  writeBytes(bad, csvText(values, rows, [](size_t row, std::string& line) {
+               if (row == 150) line += "x";
+             }));
+  for (size_t chunk : kChunks) {
+    hs::PoseStream stream(bad, defaultProfile(), false);
+    std::string msg = rowsThenError(stream, chunk, 140, expected);
+    EXPECT_NE(msg.find(bad + ": row 140, column 'index_pip_flex': value 1000 outside"),
+              std::string::npos)
+        << msg;
+  }
+}
+
+TEST(PoseStream, NpyNonFiniteRowInTheMiddle) {
+  TempDir dir;
+  const size_t rows = 300;
+  std::vector<float> values = sampleValues(rows);
+  hs::PoseBatch expected;
+  expected.count = rows;
+  expected.values = values;
+  expected.ids.assign(rows, "");
+  values[149 * hs::kNumDofs + 20] = std::numeric_limits<float>::infinity();
+  std::vector<double> wide(values.begin(), values.end());
+  wide[149 * hs::kNumDofs + 20] = 1e300; // finite, but not as a float32
+  const std::pair<std::string, std::string> files[] = {
+      {dir.file("f4.npy"), npyFile(values, rows, "<f4")},
+      {dir.file("f8.npy"), npyFile(wide, rows, "<f8")}};
+  for (const auto& [path, bytes] : files) {
+    writeBytes(path, bytes);
+    std::string want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
+    EXPECT_NE(want.find(path + ": row 150, column 21 'rot_x': "), std::string::npos) << want;
+    for (size_t chunk : kChunks) {
+      hs::PoseStream stream(path, defaultProfile(), false);
+      EXPECT_EQ(rowsThenError(stream, chunk, 150, expected), want) << chunk;
+    }
+  }
+}
+
+TEST(PoseStream, NpyTruncatedOrOversizedFailsAtOpen) {
+  TempDir dir;
+  std::vector<float> values = sampleValues(300);
+  std::string full = npyFile(values, 300, "<f4");
+  std::string path = dir.file("cut.npy");
+  writeBytes(path, full.substr(0, full.size() - 5));
+  std::string want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
+  EXPECT_NE(want.find(path + ": truncated data: expected 31200 data bytes, found 31195"),
+            std::string::npos)
+      << want;
+  EXPECT_EQ(errorOf([&] { hs::PoseStream stream(path, defaultProfile(), false); }), want);
+  writeBytes(path, full + "xy");
+  want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
+  EXPECT_NE(
+      want.find(path + ": extra bytes after the data: expected 31200 data bytes, found 31202"),
+      std::string::npos)
+      << want;
+  EXPECT_EQ(errorOf([&] { hs::PoseStream stream(path, defaultProfile(), false); }), want);
+}
+
+// A pipe has no size up front: truncation and extra bytes show when the data runs out.
+TEST(PoseStream, NpyFromPipeChecksSizeWhileReading) {
+  TempDir dir;
+  std::vector<float> values = sampleValues(300); // 31 KB: fits the pipe buffer
+  std::string full = npyFile(values, 300, "<f4");
+  std::string fifo = dir.file("pipe.npy");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const std::pair<std::string, std::string> cases[] = {
+      {full, ""},
+      {full.substr(0, full.size() - 5), "truncated data: expected 31200 data bytes, found 31195"},
+      {full + "xyz", "extra bytes after the data: expected 31200 data bytes, found 31203"},
+  };
+  for (const auto& [bytes, error] : cases) {
+    std::thread writer([&fifo, &bytes = bytes] {
+      std::FILE* f = std::fopen(fifo.c_str(), "wb"); // blocks until the stream opens it
+      if (!f) return;
+      std::fwrite(bytes.data(), 1, bytes.size(), f);
+      std::fclose(f);
+    });
+    std::vector<float> got;
+    std::string msg;
+    try {
+      hs::PoseStream stream(fifo, defaultProfile(), false);
+      EXPECT_EQ(stream.knownTotal(), 300u);
+      hs::PoseBatch part;
+      for (stream.next(part, 64); part.count > 0; stream.next(part, 64))
+        got.insert(got.end(), part.values.begin(), part.values.end());
+    } catch (const hs::Error& e) {
+      msg = e.what();
+    }
+    writer.join();
+    if (error.empty()) {
+      EXPECT_EQ(msg, "");
+      EXPECT_EQ(got, values);
+    } else {
+      EXPECT_EQ(msg, fifo + ": " + error);
+    }
+  }
+}
+
+TEST(PoseStream, OpenErrorsMatchReadPoses) {
+  TempDir dir;
+  const std::pair<std::string, std::string> files[] = {
+      {"empty.csv", ""},
+      {"blank.csv", "\xEF\xBB\xBF \r\n\n"},
+      {"blank_header.csv", "\n tz\n1\n"},
+      {"header_only.csv", "tz,rot_x\r\n\r\n  \n"},
+      {"bad_column.csv", "tz,bogus\n1,2\n"},
+      {"poses.txt", "tz\n1\n"},
+      {"bad.npy", "\x93NUMPX\x01\x00"},
+      {"short.npy", std::string("\x93NUMPY\x01\x00\xff\x00{'descr'", 17)},
+  };
+  for (const auto& [name, bytes] : files) {
+    std::string path = dir.file(name);
+    writeBytes(path, bytes);
+    std::string want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
+    EXPECT_NE(want.find(path + ": "), std::string::npos) << want;
+    EXPECT_EQ(errorOf([&] { hs::PoseStream stream(path, defaultProfile(), false); }), want);
+  }
+  std::string missing = dir.file("missing.npy");
+  EXPECT_EQ(errorOf([&] { hs::PoseStream stream(missing, defaultProfile(), false); }),
+            errorOf([&] { hs::readPoses(missing, defaultProfile()); }));
+}
+
+TEST(PoseStream, LongLinesAndNoFinalNewline) {
+  TempDir dir;
+  std::string long_id(200000, 'q'); // longer than the read buffer
+  std::string path = dir.file("long.csv");
+  writeBytes(path, "id,tz\n" + long_id + ",1.5\nb,2");
+  for (size_t chunk : kChunks) {
+    hs::PoseStream stream(path, defaultProfile(), false);
+    hs::PoseBatch all = readAll(stream, chunk, 2);
+    ASSERT_EQ(all.count, 2u);
+    EXPECT_EQ(all.ids[0], long_id);
+    EXPECT_EQ(all.ids[1], "b");
+    EXPECT_EQ(all.values[hs::kNumDofs + size_t(hs::findDof("tz"))], 2.0f);
+  }
+}
+
+TEST(PoseStream, LimitsPerChunkMatchApplyLimits) {
+  TempDir dir;
+  const hs::HandProfile& profile = defaultProfile();
+  const size_t rows = 300;
+  std::vector<float> values = sampleValues(rows);
+  const int pip = hs::findDof("index_pip_flex"), tx = hs::findDof("tx");
+  for (size_t r : {0, 6, 7, 63, 64, 149, 299}) values[r * hs::kNumDofs + size_t(pip)] = 1000.0f;
+  values[149 * hs::kNumDofs + size_t(tx)] = -1e6f;
+  std::string path = dir.file("limits.npy");
+  writeBytes(path, npyFile(values, rows, "<f4"));
+
+  hs::PoseBatch clamped = hs::readPoses(path, profile);
+  const size_t want_clamped = hs::applyLimits(clamped, profile, true, path);
+  EXPECT_EQ(want_clamped, 8u);
+  for (size_t chunk : kChunks) {
+    hs::PoseStream stream(path, profile, true);
+    hs::PoseBatch all = readAll(stream, chunk, rows);
+    EXPECT_EQ(stream.clampedCount(), want_clamped) << chunk;
+    EXPECT_EQ(all.values, clamped.values) << chunk;
+  }
+
+  // Without clamping: the chunks before the one holding the bad row (row 150) come out first,
+  // and the message names the absolute row, as applyLimits on the whole file does.
+  for (size_t r : {0, 6, 7, 63, 64}) values[r * hs::kNumDofs + size_t(pip)] = 1.0f;
+  writeBytes(path, npyFile(values, rows, "<f4"));
+  hs::PoseBatch whole = hs::readPoses(path, profile);
+  std::string want = errorOf([&] { hs::applyLimits(whole, profile, false, path); });
+  EXPECT_NE(want.find(path + ": row 150, column 'index_pip_flex': value 1000 outside"),
+            std::string::npos)
+      << want;
+  for (size_t chunk : kChunks) {
+    hs::PoseStream stream(path, profile, false);
+    EXPECT_EQ(rowsThenError(stream, chunk, 150, whole), want) << chunk;
+  }
+}
+
+} // namespace

@@ -1,0 +1,260 @@
+#include "host/error.h"
+#include "host/preview.h"
+#include "host/raster.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+public:
+  TempDir() {
+    char templ[] = "/tmp/hs_preview_XXXXXX";
+    const char* made = mkdtemp(templ);
+    if (!made) throw std::runtime_error("mkdtemp failed");
+    path_ = made;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+  std::vector<std::string> entries() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(path_)) names.push_back(e.path().filename());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+private:
+  std::string path_;
+};
+
+template <class Fn> std::string errorOf(Fn&& fn) {
+  try {
+    fn();
+  } catch (const hs::Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected hs::Error";
+  return "";
+}
+
+using Rgb = std::array<int, 3>;
+
+Rgb pixel(const hs::Rgb8Image& img, int x, int y) {
+  const unsigned char* p = img.pixels.data() + (size_t(y) * size_t(img.width) + size_t(x)) * 3;
+  return {p[0], p[1], p[2]};
+}
+
+int brightness(const Rgb& c) {
+  return c[0] + c[1] + c[2];
+}
+
+// Ramp end points (host/preview.cpp): reversed viridis, near yellow, far purple.
+constexpr Rgb kNearColour = {253, 231, 37};
+constexpr Rgb kFarColour = {68, 1, 84};
+
+constexpr int kW = 8, kH = 6;
+
+// Left half (x < 4) background; right half a plane: depth 500 + 10 x + y + offset, normal
+// facing the camera (0, 0, -1) in the top rows, tilted (0.6, 0, -0.8) in the bottom rows.
+hs::RasterMaps planeMaps(float offset) {
+  hs::RasterMaps maps;
+  maps.width = kW;
+  maps.height = kH;
+  const size_t n = size_t(kW) * kH;
+  maps.depth.assign(n, std::numeric_limits<float>::infinity());
+  maps.normal.assign(3 * n, 0.0f);
+  maps.part.assign(n, 0u);
+  for (int y = 0; y < kH; ++y)
+    for (int x = kW / 2; x < kW; ++x) {
+      size_t i = size_t(y) * kW + size_t(x);
+      maps.depth[i] = 500.0f + 10.0f * float(x) + float(y) + offset;
+      std::array<float, 3> normal =
+          y < kH / 2 ? std::array<float, 3>{0, 0, -1} : std::array<float, 3>{0.6f, 0, -0.8f};
+      for (int k = 0; k < 3; ++k) maps.normal[3 * i + size_t(k)] = normal[size_t(k)];
+      maps.part[i] = 3;
+    }
+  return maps;
+}
+
+bool isForeground(int x) {
+  return x % kW >= kW / 2;
+}
+
+TEST(Preview, LayoutBackgroundShadingAndRamp) {
+  hs::Rgb8Image img = hs::previewImage(planeMaps(0));
+  ASSERT_EQ(img.width, 2 * kW);
+  ASSERT_EQ(img.height, kH);
+  ASSERT_EQ(img.pixels.size(), size_t(2 * kW * kH * 3));
+
+  const Rgb bg = pixel(img, 0, 0);
+  EXPECT_EQ(bg[0], bg[1]); // grey
+  EXPECT_EQ(bg[1], bg[2]);
+  EXPECT_LT(bg[0], 80); // dark
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < 2 * kW; ++x) {
+      if (isForeground(x))
+        EXPECT_NE(pixel(img, x, y), bg) << x << "," << y;
+      else
+        EXPECT_EQ(pixel(img, x, y), bg) << x << "," << y;
+    }
+
+  // Shaded half: facing the camera is brighter than tilted away; the same normal shades the
+  // same whatever the depth.
+  const Rgb facing = pixel(img, 5, 0), tilted = pixel(img, 5, kH - 1);
+  EXPECT_GT(brightness(facing), brightness(tilted));
+  EXPECT_EQ(pixel(img, 4, 0), pixel(img, 7, 2));
+  EXPECT_EQ(pixel(img, 4, 3), pixel(img, 7, 5));
+  // Full light on a white-ish tint: R and G of (n+1)/2 = 0.5 -> 0.75 * 255.
+  EXPECT_EQ(facing[0], 191);
+  EXPECT_EQ(facing[1], 191);
+
+  // Depth half: the nearest pixel (x 4, y 0) is the ramp's near end, the farthest its far end,
+  // and each step further is a different colour.
+  EXPECT_EQ(pixel(img, kW + 4, 0), kNearColour);
+  EXPECT_EQ(pixel(img, kW + 7, kH - 1), kFarColour);
+  EXPECT_NE(pixel(img, kW + 5, 0), kNearColour);
+
+  // Normalized to the foreground's own range: the same plane further away looks the same.
+  hs::Rgb8Image far_img = hs::previewImage(planeMaps(1234.5f));
+  EXPECT_EQ(far_img.pixels, img.pixels);
+}
+
+TEST(Preview, FlatDepthAndEmptyMaps) {
+  hs::RasterMaps maps = planeMaps(0);
+  for (float& d : maps.depth)
+    if (std::isfinite(d)) d = 700.0f;
+  hs::Rgb8Image img = hs::previewImage(maps);
+  for (int y = 0; y < kH; ++y)
+    for (int x = kW + kW / 2; x < 2 * kW; ++x) EXPECT_EQ(pixel(img, x, y), kNearColour);
+
+  hs::RasterMaps empty = planeMaps(0);
+  std::fill(empty.depth.begin(), empty.depth.end(), std::numeric_limits<float>::infinity());
+  std::fill(empty.normal.begin(), empty.normal.end(), 0.0f);
+  hs::Rgb8Image blank = hs::previewImage(empty);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < 2 * kW; ++x) EXPECT_EQ(pixel(blank, x, y), pixel(blank, 0, 0));
+}
+
+std::string readBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Preview, PngRoundTripIsExact) {
+  TempDir dir;
+  hs::Rgb8Image noise;
+  noise.width = 17;
+  noise.height = 5;
+  noise.pixels.resize(17 * 5 * 3);
+  for (size_t i = 0; i < noise.pixels.size(); ++i) noise.pixels[i] = (unsigned char)(i * 37 + 11);
+  for (const hs::Rgb8Image& img : {hs::previewImage(planeMaps(0)), noise}) {
+    std::string path = dir.file("p.png");
+    hs::writePng(path, img);
+    EXPECT_EQ(readBytes(path).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    hs::Rgb8Image back = hs::readPng(path);
+    EXPECT_EQ(back.width, img.width);
+    EXPECT_EQ(back.height, img.height);
+    EXPECT_EQ(back.pixels, img.pixels);
+    EXPECT_EQ(dir.entries(), std::vector<std::string>{"p.png"}); // no temporary left over
+  }
+}
+
+TEST(Preview, ReadPngErrorsNameTheFile) {
+  TempDir dir;
+  std::string path = dir.file("bad.png");
+  std::ofstream(path, std::ios::binary) << "not a png at all";
+  std::string msg = errorOf([&] { hs::readPng(path); });
+  EXPECT_NE(msg.find(path + ": not a PNG file"), std::string::npos) << msg;
+
+  hs::writePng(path, hs::previewImage(planeMaps(0)));
+  std::string bytes = readBytes(path);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2);
+  msg = errorOf([&] { hs::readPng(path); });
+  EXPECT_NE(msg.find(path + ": bad PNG: "), std::string::npos) << msg;
+
+  msg = errorOf([&] { hs::readPng(dir.file("missing.png")); });
+  EXPECT_NE(msg.find(dir.file("missing.png") + ": cannot read"), std::string::npos) << msg;
+}
+
+// Image k filled with k-dependent values so misplacement shows.
+hs::Rgb8Image tile(int k, int w, int h) {
+  hs::Rgb8Image img;
+  img.width = w;
+  img.height = h;
+  img.pixels.resize(size_t(w) * size_t(h) * 3);
+  for (size_t i = 0; i < img.pixels.size(); ++i)
+    img.pixels[i] = (unsigned char)(40 * (k + 1) + int(i % 37));
+  return img;
+}
+
+TEST(Preview, ContactSheetPlacesImageKAtItsOffset) {
+  const int w = 3, h = 2, count = 5;
+  std::vector<hs::Rgb8Image> images;
+  for (int k = 0; k < count; ++k) images.push_back(tile(k, w, h));
+  for (int columns : {1, 2, 3, 5, 10}) {
+    hs::Rgb8Image sheet = hs::contactSheet(images, columns);
+    const int cols = std::min(columns, count), rows = (count + cols - 1) / cols;
+    ASSERT_EQ(sheet.width, cols * w + (cols - 1) * 2) << columns;
+    ASSERT_EQ(sheet.height, rows * h + (rows - 1) * 2) << columns;
+    std::vector<bool> covered(size_t(sheet.width) * size_t(sheet.height), false);
+    for (int k = 0; k < count; ++k) {
+      const int x0 = (k % cols) * (w + 2), y0 = (k / cols) * (h + 2);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          EXPECT_EQ(pixel(sheet, x0 + x, y0 + y), pixel(images[size_t(k)], x, y))
+              << "columns " << columns << " image " << k;
+          covered[size_t(y0 + y) * size_t(sheet.width) + size_t(x0 + x)] = true;
+        }
+    }
+    // Gutters and empty cells are black.
+    for (int y = 0; y < sheet.height; ++y)
+      for (int x = 0; x < sheet.width; ++x)
+        if (!covered[size_t(y) * size_t(sheet.width) + size_t(x)]) {
+          EXPECT_EQ(pixel(sheet, x, y), (Rgb{0, 0, 0})) << x << "," << y;
+        }
+  }
+  EXPECT_EQ(hs::contactSheet({}, 4).pixels.size(), 0u);
+  std::string msg = errorOf([&] { hs::contactSheet(images, 0); });
+  EXPECT_NE(msg.find("columns"), std::string::npos) << msg;
+}
+
+TEST(Preview, WritePngFailureNamesPathAndLeavesNoTemporary) {
+  TempDir dir;
+  const hs::Rgb8Image img = hs::previewImage(planeMaps(0));
+  std::string missing = dir.file("no/such/dir/out.png");
+  std::string msg = errorOf([&] { hs::writePng(missing, img); });
+  EXPECT_NE(msg.find(missing), std::string::npos) << msg;
+  EXPECT_TRUE(dir.entries().empty());
+
+  // The target is a directory: the temporary is written, the rename fails, and it is removed.
+  fs::create_directory(dir.file("taken.png"));
+  fs::create_directory(dir.file("taken.png/sub"));
+  msg = errorOf([&] { hs::writePng(dir.file("taken.png"), img); });
+  EXPECT_NE(msg.find(dir.file("taken.png")), std::string::npos) << msg;
+  EXPECT_EQ(dir.entries(), std::vector<std::string>{"taken.png"});
+
+  // A zero-sized image is libpng's error, named by file.
+  msg = errorOf([&] { hs::writePng(dir.file("empty.png"), hs::Rgb8Image{}); });
+  EXPECT_NE(msg.find(dir.file("empty.png") + ": cannot write PNG: "), std::string::npos) << msg;
+  EXPECT_EQ(dir.entries(), std::vector<std::string>{"taken.png"});
+}
+
+} // namespace
