@@ -189,32 +189,65 @@ struct Target {
   const float ox = float(px - a->x) / float(kSub), oy = float(py - a->y) / float(kSub);
   F4 frow = fa + gx * ox + gy * oy;
 
-  const int width = t.width;
-  for (int y = iy0; y <= iy1; ++y) {
+  const int box_w = ix1 - ix0 + 1;
+  const int count = box_w * (iy1 - iy0 + 1);
+  if (count <= 64) {
+    // The box as one flat loop (row changes by selects): one loop exit to mispredict per triangle
+    // instead of one per row. Branch-free body (selects, unconditional stores): the coverage
+    // pattern of a small triangle's pixels is not predictable, a mispredicted branch costs more
+    // than the stores.
+    const size_t next_row = size_t(t.width) - size_t(box_w) + 1; // pixel step at a row end
+    int64_t wrap[3];
+    for (int k = 0; k < 3; ++k) wrap[k] = step_y[k] - (box_w - 1) * step_x[k];
+    const F4 wrap_f = gy - gx * float(box_w - 1);
     int64_t e0 = row[0], e1 = row[1], e2 = row[2];
     F4 f = frow;
-    float* depth = t.depth + size_t(y) * width;
-    float* normal = t.normal + size_t(y) * width * 3;
-    uint32_t* part_row = t.part + size_t(y) * width;
-    for (int x = ix0; x <= ix1; ++x) {
-      // Branch-free (selects, unconditional stores): the coverage pattern of the few pixels of
-      // a small triangle is not predictable, a mispredicted branch costs more than the stores.
-      const float old_w = depth[x];
+    size_t p = size_t(iy0) * size_t(t.width) + size_t(ix0);
+    int i = 0;
+    for (int n = 0; n < count; ++n) {
+      const float old_w = t.depth[p];
       const bool pass = ((e0 | e1 | e2) >= 0) & (f[0] > old_w);
-      depth[x] = pass ? f[0] : old_w;
-      normal[3 * x] = pass ? f[1] : normal[3 * x];
-      normal[3 * x + 1] = pass ? f[2] : normal[3 * x + 1];
-      normal[3 * x + 2] = pass ? f[3] : normal[3 * x + 2];
-      part_row[x] = pass ? part : part_row[x];
-      e0 += step_x[0];
-      e1 += step_x[1];
-      e2 += step_x[2];
-      f += gx;
+      t.depth[p] = pass ? f[0] : old_w;
+      t.normal[p * 3] = pass ? f[1] : t.normal[p * 3];
+      t.normal[p * 3 + 1] = pass ? f[2] : t.normal[p * 3 + 1];
+      t.normal[p * 3 + 2] = pass ? f[3] : t.normal[p * 3 + 2];
+      t.part[p] = pass ? part : t.part[p];
+      const bool row_end = ++i == box_w;
+      i = row_end ? 0 : i;
+      e0 += row_end ? wrap[0] : step_x[0];
+      e1 += row_end ? wrap[1] : step_x[1];
+      e2 += row_end ? wrap[2] : step_x[2];
+      f += row_end ? wrap_f : gx;
+      p += row_end ? next_row : 1;
     }
-    row[0] += step_y[0];
-    row[1] += step_y[1];
-    row[2] += step_y[2];
-    frow += gy;
+  } else {
+    // Larger triangles: row by row, restarting each row from its own start value so that float
+    // rounding does not accumulate across the box.
+    const int width = t.width;
+    for (int y = iy0; y <= iy1; ++y) {
+      int64_t e0 = row[0], e1 = row[1], e2 = row[2];
+      F4 f = frow;
+      float* depth = t.depth + size_t(y) * width;
+      float* normal = t.normal + size_t(y) * width * 3;
+      uint32_t* part_row = t.part + size_t(y) * width;
+      for (int x = ix0; x <= ix1; ++x) {
+        const float old_w = depth[x];
+        const bool pass = ((e0 | e1 | e2) >= 0) & (f[0] > old_w);
+        depth[x] = pass ? f[0] : old_w;
+        normal[3 * x] = pass ? f[1] : normal[3 * x];
+        normal[3 * x + 1] = pass ? f[2] : normal[3 * x + 1];
+        normal[3 * x + 2] = pass ? f[3] : normal[3 * x + 2];
+        part_row[x] = pass ? part : part_row[x];
+        e0 += step_x[0];
+        e1 += step_x[1];
+        e2 += step_x[2];
+        f += gx;
+      }
+      row[0] += step_y[0];
+      row[1] += step_y[1];
+      row[2] += step_y[2];
+      frow += gy;
+    }
   }
   t.x0 = std::min(t.x0, ix0);
   t.x1 = std::max(t.x1, ix1);

@@ -762,25 +762,28 @@ TEST(Raster, HandInEveryPresetMatchesBruteForceRayCasting) {
 }
 
 TEST(Raster, HandCullingDoesNotChangeTheMaps) {
-  // The hand is closed, so back faces are always hidden: culling them changes nothing (the
-  // depth test may pick a different but coincident surface only at exact ties).
+  // The hand is closed, so every back face lies behind a front face: culling them must give the
+  // same maps, bit for bit.
   const hs::HandProfile prof = hs::loadProfile("default");
   const hs::Topology topo = hs::buildTopology(hs::kDefaultTess);
   const HandMesh hand = handMesh(prof, topo, 10, -20, 5);
   hs::RasterScratch scratch;
   for (const std::string& name : hs::cameraPresetNames()) {
-    const hs::Camera cam = hs::presetCamera(name, 128, 128);
+    const hs::Camera cam = hs::presetCamera(name, 256, 256);
     hs::RasterMaps culled, all;
     hs::rasterize(culled, scratch, cam, hand.pos.data(), hand.nrm.data(), topo.vertex_count,
                   topo.indices.data(), topo.triangle_count, topo.part_ids.data(), true);
     hs::rasterize(all, scratch, cam, hand.pos.data(), hand.nrm.data(), topo.vertex_count,
                   topo.indices.data(), topo.triangle_count, topo.part_ids.data(), false);
-    size_t differ = 0;
-    for (size_t p = 0; p < culled.depth.size(); ++p) {
-      ASSERT_EQ(culled.part[p] != 0, all.part[p] != 0) << name << " pixel " << p;
-      differ += culled.depth[p] != all.depth[p];
-    }
-    EXPECT_EQ(differ, 0u) << name;
+    // Counts, not EXPECT_EQ on the vectors (which would print 65,536 values on failure).
+    auto differing = [](const auto& x, const auto& y) {
+      size_t n = 0;
+      for (size_t i = 0; i < x.size(); ++i) n += !(x[i] == y[i]);
+      return n;
+    };
+    EXPECT_EQ(differing(culled.depth, all.depth), 0u) << name;
+    EXPECT_EQ(differing(culled.normal, all.normal), 0u) << name;
+    EXPECT_EQ(differing(culled.part, all.part), 0u) << name;
   }
 }
 
