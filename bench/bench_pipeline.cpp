@@ -125,6 +125,42 @@ void BM_WriteOnly(benchmark::State& state) {
   setCounters(state, 2 * kPoses, bytes);
 }
 
+// Mesh write alone: 64 poses' PLY (or OBJ) files in parallel from precomputed meshes.
+void BM_MeshWrite(benchmark::State& state) {
+  const bool obj = state.range(0) == 1;
+  const hs::Topology topo = hs::buildTopology(8);
+  const size_t n = 64;
+  std::vector<float> dofs(n * HS_NUM_DOFS), ctrl(n * hs::kCtrlFloatsPerPose);
+  for (size_t p = 0; p < n; ++p)
+    hs::poseToKernelUnits(&dofs[p * HS_NUM_DOFS], &poses()[p * HS_NUM_DOFS]);
+  hs::controlNetsTbb(ctrl.data(), nullptr, profile().rig, dofs.data(), n);
+  std::vector<float> pos(n * topo.vertex_count * 3), nrm(pos.size());
+  hs::surfacesTbb(pos.data(), nrm.data(), topo, ctrl.data(), n);
+  const std::string dir = scratchDir(obj ? "obj" : "ply");
+  std::filesystem::create_directories(dir);
+  for (auto _ : state)
+    tbb::parallel_for(size_t(0), n, [&](size_t i) {
+      hs::MeshView view{&pos[i * topo.vertex_count * 3],
+                        &nrm[i * topo.vertex_count * 3],
+                        topo.part_ids.data(),
+                        topo.vertex_count,
+                        topo.indices.data(),
+                        topo.triangle_count};
+      std::string path = dir + "/" + std::to_string(i) + (obj ? ".obj" : ".ply");
+      if (obj)
+        hs::writeObj(path, view);
+      else
+        hs::writePly(path, view);
+    });
+  double bytes = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) bytes += double(e.file_size());
+  std::filesystem::remove_all(dir);
+  state.counters["poses/s"] =
+      benchmark::Counter(double(n), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["MB/s"] =
+      benchmark::Counter(bytes / 1e6, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void e2eArgs(benchmark::internal::Benchmark* b) {
   for (int tess : {8, 16})
     for (int size : {128, 256}) b->Args({tess, size, 0});
@@ -135,6 +171,16 @@ BENCHMARK(BM_EndToEnd)
     ->Name("EndToEnd")
     ->Apply(e2eArgs)
     ->ArgNames({"tess", "size", "opencl"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_MeshWrite)
+    ->Name("MeshWrite/ply")
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_MeshWrite)
+    ->Name("MeshWrite/obj")
+    ->Arg(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_WriteOnly)
