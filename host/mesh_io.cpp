@@ -136,15 +136,15 @@ public:
     return false;
   }
   void expect(char c) {
-    if (!consume(c)) fail(path_, std::string("malformed npy header: expected '") + c + "'");
+    if (!consume(c)) fail(std::string("expected '") + c + "'");
   }
   std::string parseString() {
     skipSpace();
     if (pos_ >= text_.size() || (text_[pos_] != '\'' && text_[pos_] != '"'))
-      fail(path_, "malformed npy header: expected a string");
+      fail("expected a quoted string");
     char quote = text_[pos_++];
     size_t end = text_.find(quote, pos_);
-    if (end == std::string_view::npos) fail(path_, "malformed npy header: unterminated string");
+    if (end == std::string_view::npos) fail("unterminated string");
     std::string value(text_.substr(pos_, end - pos_));
     pos_ = end + 1;
     return value;
@@ -159,7 +159,7 @@ public:
       pos_ += 5;
       return false;
     }
-    fail(path_, "malformed npy header: expected True or False");
+    fail("expected True or False");
   }
   std::vector<size_t> parseShape() {
     expect('(');
@@ -169,8 +169,8 @@ public:
       size_t begin = pos_;
       while (pos_ < text_.size() && text_[pos_] >= '0' && text_[pos_] <= '9') ++pos_;
       size_t value = 0;
-      if (!parseSize(text_.substr(begin, pos_ - begin), value))
-        fail(path_, "malformed npy header: bad shape");
+      if (!parseSize(text_.substr(begin, pos_ - begin), value)) fail("bad shape");
+      if (pos_ < text_.size() && text_[pos_] == 'L') ++pos_; // Python 2 longs
       shape.push_back(value);
       if (!consume(',')) {
         expect(')');
@@ -182,6 +182,9 @@ public:
   bool atEnd() {
     skipSpace();
     return pos_ == text_.size();
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    hs::fail(path_, "bad .npy header: " + what);
   }
 
 private:
@@ -480,29 +483,26 @@ void writeNpy(const std::string& path, NpyType type, const std::vector<size_t>& 
   file.commit();
 }
 
-NpyArray readNpy(const std::string& path) {
-  std::string contents = readFile(path);
-  if (contents.size() < 10 || std::string_view(contents).substr(0, 6) != kNpyMagic)
-    fail(path, "not an npy file (bad magic)");
-  auto byte = [&](size_t i) { return static_cast<unsigned char>(contents[i]); };
+NpyHeader parseNpyHeader(const std::string& path, const char* bytes, size_t size,
+                         bool accept_int32) {
+  if (size < 8 || std::string_view(bytes, 6) != kNpyMagic)
+    fail(path, "not an .npy file (bad magic)");
+  auto byte = [&](size_t i) { return static_cast<unsigned char>(bytes[i]); };
   unsigned major = byte(6), minor = byte(7);
-  size_t prefix = 0, length = 0;
-  if (major == 1 && minor == 0) {
-    prefix = 10;
-    length = byte(8) | (size_t(byte(9)) << 8);
-  } else if (major == 2 && minor == 0) {
-    if (contents.size() < 12) fail(path, "truncated npy header");
-    prefix = 12;
-    length = byte(8) | (size_t(byte(9)) << 8) | (size_t(byte(10)) << 16) | (size_t(byte(11)) << 24);
-  } else {
-    fail(path, "unsupported npy version " + std::to_string(major) + "." + std::to_string(minor));
-  }
-  if (length > contents.size() - prefix) fail(path, "truncated npy header");
+  if ((major != 1 && major != 2) || minor != 0)
+    fail(path, ".npy format version " + std::to_string(major) + "." + std::to_string(minor) +
+                   " not supported (expected 1.0 or 2.0)");
+  // Version 1.0 has a u16 header length, 2.0 a u32.
+  const size_t prefix = major == 1 ? 10 : 12;
+  if (size < prefix) fail(path, "bad .npy header: truncated");
+  size_t length = 0;
+  for (size_t i = prefix; i-- > 8;) length = (length << 8) | byte(i);
+  if (length > size - prefix) fail(path, "bad .npy header: truncated");
 
-  NpyDictParser parser(path, std::string_view(contents).substr(prefix, length));
+  NpyDictParser parser(path, std::string_view(bytes + prefix, length));
   std::string descr;
   bool have_descr = false, have_order = false, have_shape = false, fortran_order = false;
-  NpyArray array;
+  NpyHeader header;
   parser.expect('{');
   while (!parser.consume('}')) {
     std::string key = parser.parseString();
@@ -514,44 +514,67 @@ NpyArray readNpy(const std::string& path) {
       fortran_order = parser.parseBool();
       have_order = true;
     } else if (key == "shape" && !have_shape) {
-      array.shape = parser.parseShape();
+      header.shape = parser.parseShape();
       have_shape = true;
     } else {
-      fail(path, "unexpected or repeated key '" + key + "' in npy header");
+      parser.fail("unexpected or repeated key '" + key + "'");
     }
     if (!parser.consume(',')) {
       parser.expect('}');
       break;
     }
   }
-  if (!parser.atEnd()) fail(path, "malformed npy header: trailing text after the dict");
+  if (!parser.atEnd()) parser.fail("trailing text after the dict");
   if (!have_descr || !have_order || !have_shape)
-    fail(path, "npy header lacks 'descr', 'fortran_order' or 'shape'");
-  if (fortran_order) fail(path, "fortran_order npy arrays are not supported");
+    parser.fail("needs the keys 'descr', 'fortran_order' and 'shape'");
+  const char* expected = accept_int32 ? "expected '<f4', '<f8' or '<i4'"
+                                      : "expected '<f4' or '<f8': little-endian float32 or float64";
   if (descr == "<f4") {
-    array.type = NpyType::kFloat32;
+    header.type = NpyType::kFloat32;
   } else if (descr == "<f8") {
-    array.type = NpyType::kFloat64;
-  } else if (descr == "<i4") {
-    array.type = NpyType::kInt32;
+    header.type = NpyType::kFloat64;
+  } else if (descr == "<i4" && accept_int32) {
+    header.type = NpyType::kInt32;
   } else if (!descr.empty() && descr[0] == '>') {
-    fail(path, "big-endian npy dtype '" + descr + "' is not supported");
+    fail(path, "dtype '" + descr + "' not supported (big-endian; " + expected + ")");
   } else {
-    fail(path, "unsupported npy dtype '" + descr + "' (expected <f4, <f8 or <i4)");
+    fail(path, "dtype '" + descr + "' not supported (" + expected + ")");
   }
+  if (fortran_order)
+    fail(path, "fortran_order True not supported (expected C order; use "
+               "numpy.ascontiguousarray)");
 
-  size_t bytes = npyItemSize(array.type);
-  for (size_t extent : array.shape)
-    if (!mulSize(bytes, extent, bytes)) fail(path, "npy shape too large");
-  size_t available = contents.size() - prefix - length;
-  if (available < bytes)
+  header.data_offset = prefix + length;
+  header.data_size = npyItemSize(header.type);
+  for (size_t extent : header.shape) {
+    if (!mulSize(header.data_size, extent, header.data_size))
+      fail(path, "shape " + npyShapeText(header.shape) + " is too large");
+  }
+  return header;
+}
+
+std::string npyShapeText(const std::vector<size_t>& shape) {
+  std::string text = "(";
+  for (size_t i = 0; i < shape.size(); ++i) text += (i ? ", " : "") + std::to_string(shape[i]);
+  return text + (shape.size() == 1 ? ",)" : ")");
+}
+
+NpyArray readNpy(const std::string& path) {
+  std::string contents = readFile(path);
+  NpyHeader header = parseNpyHeader(path, contents.data(), contents.size());
+  size_t available = contents.size() - header.data_offset;
+  if (available < header.data_size)
     fail(path, "truncated npy data: " + std::to_string(available) + " bytes, expected " +
-                   std::to_string(bytes));
-  if (available > bytes)
-    fail(path, "npy file has " + std::to_string(available - bytes) + " bytes of trailing data");
+                   std::to_string(header.data_size));
+  if (available > header.data_size)
+    fail(path, "npy file has " + std::to_string(available - header.data_size) +
+                   " bytes of trailing data");
+  NpyArray array;
+  array.type = header.type;
+  array.shape = std::move(header.shape);
   const unsigned char* data =
-      reinterpret_cast<const unsigned char*>(contents.data()) + prefix + length;
-  array.data.assign(data, data + bytes);
+      reinterpret_cast<const unsigned char*>(contents.data()) + header.data_offset;
+  array.data.assign(data, data + header.data_size);
   return array;
 }
 

@@ -53,4 +53,22 @@ void writeNpy(const std::string& path, NpyType type, const std::vector<size_t>& 
 // Throws hs::Error naming the file: bad magic, unsupported version/dtype/order, truncated.
 NpyArray readNpy(const std::string& path);
 
+// What an .npy header says: the element type, the shape, where the data starts and how many
+// bytes of it there are (product(shape) * item size).
+struct NpyHeader {
+  NpyType type = NpyType::kFloat32;
+  std::vector<size_t> shape;
+  size_t data_offset = 0;
+  size_t data_size = 0;
+};
+// Parses the magic, version (1.0 or 2.0) and header dict of an .npy file from its first `size`
+// bytes (at least the whole header; data bytes may follow). Accepts '<f4', '<f8' and, when
+// accept_int32, '<i4', C order only. Throws hs::Error naming `path` (bad magic, unsupported
+// version/dtype/order, malformed or truncated header, shape too large). Used by readNpy and by
+// PoseStream (host/pose_stream.h).
+NpyHeader parseNpyHeader(const std::string& path, const char* bytes, size_t size,
+                         bool accept_int32 = true);
+// A shape as Python prints it: (2, 3), (5,), ().
+std::string npyShapeText(const std::vector<size_t>& shape);
+
 } // namespace hs

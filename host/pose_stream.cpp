@@ -4,6 +4,7 @@
 #include "host/pose_stream.h"
 
 #include "host/error.h"
+#include "host/mesh_io.h"
 
 #include <algorithm>
 #include <array>
@@ -385,105 +386,6 @@ private:
   size_t rows_ = 0;        // data rows started, blank error rows included: the 1-based current row
 };
 
-// A minimal reader for the Python-literal dict in an .npy header.
-class NpyHeaderParser {
-public:
-  NpyHeaderParser(std::string_view text, const std::string& path) : s_(text), path_(path) {}
-
-  void parse(std::string& descr, bool& fortran_order, std::vector<uint64_t>& shape) {
-    bool have_descr = false, have_order = false, have_shape = false;
-    expect('{');
-    for (;;) {
-      skipSpace();
-      if (peek() == '}') break;
-      std::string key = parseString();
-      expect(':');
-      if (key == "descr") {
-        descr = parseString();
-        have_descr = true;
-      } else if (key == "fortran_order") {
-        fortran_order = parseBool();
-        have_order = true;
-      } else if (key == "shape") {
-        shape = parseTuple();
-        have_shape = true;
-      } else {
-        fail("unexpected key '" + key + "'");
-      }
-      skipSpace();
-      if (peek() == ',') {
-        ++pos_;
-        continue;
-      }
-      skipSpace();
-      if (peek() != '}') fail("expected ',' or '}'");
-    }
-    if (!have_descr || !have_order || !have_shape)
-      fail("needs the keys 'descr', 'fortran_order' and 'shape'");
-  }
-
-private:
-  [[noreturn]] void fail(const std::string& what) const {
-    throw Error(path_ + ": bad .npy header: " + what);
-  }
-  char peek() const { return pos_ < s_.size() ? s_[pos_] : '\0'; }
-  void skipSpace() {
-    while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\n')) ++pos_;
-  }
-  void expect(char c) {
-    skipSpace();
-    if (peek() != c) fail(std::string("expected '") + c + "'");
-    ++pos_;
-  }
-  std::string parseString() {
-    skipSpace();
-    char quote = peek();
-    if (quote != '\'' && quote != '"') fail("expected a quoted string");
-    size_t end = s_.find(quote, pos_ + 1);
-    if (end == std::string_view::npos) fail("unterminated string");
-    std::string out(s_.substr(pos_ + 1, end - pos_ - 1));
-    pos_ = end + 1;
-    return out;
-  }
-  bool parseBool() {
-    skipSpace();
-    if (s_.substr(pos_, 4) == "True") {
-      pos_ += 4;
-      return true;
-    }
-    if (s_.substr(pos_, 5) == "False") {
-      pos_ += 5;
-      return false;
-    }
-    fail("expected True or False");
-  }
-  std::vector<uint64_t> parseTuple() {
-    expect('(');
-    std::vector<uint64_t> dims;
-    for (;;) {
-      skipSpace();
-      if (peek() == ')') break;
-      uint64_t v = 0;
-      auto res = std::from_chars(s_.data() + pos_, s_.data() + s_.size(), v);
-      if (res.ec != std::errc()) fail("bad shape");
-      pos_ = size_t(res.ptr - s_.data());
-      if (peek() == 'L') ++pos_; // Python 2 longs
-      dims.push_back(v);
-      skipSpace();
-      if (peek() == ',')
-        ++pos_;
-      else if (peek() != ')')
-        fail("bad shape");
-    }
-    ++pos_;
-    return dims;
-  }
-
-  std::string_view s_;
-  const std::string& path_;
-  size_t pos_ = 0;
-};
-
 class NpySource final : public RowSource {
 public:
   NpySource(std::FILE* file, const std::string& path) : file_(file), path_(path) {
@@ -492,64 +394,21 @@ public:
     std::optional<uint64_t> file_size;
     if (::fstat(::fileno(file), &st) == 0 && S_ISREG(st.st_mode)) file_size = uint64_t(st.st_size);
 
-    static constexpr char kMagic[] = "\x93NUMPY";
-    constexpr size_t kMagicLen = sizeof kMagic - 1;
-    char start[kMagicLen + 2 + 4];
-    size_t got = readSome(file, path, start, kMagicLen + 2);
-    if (got < kMagicLen + 2 || std::memcmp(start, kMagic, kMagicLen) != 0)
-      throw Error(path + ": not an .npy file (bad magic)");
-    int major = uint8_t(start[kMagicLen]), minor = uint8_t(start[kMagicLen + 1]);
-    if ((major != 1 && major != 2) || minor != 0)
-      throw Error(path + ": .npy format version " + std::to_string(major) + "." +
-                  std::to_string(minor) + " not supported (expected 1.0 or 2.0)");
-    const size_t len_bytes = major == 1 ? 2 : 4;
-    const size_t header_start = kMagicLen + 2 + len_bytes;
-    if (readSome(file, path, start + kMagicLen + 2, len_bytes) < len_bytes)
-      throw Error(path + ": bad .npy header: truncated");
-    size_t header_len = 0;
-    for (size_t i = len_bytes; i-- > 0;)
-      header_len = (header_len << 8) | uint8_t(start[kMagicLen + 2 + i]);
-    if (file_size && *file_size - header_start < header_len)
-      throw Error(path + ": bad .npy header: truncated");
-    std::string header;
-    while (header.size() < header_len) { // in pieces: a bogus length on a pipe allocates little
-      size_t old = header.size(), want = std::min(header_len - old, kReadBufferBytes);
-      header.resize(old + want);
-      if (readSome(file, path, header.data() + old, want) < want)
-        throw Error(path + ": bad .npy header: truncated");
-    }
-
-    std::string descr;
-    bool fortran_order = false;
-    std::vector<uint64_t> shape;
-    NpyHeaderParser(header, path).parse(descr, fortran_order, shape);
-
-    if (descr == "<f4")
-      item_size_ = 4;
-    else if (descr == "<f8")
-      item_size_ = 8;
-    else
-      throw Error(path + ": dtype '" + descr +
-                  "' not supported (expected '<f4' or '<f8': little-endian float32 or float64)");
-    if (fortran_order)
-      throw Error(path + ": fortran_order True not supported (expected C order; use "
-                         "numpy.ascontiguousarray)");
-    auto shapeText = [&]() {
-      std::string t = "(";
-      for (size_t i = 0; i < shape.size(); ++i) t += (i ? ", " : "") + std::to_string(shape[i]);
-      return t + (shape.size() == 1 ? ",)" : ")");
-    };
-    if (shape.size() != 2 || shape[1] != uint64_t(kNumDofs) || shape[0] == 0)
-      throw Error(path + ": shape " + shapeText() + " not supported (expected (N, " +
+    // The header is parsed from the first block (a pose file's header is far shorter); the
+    // data bytes read with it are used before reading on.
+    head_.resize(kReadBufferBytes);
+    head_.resize(readSome(file, path, head_.data(), head_.size()));
+    NpyHeader header = parseNpyHeader(path, head_.data(), head_.size(), /*accept_int32=*/false);
+    head_pos_ = header.data_offset;
+    item_size_ = npyItemSize(header.type);
+    const std::vector<size_t>& shape = header.shape;
+    if (shape.size() != 2 || shape[1] != size_t(kNumDofs) || shape[0] == 0)
+      throw Error(path + ": shape " + npyShapeText(shape) + " not supported (expected (N, " +
                   std::to_string(kNumDofs) + ") with N >= 1)");
-
-    const uint64_t row_bytes = uint64_t(kNumDofs) * item_size_;
-    if (shape[0] > SIZE_MAX / row_bytes)
-      throw Error(path + ": shape " + shapeText() + " is too large");
-    total_ = size_t(shape[0]);
-    expected_bytes_ = size_t(shape[0] * row_bytes);
+    total_ = shape[0];
+    expected_bytes_ = header.data_size;
     if (file_size) {
-      checkDataSize(*file_size - header_start - header_len);
+      checkDataSize(*file_size - std::min<uint64_t>(*file_size, header.data_offset));
       size_checked_ = true;
     }
   }
@@ -575,7 +434,7 @@ public:
     }
     if (rows_ == total_ && !size_checked_) {
       // No size up front: count what follows the data (bounded reads).
-      size_t extra = 0;
+      size_t extra = head_.size() - head_pos_;
       char sink[4096];
       for (size_t got; (got = readSome(file_, path_, sink, sizeof sink)) > 0;) extra += got;
       size_checked_ = true;
@@ -596,7 +455,10 @@ private:
 
   // Reads rows' raw bytes; a short read (a pipe, or a file cut after open) is truncation.
   void readData(void* dst, size_t bytes, PoseBatch& out, size_t good_rows) {
-    size_t got = readSome(file_, path_, dst, bytes);
+    size_t got = std::min(bytes, head_.size() - head_pos_);
+    std::memcpy(dst, head_.data() + head_pos_, got);
+    head_pos_ += got;
+    if (got < bytes) got += readSome(file_, path_, static_cast<char*>(dst) + got, bytes - got);
     data_read_ += got;
     if (got < bytes) {
       truncateBatch(out, good_rows);
@@ -630,6 +492,8 @@ private:
   size_t item_size_ = 0, total_ = 0, rows_ = 0, expected_bytes_ = 0, data_read_ = 0;
   bool size_checked_ = false;
   std::vector<double> stage_;
+  std::string head_; // the first block of the file: header, then the first data bytes
+  size_t head_pos_ = 0;
 };
 
 } // namespace

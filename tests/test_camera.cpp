@@ -8,6 +8,7 @@
 #include "host/pose_io.h"
 #include "host/profile.h"
 #include "host/topology.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -24,21 +25,10 @@
 
 namespace {
 
+using hs_test::TempDir;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-class TempDir {
-public:
-  TempDir() {
-    char tmpl[] = "/tmp/hs_camera_XXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-
-private:
-  std::string path_;
-};
 
 void writeText(const std::string& path, const std::string& text) {
   std::ofstream out(path);

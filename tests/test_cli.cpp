@@ -6,6 +6,7 @@
 #include "host/mesh_io.h"
 #include "host/profile.h"
 #include "host/topology.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -21,6 +22,9 @@
 namespace fs = std::filesystem;
 
 namespace {
+
+using hs_test::readBytes;
+using hs_test::TempDir;
 
 struct RunResult {
   int status;
@@ -48,20 +52,6 @@ std::string data(const std::string& name) {
   return std::string(HANDSYNTH_SOURCE_DIR) + "/data/" + name;
 }
 
-class TempDir {
-public:
-  TempDir() {
-    char tmpl[] = "/tmp/handsynth_cli_XXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
-  const std::string& path() const { return path_; }
-
-private:
-  std::string path_;
-};
-
 size_t countFiles(const std::string& dir, const std::string& ext) {
   if (!fs::exists(dir)) return 0;
   size_t n = 0;
@@ -74,13 +64,6 @@ std::vector<std::string> lines(const std::string& path) {
   std::vector<std::string> out;
   for (std::string l; std::getline(in, l);) out.push_back(l);
   return out;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 size_t dataRows(const std::string& csv) {
@@ -174,7 +157,7 @@ TEST(Cli, PlyMatchesLibraryEvaluationAndControlNetJson) {
   EXPECT_EQ(mesh.indices, topo.indices);
   EXPECT_EQ(mesh.part_ids, topo.part_ids);
 
-  nlohmann::json cn = nlohmann::json::parse(slurp(tmp / "controlnets/000002.json"));
+  nlohmann::json cn = nlohmann::json::parse(readBytes(tmp / "controlnets/000002.json"));
   ASSERT_EQ(cn["joints"].size(), 21u);
   for (int j = 0; j < 21; ++j)
     for (int k = 0; k < 3; ++k) EXPECT_EQ(cn["joints"][j][k].get<float>(), joints[j * 3 + k]);
@@ -214,7 +197,7 @@ TEST(Cli, SameBytesWhateverTheThreadCount) {
   for (const auto& e : fs::recursive_directory_iterator(a.path())) {
     if (!e.is_regular_file()) continue;
     std::string rel = fs::relative(e.path(), a.path()).string();
-    EXPECT_EQ(slurp(e.path().string()), slurp(b / rel)) << rel;
+    EXPECT_EQ(readBytes(e.path().string()), readBytes(b / rel)) << rel;
   }
 }
 
@@ -323,7 +306,7 @@ TEST(CliBackend, AutoFallsBackToTbbWithOneLineNotice) {
   for (const auto& e : fs::recursive_directory_iterator(tmp / "tbb")) {
     if (!e.is_regular_file()) continue;
     std::string rel = fs::relative(e.path(), tmp / "tbb").string();
-    EXPECT_EQ(slurp(e.path().string()), slurp(tmp / ("auto/" + rel))) << rel;
+    EXPECT_EQ(readBytes(e.path().string()), readBytes(tmp / ("auto/" + rel))) << rel;
   }
 
   RunResult forced = run_env(env, cmd + (tmp / "forced") + " --backend opencl");
@@ -436,7 +419,7 @@ TEST(CliStream, SameBytesForThreadsAndChunkSizes) {
       ASSERT_EQ(run(base + dir + " --threads " + threads + " --chunk " + chunk).status, 0);
       ASSERT_EQ(filesUnder(dir), ref_files) << dir;
       for (const std::string& rel : ref_files)
-        EXPECT_EQ(slurp(tmp / ("ref/" + rel)), slurp(dir + "/" + rel)) << dir << " " << rel;
+        EXPECT_EQ(readBytes(tmp / ("ref/" + rel)), readBytes(dir + "/" + rel)) << dir << " " << rel;
     }
 }
 

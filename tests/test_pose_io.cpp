@@ -2,6 +2,7 @@
 #include "host/file_util.h"
 #include "host/pose_io.h"
 #include "host/profile.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -22,48 +23,11 @@
 
 namespace {
 
+using hs_test::readBytes;
+using hs_test::TempDir;
+using hs_test::writeBytes;
+
 namespace fs = std::filesystem;
-
-// A fresh directory under /tmp per test, removed afterwards.
-class TempDir {
-public:
-  TempDir() {
-    char templ[] = "/tmp/hs_pose_io_XXXXXX";
-    const char* made = mkdtemp(templ);
-    if (!made) throw std::runtime_error("mkdtemp failed");
-    path_ = made;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ec);
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-  const std::string& path() const { return path_; }
-
-  // Names in the directory, to spot leftover temporaries.
-  std::vector<std::string> entries() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(path_)) names.push_back(e.path().filename());
-    return names;
-  }
-
-private:
-  std::string path_;
-};
-
-void writeBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), std::streamsize(bytes.size()));
-  ASSERT_TRUE(out.good()) << path;
-}
-
-std::string readBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 const hs::HandProfile& defaultProfile() {
   static const hs::HandProfile profile = hs::loadProfile("default");

@@ -2,6 +2,7 @@
 #include "host/pose_io.h"
 #include "host/pose_stream.h"
 #include "host/profile.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -18,31 +19,10 @@
 
 namespace {
 
+using hs_test::TempDir;
+using hs_test::writeBytes;
+
 namespace fs = std::filesystem;
-
-class TempDir {
-public:
-  TempDir() {
-    char templ[] = "/tmp/hs_pose_stream_XXXXXX";
-    const char* made = mkdtemp(templ);
-    if (!made) throw std::runtime_error("mkdtemp failed");
-    path_ = made;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-
-private:
-  std::string path_;
-};
-
-void writeBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), std::streamsize(bytes.size()));
-  ASSERT_TRUE(out.good()) << path;
-}
 
 const hs::HandProfile& defaultProfile() {
   static const hs::HandProfile profile = hs::loadProfile("default");

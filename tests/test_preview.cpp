@@ -1,6 +1,7 @@
 #include "host/error.h"
 #include "host/preview.h"
 #include "host/raster.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -17,31 +18,10 @@
 
 namespace {
 
+using hs_test::readBytes;
+using hs_test::TempDir;
+
 namespace fs = std::filesystem;
-
-class TempDir {
-public:
-  TempDir() {
-    char templ[] = "/tmp/hs_preview_XXXXXX";
-    const char* made = mkdtemp(templ);
-    if (!made) throw std::runtime_error("mkdtemp failed");
-    path_ = made;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-  std::vector<std::string> entries() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(path_)) names.push_back(e.path().filename());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
-private:
-  std::string path_;
-};
 
 template <class Fn> std::string errorOf(Fn&& fn) {
   try {
@@ -149,13 +129,6 @@ TEST(Preview, FlatDepthAndEmptyMaps) {
   hs::Rgb8Image blank = hs::previewImage(empty);
   for (int y = 0; y < kH; ++y)
     for (int x = 0; x < 2 * kW; ++x) EXPECT_EQ(pixel(blank, x, y), pixel(blank, 0, 0));
-}
-
-std::string readBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 TEST(Preview, PngRoundTripIsExact) {
