@@ -1,0 +1,99 @@
+// Hand profiles: the bundled ones load with the documented values; malformed profiles give an
+// error naming the file and the key.
+#include "host/error.h"
+#include "host/profile.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+std::string bundledText(const char* name) {
+  std::ifstream in(std::string(HANDSYNTH_SOURCE_DIR) + "/data/profiles/" + name + ".json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string errorOf(const std::string& text) {
+  try {
+    hs::parseProfile(text, "custom.json");
+  } catch (const hs::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Profile, BundledProfilesLoad) {
+  hs::HandProfile paper = hs::loadProfile("paper");
+  EXPECT_EQ(paper.name, "paper");
+  // MODEL section 4: half-sizes L/3 for the movable bones.
+  for (int c = 0; c < HS_NUM_CHAINS; ++c)
+    for (int b = 1; b < 4; ++b) {
+      EXPECT_FLOAT_EQ(paper.rig.half_width[c][b], paper.rig.length[c][b - 1] / 3.0f);
+      EXPECT_FLOAT_EQ(paper.rig.half_height[c][b], paper.rig.length[c][b - 1] / 3.0f);
+      for (int i = 0; i < 4; ++i) EXPECT_EQ(paper.rig.section_weight[c][i], 1.0f);
+    }
+  hs::HandProfile def = hs::loadProfile("default");
+  EXPECT_EQ(def.name, "default");
+  // The rest frames are orthonormal and right-handed: e = d x n.
+  for (int c = 0; c < HS_NUM_CHAINS; ++c) {
+    const float* e = def.rig.rest_e[c];
+    const float* n = def.rig.rest_n[c];
+    const float* d = def.rig.rest_d[c];
+    EXPECT_NEAR(d[1] * n[2] - d[2] * n[1], e[0], 1e-6);
+    EXPECT_NEAR(d[2] * n[0] - d[0] * n[2], e[1], 1e-6);
+    EXPECT_NEAR(d[0] * n[1] - d[1] * n[0], e[2], 1e-6);
+    EXPECT_NEAR(e[0] * n[0] + e[1] * n[1] + e[2] * n[2], 0.0, 1e-6);
+  }
+}
+
+TEST(Profile, MalformedProfilesNameFileAndKey) {
+  nlohmann::json good = nlohmann::json::parse(bundledText("default"));
+  EXPECT_EQ(errorOf(good.dump()), "");
+
+  EXPECT_NE(errorOf("{ not json").find("custom.json: not valid JSON"), std::string::npos);
+
+  auto withChange = [&](auto change) {
+    nlohmann::json j = good;
+    change(j);
+    return errorOf(j.dump());
+  };
+  std::string e = withChange([](nlohmann::json& j) { j["chains"]["index"].erase("lengths"); });
+  EXPECT_NE(e.find("custom.json: chains.index.lengths: missing"), std::string::npos) << e;
+  e = withChange([](nlohmann::json& j) { j["chains"]["ring"]["half_width"][2] = -1; });
+  EXPECT_NE(e.find("chains.ring.half_width[2]: must be > 0"), std::string::npos) << e;
+  e = withChange([](nlohmann::json& j) { j["chains"]["pinky"] = j["chains"]["little"]; });
+  EXPECT_NE(e.find("chains.pinky: unknown chain"), std::string::npos) << e;
+  e = withChange([](nlohmann::json& j) { j["limits"]["index_mcp_twist"] = {0, 1}; });
+  EXPECT_NE(e.find("limits.index_mcp_twist: unknown DOF"), std::string::npos) << e;
+  e = withChange([](nlohmann::json& j) { j["limits"].erase("tz"); });
+  EXPECT_NE(e.find("limits.tz: missing"), std::string::npos) << e;
+  e = withChange([](nlohmann::json& j) { j["limits"]["ring_pip_flex"] = {10, -10}; });
+  EXPECT_NE(e.find("limits.ring_pip_flex: lower limit above upper limit"), std::string::npos) << e;
+  e = withChange([](nlohmann::json& j) { j["rest"] = {{"ring_pip_flex", 500}}; });
+  EXPECT_NE(e.find("rest.ring_pip_flex: outside the limits"), std::string::npos) << e;
+  e = withChange(
+      [](nlohmann::json& j) { j["chains"]["thumb"]["root"] = j["chains"]["thumb"]["base"]; });
+  EXPECT_NE(e.find("chains.thumb.root: must differ from base"), std::string::npos) << e;
+  e = withChange([](nlohmann::json& j) { j["chains"]["middle"]["tip_cap"] = "big"; });
+  EXPECT_NE(e.find("chains.middle.tip_cap: expected a number"), std::string::npos) << e;
+}
+
+TEST(Profile, UnknownNameListsBundled) {
+  try {
+    hs::loadProfile("gorilla");
+    FAIL() << "expected an error";
+  } catch (const hs::Error& e) {
+    std::string msg = e.what();
+    EXPECT_NE(msg.find("unknown profile 'gorilla'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("default, paper"), std::string::npos) << msg;
+  }
+}
+
+} // namespace
