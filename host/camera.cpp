@@ -22,10 +22,10 @@ constexpr int kMaxImageSize = 8192;
 constexpr double kRigidTolerance = 1e-4;
 
 // Look-at point of every preset: the centre of the axis-aligned bounding box of the default
-// profile's rest mesh at T = 8 (box x -100.165..45.044, y -47.438..12.750, z -175.100..10.837),
+// profile's rest mesh at T = 8 (box x -113.244..45.044, y -17.826..12.750, z -175.100..11.685),
 // measured with controlNetsSerial + surfacesSerial; test Camera.PresetTargetIsRestBoxCentre
 // recomputes it from the library and fails if the profile drifts by more than 1 mm.
-constexpr double kTarget[3] = {-27.56, -17.34, -82.13};
+constexpr double kTarget[3] = {-34.10, -2.54, -81.71};
 // Camera centre to target along the optical axis: far enough that perspective stays mild and the
 // nearest point of any +-30 deg pose is still ~290 mm away.
 constexpr double kDistanceMm = 450.0;
@@ -35,8 +35,8 @@ struct Preset {
   double rows[9]; // camera x (right), y (down), z (forward) axes in hand space
   // fx = fy = focal_scale * min(width, height). Measured: max over vertices of max(|x/z|, |y/z|)
   // in camera space, over the 13 gestures of data/gestures.csv x rot_x, rot_y, rot_z in
-  // {-30, 0, 30} deg (351 poses) and the 1,000 poses of data/poses.csv at T = 8, is M = 0.3909
-  // (back), 0.3628 (palm), 0.3602 (thumb), 0.3792 (little), 0.3649 (tips); focal_scale =
+  // {-30, 0, 30} deg (351 poses) and the 1,000 poses of data/poses.csv at T = 8, is M = 0.3926
+  // (back), 0.3915 (palm), 0.3499 (thumb), 0.3461 (little), 0.3804 (tips); focal_scale =
   // 0.38 / M, rounded down, leaves >= 12% of the image on every side for the worst of them.
   // Test Camera.PresetsFrameRotatedGestures checks 10..15% on that set.
   double focal_scale;
@@ -45,11 +45,11 @@ struct Preset {
 // Image "up" is toward the fingertips in the back/palm views and toward the back of the hand
 // in the side and tips views; each row triple is right-handed (x = y cross z).
 constexpr Preset kPresets[] = {
-    {"back", {1, 0, 0, 0, 0, 1, 0, -1, 0}, 0.97},     // above the back, looking down -y
-    {"palm", {-1, 0, 0, 0, 0, 1, 0, 1, 0}, 1.04},     // below the palm, looking up +y
-    {"thumb", {0, 0, 1, 0, -1, 0, 1, 0, 0}, 1.05},    // on the -x side, looking along +x
-    {"little", {0, 0, -1, 0, -1, 0, -1, 0, 0}, 1.00}, // on the +x side, looking along -x
-    {"tips", {-1, 0, 0, 0, -1, 0, 0, 0, 1}, 1.04},    // beyond the fingertips, looking along +z
+    {"back", {1, 0, 0, 0, 0, 1, 0, -1, 0}, 0.96},     // above the back, looking down -y
+    {"palm", {-1, 0, 0, 0, 0, 1, 0, 1, 0}, 0.97},     // below the palm, looking up +y
+    {"thumb", {0, 0, 1, 0, -1, 0, 1, 0, 0}, 1.08},    // on the -x side, looking along +x
+    {"little", {0, 0, -1, 0, -1, 0, -1, 0, 0}, 1.09}, // on the +x side, looking along -x
+    {"tips", {-1, 0, 0, 0, -1, 0, 0, 0, 1}, 0.99},    // beyond the fingertips, looking along +z
 };
 
 std::string presetList() {

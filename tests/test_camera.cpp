@@ -124,7 +124,7 @@ TEST(Camera, PresetsAreRigidLookAtTheHandAndScaleWithTheImage) {
       EXPECT_EQ(m[15], 1);
       for (int c = 0; c < 3; ++c) EXPECT_EQ(m[8 + c], axes[k][c]);
       // The rest box centre is on the optical axis, in front.
-      const double target[3] = {-27.56, -17.34, -82.13};
+      const double target[3] = {-34.10, -2.54, -81.71};
       const auto t = cam.toCamera(target);
       EXPECT_NEAR(t[0], 0, 1e-9);
       EXPECT_NEAR(t[1], 0, 1e-9);

@@ -1,6 +1,8 @@
 // Hand profiles: the bundled ones load with the documented values; malformed profiles give an
 // error naming the file and the key.
+#include "host/dofs.h"
 #include "host/error.h"
+#include "host/pose_io.h"
 #include "host/profile.h"
 
 #include <gtest/gtest.h>
@@ -94,6 +96,35 @@ TEST(Profile, UnknownNameListsBundled) {
     EXPECT_NE(msg.find("unknown profile 'gorilla'"), std::string::npos) << msg;
     EXPECT_NE(msg.find("default, paper"), std::string::npos) << msg;
   }
+}
+
+} // namespace
+
+namespace {
+
+// The default profile's thumb meets the index fingertip in the pinch and OK gestures (tip
+// joints about two cap lengths apart, i.e. skin contact) and is well away from it in the open
+// hand. Gestures from data/gestures.csv.
+TEST(Profile, DefaultThumbOpposesIndexInPinchAndOk) {
+  hs::HandProfile prof = hs::loadProfile("default");
+  hs::PoseBatch g = hs::readPoses(std::string(HANDSYNTH_SOURCE_DIR) + "/data/gestures.csv", prof);
+  auto tipDistance = [&](const std::string& id) {
+    for (size_t i = 0; i < g.count; ++i)
+      if (g.ids[i] == id) {
+        float dof[HS_NUM_DOFS];
+        hs::poseToKernelUnits(dof, g.pose(i));
+        HsSkeleton sk;
+        hs_skeleton(&prof.rig, dof, &sk);
+        HsVec3 d = hs_sub(sk.joint[4], sk.joint[8]);
+        return std::sqrt(double(hs_dot(d, d)));
+      }
+    ADD_FAILURE() << "no gesture " << id;
+    return 0.0;
+  };
+  EXPECT_LT(tipDistance("pinch"), 20.0);
+  EXPECT_LT(tipDistance("ok"), 20.0);
+  EXPECT_GT(tipDistance("pinch"), 8.0); // not through each other
+  EXPECT_GT(tipDistance("open"), 60.0);
 }
 
 } // namespace
