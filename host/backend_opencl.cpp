@@ -65,8 +65,11 @@ std::vector<FlatDevice> allDevices() {
   return out;
 }
 
-// Work-group sizes: a multiple of the 16 float lanes PoCL vectorizes across on AVX-512.
-constexpr size_t kNetsGroup = 16;
+// Work-group sizes. Surfaces: a multiple of the 16 float lanes PoCL vectorizes across on
+// AVX-512. Control nets: one pose per work-group; the kernel is branchy, works on private
+// arrays of structs and does not gain from work-item vectorization (measured 1, 4, 8, 16, 32:
+// 1 was fastest, within noise of 4).
+constexpr size_t kNetsGroup = 1;
 constexpr size_t kSurfacesGroup = 64;
 
 // A cl_mem that releases itself (error paths included).

@@ -471,6 +471,14 @@ HS_FN HsHom hs_combine4(float b0, float b1, float b2, float b3, HsHom a, HsHom b
   r.w = hs_sum4(b0 * a.w, b1 * b.w, b2 * c.w, b3 * d.w);
   return r;
 }
+/* The same for the x y z of homogeneous points whose weights are all 1. */
+HS_FN HsVec3 hs_combine3(float b0, float b1, float b2, float b3, HsHom a, HsHom b, HsHom c,
+                         HsHom d) {
+  return hs_v3(hs_sum4(b0 * a.x, b1 * b.x, b2 * c.x, b3 * d.x),
+               hs_sum4(b0 * a.y, b1 * b.y, b2 * c.y, b3 * d.y),
+               hs_sum4(b0 * a.z, b1 * b.z, b2 * c.z, b3 * d.z));
+}
+
 /* tab: a basis table column (see hs_basis_table), g = T + 1 its stride. */
 #define HS_COMBINE(tab, g, a, b, c, d)                                                             \
   hs_combine4((tab)[0], (tab)[g], (tab)[2 * (g)], (tab)[3 * (g)], a, b, c, d)
@@ -546,7 +554,26 @@ HS_FN void hs_eval_patch_row(HS_GLOBAL const float* HS_RESTRICT ctrl, int tess, 
   HS_BASIS const float* d3 = dbasis + 3 * g;
   HsHom r0 = r[0], r1 = r[1], r2 = r[2], r3 = r[3];
   HsHom rv0 = rv[0], rv1 = rv[1], rv2 = rv[2], rv3 = rv[3];
-  for (k = 0; k <= tess; ++k) {
+  /* All weights 1 (MODEL section 3, both bundled profiles): a polynomial Bezier patch, W = 1,
+   * and the quotient rule drops out (a quarter fewer operations per sample). */
+  int polynomial = 1;
+  for (i = 0; i < HS_CTRL_PER_PATCH; ++i) polynomial &= ctrl[i * 4 + 3] == 1.0f;
+  if (polynomial) {
+    for (k = 0; k <= tess; ++k) {
+      HsVec3 p = hs_combine3(b0[k], b1[k], b2[k], b3[k], r0, r1, r2, r3);
+      HsVec3 pu = hs_combine3(d0[k], d1[k], d2[k], d3[k], r0, r1, r2, r3);
+      HsVec3 pv = hs_combine3(b0[k], b1[k], b2[k], b3[k], rv0, rv1, rv2, rv3);
+      HsVec3 n = hs_cross(pu, pv);
+      float inv_len = 1.0f / sqrt(hs_dot(n, n));
+      pos[k * 3 + 0] = p.x + 0.0f;
+      pos[k * 3 + 1] = p.y + 0.0f;
+      pos[k * 3 + 2] = p.z + 0.0f;
+      nrm[k * 3 + 0] = n.x * inv_len;
+      nrm[k * 3 + 1] = n.y * inv_len;
+      nrm[k * 3 + 2] = n.z * inv_len;
+    }
+  }
+  for (k = 0; k <= tess && !polynomial; ++k) {
     HsHom s = hs_combine4(b0[k], b1[k], b2[k], b3[k], r0, r1, r2, r3);
     HsHom su = hs_combine4(d0[k], d1[k], d2[k], d3[k], r0, r1, r2, r3);
     HsHom sv = hs_combine4(b0[k], b1[k], b2[k], b3[k], rv0, rv1, rv2, rv3);
