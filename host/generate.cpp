@@ -484,7 +484,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
     ch.files[i] = files;
   };
 
-  auto finish = [&](bool complete) {
+  auto finish = [&]() {
     if (npy_pos) {
       std::string header = npyHeader(NpyType::kFloat32, npyShape(completed), kNpyHeaderBytes);
       npy_pos->rewriteAt(0, header.data(), header.size());
@@ -507,7 +507,6 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
     manifest.commit();
     report.bytes += fileBytes(out + "/manifest.jsonl");
     report.files += 1;
-    (void)complete;
   };
 
   double read_s = 0, compute_s = 0, record_s = 0;
@@ -595,12 +594,12 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   } catch (...) {
     // A failed write (full disk, permissions): keep what is complete listed, then report.
     try {
-      finish(false);
+      finish();
     } catch (...) {
     }
     throw;
   }
-  finish(pending_error.empty());
+  finish();
   progress.update(completed, true);
 
   report.poses = completed;
