@@ -509,6 +509,19 @@ HS_FN void hs_basis_table(int tess, HS_PRIVATE float* basis, HS_PRIVATE float* d
   }
 }
 
+/* Sample k of a row: the position and the normalized normal. + 0.0f turns -0 into +0 so equal
+ * positions are equal bit for bit. */
+HS_FN void hs_store_sample(HS_GLOBAL float* HS_RESTRICT pos, HS_GLOBAL float* HS_RESTRICT nrm,
+                           int k, HsVec3 p, HsVec3 n) {
+  float inv_len = 1.0f / sqrt(hs_dot(n, n));
+  pos[k * 3 + 0] = p.x + 0.0f;
+  pos[k * 3 + 1] = p.y + 0.0f;
+  pos[k * 3 + 2] = p.z + 0.0f;
+  nrm[k * 3 + 0] = n.x * inv_len;
+  nrm[k * 3 + 1] = n.y * inv_len;
+  nrm[k * 3 + 2] = n.z * inv_len;
+}
+
 /*
  * Evaluate one grid row v = vrow/T of a patch at u = k/T, k = 0..T: positions (mm) and unit
  * normals d/du x d/dv, which point out of the hand by the patch orientation conventions above.
@@ -563,14 +576,7 @@ HS_FN void hs_eval_patch_row(HS_GLOBAL const float* HS_RESTRICT ctrl, int tess, 
       HsVec3 p = hs_combine3(b0[k], b1[k], b2[k], b3[k], r0, r1, r2, r3);
       HsVec3 pu = hs_combine3(d0[k], d1[k], d2[k], d3[k], r0, r1, r2, r3);
       HsVec3 pv = hs_combine3(b0[k], b1[k], b2[k], b3[k], rv0, rv1, rv2, rv3);
-      HsVec3 n = hs_cross(pu, pv);
-      float inv_len = 1.0f / sqrt(hs_dot(n, n));
-      pos[k * 3 + 0] = p.x + 0.0f;
-      pos[k * 3 + 1] = p.y + 0.0f;
-      pos[k * 3 + 2] = p.z + 0.0f;
-      nrm[k * 3 + 0] = n.x * inv_len;
-      nrm[k * 3 + 1] = n.y * inv_len;
-      nrm[k * 3 + 2] = n.z * inv_len;
+      hs_store_sample(pos, nrm, k, p, hs_cross(pu, pv));
     }
   }
   for (k = 0; k <= tess && !polynomial; ++k) {
@@ -582,15 +588,7 @@ HS_FN void hs_eval_patch_row(HS_GLOBAL const float* HS_RESTRICT ctrl, int tess, 
     /* Derivatives of the rational surface: P_u = (A_u - P W_u) / W (positive factor dropped). */
     HsVec3 pu = hs_sub(hs_v3(su.x, su.y, su.z), hs_scale(p, su.w));
     HsVec3 pv = hs_sub(hs_v3(sv.x, sv.y, sv.z), hs_scale(p, sv.w));
-    HsVec3 n = hs_cross(pu, pv);
-    float inv_len = 1.0f / sqrt(hs_dot(n, n));
-    /* + 0.0f turns -0 into +0 so equal positions are equal bit for bit. */
-    pos[k * 3 + 0] = p.x + 0.0f;
-    pos[k * 3 + 1] = p.y + 0.0f;
-    pos[k * 3 + 2] = p.z + 0.0f;
-    nrm[k * 3 + 0] = n.x * inv_len;
-    nrm[k * 3 + 1] = n.y * inv_len;
-    nrm[k * 3 + 2] = n.z * inv_len;
+    hs_store_sample(pos, nrm, k, p, hs_cross(pu, pv));
   }
   if (!degenerate) return;
   /* Collapsed row (cap apex): the point itself and the limit normal. With P_u = 0 on the row,
