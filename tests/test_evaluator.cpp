@@ -7,6 +7,7 @@
 #include "host/profile.h"
 #include "host/topology.h"
 #include "kernels/hand_model.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -20,36 +21,8 @@
 
 namespace {
 
-struct E3 {
-  double x = 0, y = 0, z = 0;
-};
-E3 operator+(E3 a, E3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-E3 operator-(E3 a, E3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-E3 operator*(double s, E3 a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-double dot(E3 a, E3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-E3 cross(E3 a, E3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double norm(E3 a) {
-  return std::sqrt(dot(a, a));
-}
-E3 unit(E3 a) {
-  return (1.0 / norm(a)) * a;
-}
-std::string str(E3 a) {
-  std::ostringstream o;
-  o.precision(9);
-  o << "(" << a.x << ", " << a.y << ", " << a.z << ")";
-  return o.str();
-}
+using E3 = hs_test::D3;
+
 E3 load(const float* q) {
   return {q[0], q[1], q[2]};
 }

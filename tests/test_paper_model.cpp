@@ -12,6 +12,7 @@
 #include "host/profile.h"
 #include "host/topology.h"
 #include "kernels/hand_model.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -31,36 +32,7 @@ constexpr double kDeg = kPi / 180.0;
 constexpr double kTol = 1e-4;                  // mm, float nets vs double tables
 constexpr double kPaperThumbRestYawDeg = 35.0; // data/profiles/paper.json, rest_yaw_deg
 
-struct D3 {
-  double x = 0, y = 0, z = 0;
-};
-D3 operator+(D3 a, D3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-D3 operator-(D3 a, D3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-D3 operator*(double s, D3 a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-double dot(D3 a, D3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-D3 cross(D3 a, D3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double norm(D3 a) {
-  return std::sqrt(dot(a, a));
-}
-double dist(D3 a, D3 b) {
-  return norm(a - b);
-}
-std::string str(D3 a) {
-  std::ostringstream o;
-  o.precision(9);
-  o << "(" << a.x << ", " << a.y << ", " << a.z << ")";
-  return o.str();
-}
+using hs_test::D3;
 
 // Chain names in the product's order (0 thumb .. 4 little), for DOF names and messages.
 const char* const kChain[5] = {"thumb", "index", "middle", "ring", "little"};

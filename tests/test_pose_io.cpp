@@ -29,21 +29,9 @@ using hs_test::writeBytes;
 
 namespace fs = std::filesystem;
 
-const hs::HandProfile& defaultProfile() {
-  static const hs::HandProfile profile = hs::loadProfile("default");
-  return profile;
-}
+using hs_test::defaultProfile;
 
-// The message of the hs::Error that `fn` throws ("" and a test failure if none).
-template <class Fn> std::string errorOf(Fn&& fn) {
-  try {
-    fn();
-  } catch (const hs::Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected hs::Error";
-  return "";
-}
+using hs_test::errorOf;
 
 std::string csvError(const TempDir& dir, const std::string& contents) {
   std::string path = dir.file("poses.csv");

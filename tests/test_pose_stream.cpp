@@ -24,20 +24,9 @@ using hs_test::writeBytes;
 
 namespace fs = std::filesystem;
 
-const hs::HandProfile& defaultProfile() {
-  static const hs::HandProfile profile = hs::loadProfile("default");
-  return profile;
-}
+using hs_test::defaultProfile;
 
-template <class Fn> std::string errorOf(Fn&& fn) {
-  try {
-    fn();
-  } catch (const hs::Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected hs::Error";
-  return "";
-}
+using hs_test::errorOf;
 
 // Values inside the default profile's limits (each DOF's range scaled into [lo, hi]).
 std::vector<float> sampleValues(size_t rows) {

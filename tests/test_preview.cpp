@@ -23,15 +23,7 @@ using hs_test::TempDir;
 
 namespace fs = std::filesystem;
 
-template <class Fn> std::string errorOf(Fn&& fn) {
-  try {
-    fn();
-  } catch (const hs::Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected hs::Error";
-  return "";
-}
+using hs_test::errorOf;
 
 using Rgb = std::array<int, 3>;
 

@@ -1,7 +1,12 @@
 // Shared helpers for the tests (all inline: tests/*.cpp are linked into one binary).
 #pragma once
 
+#include "host/error.h"
+#include "host/profile.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include <algorithm>
 #include <filesystem>
@@ -65,6 +70,57 @@ inline std::string readBytes(const std::string& path) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// The message of the hs::Error that `fn` throws ("" and a test failure if none).
+template <class Fn> std::string errorOf(Fn&& fn) {
+  try {
+    fn();
+  } catch (const hs::Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected hs::Error";
+  return "";
+}
+
+inline const hs::HandProfile& defaultProfile() {
+  static const hs::HandProfile profile = hs::loadProfile("default");
+  return profile;
+}
+
+// Double-precision 3-vector for test-side reference computations (found by ADL).
+struct D3 {
+  double x = 0, y = 0, z = 0;
+};
+inline D3 operator+(D3 a, D3 b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline D3 operator-(D3 a, D3 b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline D3 operator*(double s, D3 a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline double dot(D3 a, D3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline D3 cross(D3 a, D3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline double norm(D3 a) {
+  return std::sqrt(dot(a, a));
+}
+inline double dist(D3 a, D3 b) {
+  return norm(a - b);
+}
+inline D3 unit(D3 a) {
+  return (1.0 / norm(a)) * a;
+}
+inline std::string str(D3 a) {
+  std::ostringstream o;
+  o.precision(9);
+  o << "(" << a.x << ", " << a.y << ", " << a.z << ")";
+  return o.str();
 }
 
 } // namespace hs_test
