@@ -1,4 +1,5 @@
 #include "host/exr_io.h"
+#include "tests/test_support.h"
 
 #include "host/backend_tbb.h"
 #include "host/dofs.h"
@@ -130,16 +131,7 @@ template <class T> const T& attr(const Imf::Header& header, const std::string& n
 
 class Exr : public ::testing::Test {
 protected:
-  void SetUp() override {
-    char pattern[] = "/tmp/handsynth_exr_io_XXXXXX";
-    ASSERT_NE(mkdtemp(pattern), nullptr);
-    dir_ = pattern;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
+  std::string path(const std::string& name) const { return tmp_.file(name); }
   std::set<std::string> listing(const std::string& dir) const {
     std::set<std::string> out;
     for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
@@ -218,7 +210,8 @@ protected:
     EXPECT_FALSE(Imf::comments(header).empty());
   }
 
-  std::string dir_;
+  hs_test::TempDir tmp_;
+  const std::string& dir_ = tmp_.path();
 };
 
 TEST_F(Exr, CodecNamesRoundTrip) {

@@ -1,4 +1,5 @@
 #include "host/mesh_io.h"
+#include "tests/test_support.h"
 
 #include "host/error.h"
 
@@ -86,24 +87,11 @@ std::vector<uint32_t> floatBits(const std::vector<float>& values) {
 
 class MeshIo : public ::testing::Test {
 protected:
-  void SetUp() override {
-    char pattern[] = "/tmp/handsynth_mesh_io_XXXXXX";
-    ASSERT_NE(mkdtemp(pattern), nullptr);
-    dir_ = pattern;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
+  std::string path(const std::string& name) const { return tmp_.file(name); }
 
-  static std::string slurp(const std::string& file) {
-    std::ifstream in(file, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
+  static std::string slurp(const std::string& file) { return hs_test::readBytes(file); }
   static void spit(const std::string& file, const std::string& contents) {
-    std::ofstream out(file, std::ios::binary | std::ios::trunc);
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+    hs_test::writeBytes(file, contents);
   }
   // Expects `fn` to throw hs::Error whose message names `file` (and contains `what`).
   template <class Fn>
@@ -118,7 +106,8 @@ protected:
     }
   }
 
-  std::string dir_;
+  hs_test::TempDir tmp_;
+  const std::string& dir_ = tmp_.path();
 };
 
 void expectSameMesh(const TestMesh& expected, const hs::MeshData& actual, bool with_parts) {
