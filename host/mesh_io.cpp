@@ -247,26 +247,18 @@ void writeObj(const std::string& path, const MeshView& mesh) {
   // Rough guess (shortest floats are at most ~15 chars); avoids most regrowth.
   buffer.reserve(64 + mesh.vertex_count * 2 * 48 + mesh.triangle_count * 40);
   buffer += "# handsynth mesh\n";
-  for (size_t i = 0; i < mesh.vertex_count; ++i) {
-    const float* p = mesh.positions + 3 * i;
-    buffer += "v ";
-    appendFloat(buffer, p[0]);
-    buffer += ' ';
-    appendFloat(buffer, p[1]);
-    buffer += ' ';
-    appendFloat(buffer, p[2]);
-    buffer += '\n';
-  }
-  for (size_t i = 0; i < mesh.vertex_count; ++i) {
-    const float* n = mesh.normals + 3 * i;
-    buffer += "vn ";
-    appendFloat(buffer, n[0]);
-    buffer += ' ';
-    appendFloat(buffer, n[1]);
-    buffer += ' ';
-    appendFloat(buffer, n[2]);
-    buffer += '\n';
-  }
+  auto appendLines = [&](const char* tag, const float* values) {
+    for (size_t i = 0; i < mesh.vertex_count; ++i) {
+      buffer += tag;
+      for (int k = 0; k < 3; ++k) {
+        buffer += ' ';
+        appendFloat(buffer, values[3 * i + size_t(k)]);
+      }
+      buffer += '\n';
+    }
+  };
+  appendLines("v", mesh.positions);
+  appendLines("vn", mesh.normals);
   for (size_t t = 0; t < mesh.triangle_count; ++t) {
     buffer += 'f';
     for (int k = 0; k < 3; ++k) {
