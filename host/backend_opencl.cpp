@@ -9,7 +9,9 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <string>
+#include <utility>
 
 namespace hs {
 
@@ -117,6 +119,9 @@ struct ClBackend::Impl {
   cl_program program = nullptr;
   cl_kernel k_nets = nullptr, k_surfaces = nullptr;
   Mem basis, dbasis;
+  // The rig is per run: uploaded once and again only if a caller passes a different one.
+  Mem rig;
+  HsRig rig_host{};
   int tess = 0;
   size_t vertex_count = 0;
   std::string device_name;
@@ -223,10 +228,14 @@ void ClBackend::controlNets(float* ctrl, float* joints, const HsRig& rig, const 
   if (count == 0) return;
   Impl& im = *impl_;
   cl_int err;
-  Mem rig_mem;
-  rig_mem.m = clCreateBuffer(im.context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(HsRig),
+  if (!im.rig.m || std::memcmp(&im.rig_host, &rig, sizeof(HsRig)) != 0) {
+    Mem fresh;
+    fresh.m = clCreateBuffer(im.context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(HsRig),
                              const_cast<HsRig*>(&rig), &err);
-  check(err, "clCreateBuffer(rig)");
+    check(err, "clCreateBuffer(rig)");
+    std::swap(im.rig.m, fresh.m);
+    im.rig_host = rig;
+  }
   std::vector<float> joint_scratch;
   if (!joints) {
     joint_scratch.resize(count * kJointFloatsPerPose);
@@ -239,7 +248,7 @@ void ClBackend::controlNets(float* ctrl, float* joints, const HsRig& rig, const 
   Mem ctrl_mem = im.wrap(ctrl, ctrl_bytes, CL_MEM_WRITE_ONLY);
   Mem joint_mem = im.wrap(joints, joint_bytes, CL_MEM_WRITE_ONLY);
   cl_int n = cl_int(count);
-  check(clSetKernelArg(im.k_nets, 0, sizeof(cl_mem), &rig_mem.m), "clSetKernelArg");
+  check(clSetKernelArg(im.k_nets, 0, sizeof(cl_mem), &im.rig.m), "clSetKernelArg");
   check(clSetKernelArg(im.k_nets, 1, sizeof(cl_mem), &dof_mem.m), "clSetKernelArg");
   check(clSetKernelArg(im.k_nets, 2, sizeof(cl_mem), &ctrl_mem.m), "clSetKernelArg");
   check(clSetKernelArg(im.k_nets, 3, sizeof(cl_mem), &joint_mem.m), "clSetKernelArg");
