@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Regenerates tests/golden/*.sha256 (the expected outputs of tests/test_golden.cpp) with the
+# given handsynth binary. Run it only when outputs change on purpose, and say so in the commit.
+#   tests/golden/make_golden.sh ./build/handsynth
+set -euo pipefail
+bin=$(realpath "$1")
+src=$(cd "$(dirname "$0")/../.." && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+head -n 31 "$src/data/poses.csv" > "$tmp/head.csv"
+run() { # name, args
+  local name=$1; shift
+  local args=${*//@HEAD/$tmp/head.csv}
+  args=${args//@DATA/$src/data}
+  rm -rf "$tmp/out"
+  # shellcheck disable=SC2086
+  "$bin" $args --out "$tmp/out" --quiet
+  (cd "$tmp/out" && find . -type f | sed 's|^\./||' | LC_ALL=C sort | xargs sha256sum) \
+    > "$src/tests/golden/$name.sha256"
+}
+run ply_all generate --backend tbb --poses @DATA/gestures.csv --tess 4 --size 64x48 \
+  --camera all --preview --controlnets --geometry-image --mesh ply
+run npy_rle generate --backend tbb --poses @HEAD --tess 5 --mesh npy --camera palm,tips \
+  --size 48x40 --exr-compression rle --float-normals --chunk 7
+run obj_preview generate --backend tbb --poses @HEAD --tess 3 --mesh obj --maps none \
+  --preview --size 40x40 --profile paper --chunk 4
