@@ -11,6 +11,7 @@ endif()
 option(HANDSYNTH_WITH_TESTS "Build the GoogleTest suite" ON)
 option(HANDSYNTH_WITH_BENCH "Build the Google Benchmark suite" ON)
 option(HANDSYNTH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+option(HANDSYNTH_WITH_OPENCL "Build the OpenCL evaluator (PoCL); OFF builds the oneTBB-only program" ON)
 
 # -fno-math-errno: sqrt without an errno branch, so the evaluation loops vectorize.
 # Determinism: no FMA contraction, so the same expression gives the same bits in every
@@ -23,48 +24,83 @@ endif()
 find_package(TBB REQUIRED)
 find_package(glm REQUIRED)
 find_package(OpenEXR REQUIRED)
-find_package(OpenCL REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PNG REQUIRED)
-message(STATUS "handsynth: TBB ${TBB_VERSION}, OpenEXR ${OpenEXR_VERSION}, OpenCL ${OpenCL_VERSION_STRING}")
+if(HANDSYNTH_WITH_OPENCL)
+  find_package(OpenCL REQUIRED)
+  message(STATUS "handsynth: OpenCL evaluator ON (OpenCL ${OpenCL_VERSION_STRING})")
+else()
+  message(STATUS "handsynth: OpenCL evaluator OFF (oneTBB and serial only)")
+endif()
+message(STATUS "handsynth: TBB ${TBB_VERSION}, OpenEXR ${OpenEXR_VERSION}")
 
-# Kernel sources travel inside the binary: kernels/*.{h,cl} -> a generated header of raw string
-# literals, regenerated whenever a kernel file changes.
+# The one list of kernel sources: kernels/hand_model.h is the math (compiled by C++ too), the
+# .cl file the OpenCL entry points. With OpenCL they travel inside the binary: a generated
+# header of raw string literals, regenerated whenever a kernel file changes.
 set(HANDSYNTH_KERNEL_FILES kernels/hand_model.h kernels/hand_model.cl)
-set(HANDSYNTH_KERNEL_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.h)
-add_custom_command(
-  OUTPUT ${HANDSYNTH_KERNEL_HEADER}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${HANDSYNTH_KERNEL_HEADER}
-          -DKERNEL_DIR=${CMAKE_CURRENT_SOURCE_DIR}/kernels
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
-  DEPENDS ${HANDSYNTH_KERNEL_FILES} cmake/embed_kernels.cmake
-  COMMENT "Embedding OpenCL kernel sources")
 
-add_library(handsynth_core STATIC
-  ${HANDSYNTH_KERNEL_HEADER}
-  host/backend_opencl.cpp
-  host/dofs.cpp
-  host/profile.cpp
-  host/pose_io.cpp
-  host/topology.cpp
-  host/backend_tbb.cpp
-  host/mesh_io.cpp
-  host/file_util.cpp
-  host/generate.cpp
-  host/pose_stream.cpp
-  host/camera.cpp
-  host/raster.cpp
-  host/exr_io.cpp
-  host/preview.cpp
+# host/ in stage folders; includes run one way (tests/test_layers.cpp checks it):
+# util <- model <- poses, eval, render <- io <- sinks <- job <- cli, bench, tests.
+set(HANDSYNTH_HOST_SOURCES
+  host/util/file_util.cpp
+  host/util/json_text.cpp
+  host/util/npy.cpp
+  host/model/dofs.cpp
+  host/model/profile.cpp
+  host/model/topology.cpp
+  host/poses/file_pose_source.cpp
+  host/poses/csv_pose_source.cpp
+  host/poses/npy_pose_source.cpp
+  host/poses/random_poses.cpp
+  host/eval/evaluator.cpp
+  host/eval/cpu_evaluators.cpp
+  host/eval/posed_mesh.cpp
+  host/render/camera.cpp
+  host/render/keypoints.cpp
+  host/render/raster.cpp
+  host/render/preview.cpp
+  host/io/mesh_io.cpp
+  host/io/exr_io.cpp
+  host/io/png.cpp
+  host/io/controlnet_json.cpp
+  host/sinks/sinks.cpp
+  host/sinks/mesh_file_sinks.cpp
+  host/sinks/npy_batch_sink.cpp
+  host/sinks/controlnet_sink.cpp
+  host/sinks/exr_sinks.cpp
+  host/sinks/preview_sink.cpp
+  host/sinks/manifest_sink.cpp
+  host/job/process.cpp
+  host/job/progress.cpp
+  host/job/pipeline.cpp
+  host/job/generate.cpp
 )
-target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_compile_definitions(handsynth_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
+add_library(handsynth_core STATIC ${HANDSYNTH_HOST_SOURCES} ${HANDSYNTH_KERNEL_FILES})
+target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handsynth_core PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
-  OpenEXR::OpenEXR OpenCL::OpenCL PNG::PNG)
+  OpenEXR::OpenEXR PNG::PNG)
 target_compile_definitions(handsynth_core PUBLIC
   HANDSYNTH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+if(HANDSYNTH_WITH_OPENCL)
+  set(HANDSYNTH_KERNEL_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.h)
+  add_custom_command(
+    OUTPUT ${HANDSYNTH_KERNEL_HEADER}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${HANDSYNTH_KERNEL_HEADER}
+            -DKERNEL_DIR=${CMAKE_CURRENT_SOURCE_DIR}/kernels
+            "-DKERNEL_FILES=${HANDSYNTH_KERNEL_FILES}"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+    DEPENDS ${HANDSYNTH_KERNEL_FILES} cmake/embed_kernels.cmake
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+    COMMENT "Embedding OpenCL kernel sources"
+    VERBATIM)
+  target_sources(handsynth_core PRIVATE host/eval/cl_evaluator.cpp ${HANDSYNTH_KERNEL_HEADER})
+  target_include_directories(handsynth_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+  target_compile_definitions(handsynth_core PUBLIC HANDSYNTH_WITH_OPENCL=1
+    CL_TARGET_OPENCL_VERSION=120)
+  target_link_libraries(handsynth_core PUBLIC OpenCL::OpenCL)
+endif()
 
 add_executable(handsynth cli/main.cpp)
 target_link_libraries(handsynth PRIVATE handsynth_core CLI11::CLI11)
@@ -73,6 +109,9 @@ if(HANDSYNTH_WITH_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   file(GLOB HANDSYNTH_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
+  if(NOT HANDSYNTH_WITH_OPENCL)
+    list(FILTER HANDSYNTH_TEST_SOURCES EXCLUDE REGEX "test_backend_opencl\\.cpp$")
+  endif()
   add_executable(handsynth_tests ${HANDSYNTH_TEST_SOURCES})
   target_link_libraries(handsynth_tests PRIVATE handsynth_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(handsynth_tests PRIVATE

@@ -1,8 +1,8 @@
 // EXR writing: one 256x256 depth/normal/part map per file, per codec, serial and 64 files in
 // parallel under oneTBB (OpenEXR's own pool off). Render-free: the map is synthesized.
-#include "host/camera.h"
-#include "host/exr_io.h"
-#include "host/raster.h"
+#include "host/io/exr_io.h"
+#include "host/render/camera.h"
+#include "host/render/raster.h"
 
 #include <benchmark/benchmark.h>
 #include <tbb/parallel_for.h>

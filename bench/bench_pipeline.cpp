@@ -1,21 +1,23 @@
 // End-to-end benchmarks: `generate` on a pose batch (an .npy written once to /tmp) writing PLY
 // meshes and EXR maps to a temporary directory, against the write-only ceiling: the same PLY and
 // EXR files written from precomputed meshes and maps. Report the ratio end-to-end / write-only.
-#include "host/backend_tbb.h"
-#include "host/camera.h"
-#include "host/dofs.h"
-#include "host/exr_io.h"
-#include "host/generate.h"
-#include "host/mesh_io.h"
-#include "host/profile.h"
-#include "host/raster.h"
-#include "host/topology.h"
+#include "host/eval/posed_mesh.h"
+#include "host/io/exr_io.h"
+#include "host/io/mesh_io.h"
+#include "host/job/generate.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/random_poses.h"
+#include "host/render/camera.h"
+#include "host/render/raster.h"
+#include "host/util/npy.h"
 
 #include <benchmark/benchmark.h>
 #include <tbb/parallel_for.h>
 
 #include <filesystem>
-#include <random>
+#include <memory>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -33,21 +35,23 @@ const hs::HandProfile& profile() {
   return prof;
 }
 
-// kPoses random poses inside the limits (file units), and the same as an .npy pose file.
+// kPoses random poses inside the limits, global rotations within +-25 deg, no translation
+// (file units), and the same as an .npy pose file.
 const std::vector<float>& poses() {
   static const std::vector<float> values = [] {
-    std::mt19937 rng(11);
-    std::vector<float> out(kPoses * HS_NUM_DOFS);
-    for (size_t p = 0; p < kPoses; ++p)
-      for (int i = 0; i < HS_NUM_DOFS; ++i) {
-        const hs::DofLimit& lim = profile().limits[i];
-        float lo = i >= HS_DOF_ROT_X ? -25.f : lim.lo, hi = i >= HS_DOF_ROT_X ? 25.f : lim.hi;
-        if (i >= HS_DOF_T_X) lo = hi = 0;
-        out[p * HS_NUM_DOFS + i] = lo + (hi - lo) * float(rng() % 10000) / 10000.f;
-      }
-    return out;
+    hs::RandomPoseRange range;
+    range.max_rotation_deg = 25;
+    return hs::randomPoses(profile(), 11, kPoses, range);
   }();
   return values;
+}
+
+// The first n of poses() posed on the oneTBB evaluator at tessellation `tess`.
+hs::PosedBatch posedHands(int tess, size_t n) {
+  std::unique_ptr<hs::Evaluator> eval = hs::makeTbbEvaluator(hs::buildTopology(tess));
+  hs::PosedBatch out;
+  hs::evaluatePoses(out, *eval, profile().rig, poses().data(), n);
+  return out;
 }
 
 const std::string& posesNpy() {
@@ -75,8 +79,8 @@ void BM_EndToEnd(benchmark::State& state) {
   opt.out_dir = scratchDir("e2e");
   opt.tess = int(state.range(0));
   opt.width = opt.height = int(state.range(1));
-  opt.backend = state.range(2) ? hs::BackendChoice::kOpenCl : hs::BackendChoice::kTbb;
-  opt.mesh = hs::MeshFormat::kPly;
+  opt.backend = state.range(2) ? hs::Backend::kOpenCl : hs::Backend::kTbb;
+  opt.outputs.mesh = hs::MeshFormat::kPly;
   opt.quiet = true;
   hs::GenerateReport report;
   for (auto _ : state) report = hs::runGenerate(opt, nullptr);
@@ -88,33 +92,21 @@ void BM_EndToEnd(benchmark::State& state) {
 void BM_WriteOnly(benchmark::State& state) {
   const hs::Topology topo = hs::buildTopology(int(state.range(0)));
   const int size = int(state.range(1));
-  std::vector<float> dofs(kPoses * HS_NUM_DOFS), ctrl(kPoses * hs::kCtrlFloatsPerPose);
-  std::vector<float> joints(kPoses * hs::kJointFloatsPerPose);
-  for (size_t p = 0; p < kPoses; ++p)
-    hs::poseToKernelUnits(&dofs[p * HS_NUM_DOFS], &poses()[p * HS_NUM_DOFS]);
-  hs::controlNetsTbb(ctrl.data(), joints.data(), profile().rig, dofs.data(), kPoses);
-  std::vector<float> pos(kPoses * topo.vertex_count * 3), nrm(pos.size());
-  hs::surfacesTbb(pos.data(), nrm.data(), topo, ctrl.data(), kPoses);
+  const hs::PosedBatch hands = posedHands(topo.tess, kPoses);
   const hs::Camera cam = hs::presetCamera("back", size, size);
   std::vector<hs::RasterMaps> maps(kPoses);
   tbb::parallel_for(size_t(0), kPoses, [&](size_t i) {
     hs::RasterScratch scratch;
-    hs::rasterize(maps[i], scratch, cam, &pos[i * topo.vertex_count * 3],
-                  &nrm[i * topo.vertex_count * 3], topo.vertex_count, topo.indices.data(),
-                  topo.triangle_count, topo.part_ids.data());
+    const hs::MeshView mesh = hands.mesh(i, topo);
+    hs::rasterize(maps[i], scratch, cam, mesh.positions, mesh.normals, mesh.vertex_count,
+                  mesh.indices, mesh.triangle_count, mesh.part_ids);
   });
   const std::string dir = scratchDir("write");
   std::filesystem::create_directories(dir);
   for (auto _ : state) {
     tbb::parallel_for(size_t(0), kPoses, [&](size_t i) {
       std::string name = dir + "/" + std::to_string(i);
-      hs::MeshView view{&pos[i * topo.vertex_count * 3],
-                        &nrm[i * topo.vertex_count * 3],
-                        topo.part_ids.data(),
-                        topo.vertex_count,
-                        topo.indices.data(),
-                        topo.triangle_count};
-      hs::writePly(name + ".ply", view);
+      hs::writePly(name + ".ply", hands.mesh(i, topo));
       hs::writeMapsExr(name + ".exr", maps[i], cam, {i, "", "default", "back"},
                        hs::kDefaultExrCodec, false);
     });
@@ -130,22 +122,12 @@ void BM_MeshWrite(benchmark::State& state) {
   const bool obj = state.range(0) == 1;
   const hs::Topology topo = hs::buildTopology(8);
   const size_t n = 64;
-  std::vector<float> dofs(n * HS_NUM_DOFS), ctrl(n * hs::kCtrlFloatsPerPose);
-  for (size_t p = 0; p < n; ++p)
-    hs::poseToKernelUnits(&dofs[p * HS_NUM_DOFS], &poses()[p * HS_NUM_DOFS]);
-  hs::controlNetsTbb(ctrl.data(), nullptr, profile().rig, dofs.data(), n);
-  std::vector<float> pos(n * topo.vertex_count * 3), nrm(pos.size());
-  hs::surfacesTbb(pos.data(), nrm.data(), topo, ctrl.data(), n);
+  const hs::PosedBatch hands = posedHands(topo.tess, n);
   const std::string dir = scratchDir(obj ? "obj" : "ply");
   std::filesystem::create_directories(dir);
   for (auto _ : state)
     tbb::parallel_for(size_t(0), n, [&](size_t i) {
-      hs::MeshView view{&pos[i * topo.vertex_count * 3],
-                        &nrm[i * topo.vertex_count * 3],
-                        topo.part_ids.data(),
-                        topo.vertex_count,
-                        topo.indices.data(),
-                        topo.triangle_count};
+      const hs::MeshView view = hands.mesh(i, topo);
       std::string path = dir + "/" + std::to_string(i) + (obj ? ".obj" : ".ply");
       if (obj)
         hs::writeObj(path, view);

@@ -2,18 +2,20 @@
 // one view per iteration on one thread, and 16 poses x 5 presets serially and in parallel with
 // oneTBB.
 // Target: 40 M triangles/s at 256 x 256 on one thread.
-#include "host/backend_tbb.h"
-#include "host/camera.h"
-#include "host/dofs.h"
-#include "host/profile.h"
-#include "host/raster.h"
-#include "host/topology.h"
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/random_poses.h"
+#include "host/render/camera.h"
+#include "host/render/raster.h"
 
 #include <benchmark/benchmark.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#include <random>
+#include <algorithm>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,25 +35,16 @@ const HandBatch& hands() {
     HandBatch b;
     b.topo = hs::buildTopology(hs::kDefaultTess);
     b.count = 16;
-    std::mt19937 rng(11);
-    std::vector<float> dofs(b.count * HS_NUM_DOFS);
-    for (size_t p = 0; p < b.count; ++p) {
-      float pose[HS_NUM_DOFS];
-      for (int i = 0; i < HS_NUM_DOFS; ++i) {
-        const hs::DofLimit& lim = prof.limits[i];
-        float lo = lim.lo, hi = lim.hi;
-        if (i >= HS_DOF_ROT_X) lo = -30, hi = 30;
-        if (i >= HS_DOF_T_X) lo = hi = 0;
-        pose[i] = p == 0 ? (i >= HS_DOF_ROT_X ? 0 : prof.rest[i])
-                         : lo + (hi - lo) * float(rng() % 10000) / 10000.f;
-      }
-      hs::poseToKernelUnits(&dofs[p * HS_NUM_DOFS], pose);
-    }
-    std::vector<float> ctrl(b.count * hs::kCtrlFloatsPerPose);
-    hs::controlNetsSerial(ctrl.data(), nullptr, prof.rig, dofs.data(), b.count);
-    b.pos.resize(b.count * b.topo.vertex_count * 3);
-    b.nrm.resize(b.pos.size());
-    hs::surfacesSerial(b.pos.data(), b.nrm.data(), b.topo, ctrl.data(), b.count);
+    hs::RandomPoseRange range;
+    range.max_rotation_deg = 30;
+    std::vector<float> poses = hs::randomPoses(prof, 11, b.count, range);
+    std::copy(prof.rest.begin(), prof.rest.end(), poses.begin()); // pose 0: the rest pose
+    for (int i = HS_DOF_ROT_X; i < HS_NUM_DOFS; ++i) poses[size_t(i)] = 0;
+    std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(b.topo);
+    hs::PosedBatch posed;
+    hs::evaluatePoses(posed, *eval, prof.rig, poses.data(), b.count);
+    b.pos = std::move(posed.positions);
+    b.nrm = std::move(posed.normals);
     return b;
   }();
   return batch;

@@ -1,17 +1,18 @@
 // Stage benchmarks: control nets and surface evaluation, serial vs oneTBB, 1,000 poses/batch.
 // Report ratios from one run (absolute times drift on shared machines).
-#include "host/backend_opencl.h"
-#include "host/backend_tbb.h"
-#include "host/dofs.h"
-#include "host/pose_io.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/cl_evaluator.h"
+#include "host/eval/evaluator.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/pose_io.h"
+#include "host/poses/random_poses.h"
 
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
+#include <map>
 #include <memory>
-#include <random>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -25,85 +26,65 @@ const hs::HandProfile& profile() {
   return prof;
 }
 
-// Random poses inside the limits, kernel units.
+// Random poses inside the limits (translation within +-20 mm), kernel units.
 const std::vector<float>& batchDofs() {
   static const std::vector<float> dofs = [] {
-    std::mt19937 rng(7);
+    hs::RandomPoseRange range;
+    range.max_translation_mm = 20;
+    const std::vector<float> file_units = hs::randomPoses(profile(), 7, kBatch, range);
     std::vector<float> out(kBatch * HS_NUM_DOFS);
-    for (size_t p = 0; p < kBatch; ++p) {
-      float pose[HS_NUM_DOFS];
-      for (int i = 0; i < HS_NUM_DOFS; ++i) {
-        const hs::DofLimit& lim = profile().limits[i];
-        float lo = i >= HS_DOF_T_X ? -20.f : lim.lo, hi = i >= HS_DOF_T_X ? 20.f : lim.hi;
-        pose[i] = lo + (hi - lo) * float(rng() % 10000) / 10000.f;
-      }
-      hs::poseToKernelUnits(&out[p * HS_NUM_DOFS], pose);
-    }
+    for (size_t p = 0; p < kBatch; ++p)
+      hs::poseToKernelUnits(&out[p * HS_NUM_DOFS], &file_units[p * HS_NUM_DOFS]);
     return out;
   }();
   return dofs;
 }
 
-template <bool kParallel> void BM_ControlNets(benchmark::State& state) {
+// One evaluator per (back end, T), made once: the OpenCL program is built (and PoCL's
+// work-group functions compiled by a warm-up launch) before any timing starts.
+hs::Evaluator* evaluator(hs::Backend backend, int tess) {
+  static std::map<std::pair<hs::Backend, int>, std::unique_ptr<hs::Evaluator>> made;
+  auto& slot = made[{backend, tess}];
+  if (!slot) {
+    const hs::Topology topo = hs::buildTopology(tess);
+    if (backend == hs::Backend::kOpenCl) {
+      if (hs::listClDevices().empty()) return nullptr;
+      slot = hs::makeClEvaluator(0, topo);
+    } else {
+      slot = hs::makeEvaluator(backend, topo).evaluator;
+    }
+    // Warm-up: first launches compile and cache per-kernel code on PoCL.
+    std::vector<float> ctrl(kBatch * hs::kCtrlFloatsPerPose);
+    std::vector<float> pos(kBatch * topo.vertex_count * 3), nrm(pos.size());
+    slot->controlNets(ctrl.data(), nullptr, profile().rig, batchDofs().data(), kBatch);
+    slot->surfaces(pos.data(), nrm.data(), ctrl.data(), kBatch);
+  }
+  return slot.get();
+}
+
+void BM_ControlNets(benchmark::State& state, hs::Backend backend) {
+  hs::Evaluator* eval = evaluator(backend, hs::kDefaultTess);
+  if (!eval) return state.SkipWithError("no OpenCL device");
   std::vector<float> ctrl(kBatch * hs::kCtrlFloatsPerPose),
       joints(kBatch * hs::kJointFloatsPerPose);
   for (auto _ : state) {
-    if (kParallel)
-      hs::controlNetsTbb(ctrl.data(), joints.data(), profile().rig, batchDofs().data(), kBatch);
-    else
-      hs::controlNetsSerial(ctrl.data(), joints.data(), profile().rig, batchDofs().data(), kBatch);
+    eval->controlNets(ctrl.data(), joints.data(), profile().rig, batchDofs().data(), kBatch);
     benchmark::DoNotOptimize(ctrl.data());
   }
   state.counters["poses/s"] =
       benchmark::Counter(double(kBatch), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-template <bool kParallel> void BM_Surfaces(benchmark::State& state) {
-  const hs::Topology topo = hs::buildTopology(int(state.range(0)));
+void BM_Surfaces(benchmark::State& state, hs::Backend backend) {
+  hs::Evaluator* eval = evaluator(backend, int(state.range(0)));
+  if (!eval) return state.SkipWithError("no OpenCL device");
+  const hs::Topology& topo = eval->topology();
   std::vector<float> ctrl(kBatch * hs::kCtrlFloatsPerPose);
-  hs::controlNetsSerial(ctrl.data(), nullptr, profile().rig, batchDofs().data(), kBatch);
+  evaluator(hs::Backend::kSerial, topo.tess)
+      ->controlNets(ctrl.data(), nullptr, profile().rig, batchDofs().data(), kBatch);
   std::vector<float> pos(kBatch * topo.vertex_count * 3), nrm(pos.size());
   for (auto _ : state) {
-    if (kParallel)
-      hs::surfacesTbb(pos.data(), nrm.data(), topo, ctrl.data(), kBatch);
-    else
-      hs::surfacesSerial(pos.data(), nrm.data(), topo, ctrl.data(), kBatch);
-    benchmark::DoNotOptimize(pos.data());
-  }
-  state.counters["poses/s"] =
-      benchmark::Counter(double(kBatch), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["samples/s"] = benchmark::Counter(double(kBatch * topo.vertex_count),
-                                                   benchmark::Counter::kIsIterationInvariantRate);
-}
-
-hs::ClBackend& clBackend(int tess) {
-  static std::unique_ptr<hs::ClBackend> backends[hs::kMaxTess + 1];
-  if (!backends[tess]) backends[tess] = std::make_unique<hs::ClBackend>(0, hs::buildTopology(tess));
-  return *backends[tess];
-}
-
-void BM_ControlNetsOpenCl(benchmark::State& state) {
-  if (hs::listClDevices().empty()) return state.SkipWithError("no OpenCL device");
-  hs::ClBackend& cl = clBackend(8);
-  std::vector<float> ctrl(kBatch * hs::kCtrlFloatsPerPose),
-      joints(kBatch * hs::kJointFloatsPerPose);
-  for (auto _ : state) {
-    cl.controlNets(ctrl.data(), joints.data(), profile().rig, batchDofs().data(), kBatch);
-    benchmark::DoNotOptimize(ctrl.data());
-  }
-  state.counters["poses/s"] =
-      benchmark::Counter(double(kBatch), benchmark::Counter::kIsIterationInvariantRate);
-}
-
-void BM_SurfacesOpenCl(benchmark::State& state) {
-  if (hs::listClDevices().empty()) return state.SkipWithError("no OpenCL device");
-  const hs::Topology topo = hs::buildTopology(int(state.range(0)));
-  hs::ClBackend& cl = clBackend(topo.tess);
-  std::vector<float> ctrl(kBatch * hs::kCtrlFloatsPerPose);
-  hs::controlNetsSerial(ctrl.data(), nullptr, profile().rig, batchDofs().data(), kBatch);
-  std::vector<float> pos(kBatch * topo.vertex_count * 3), nrm(pos.size());
-  for (auto _ : state) {
-    cl.surfaces(pos.data(), nrm.data(), ctrl.data(), kBatch);
+    eval->surfaces(pos.data(), nrm.data(), ctrl.data(), kBatch);
     benchmark::DoNotOptimize(pos.data());
   }
   state.counters["poses/s"] =
@@ -123,8 +104,7 @@ void BM_ProgramBuild(benchmark::State& state) {
     std::string suffix = cold ? "\nint hs_cold_" + std::to_string(getpid()) + "_" +
                                     std::to_string(serial++) + "(void) { return 1; }\n"
                               : "";
-    hs::ClBackend cl(0, topo, suffix);
-    build += cl.buildSeconds();
+    build += hs::makeClEvaluator(0, topo, suffix)->buildSeconds();
   }
   state.counters["build_s"] = build / double(state.iterations());
 }
@@ -150,27 +130,30 @@ void BM_ReadPosesCsv(benchmark::State& state) {
       benchmark::Counter(double(rows), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-BENCHMARK(BM_ControlNets<false>)->Name("ControlNets/serial")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ControlNets<true>)
+BENCHMARK_CAPTURE(BM_ControlNets, serial, hs::Backend::kSerial)
+    ->Name("ControlNets/serial")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ControlNets, tbb, hs::Backend::kTbb)
     ->Name("ControlNets/tbb")
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK(BM_Surfaces<false>)
+BENCHMARK_CAPTURE(BM_Surfaces, serial, hs::Backend::kSerial)
     ->Name("Surfaces/serial")
     ->Arg(8)
     ->Arg(16)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Surfaces<true>)
+BENCHMARK_CAPTURE(BM_Surfaces, tbb, hs::Backend::kTbb)
     ->Name("Surfaces/tbb")
     ->Arg(8)
     ->Arg(16)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK(BM_ControlNetsOpenCl)
+#ifdef HANDSYNTH_WITH_OPENCL
+BENCHMARK_CAPTURE(BM_ControlNets, opencl, hs::Backend::kOpenCl)
     ->Name("ControlNets/opencl")
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK(BM_SurfacesOpenCl)
+BENCHMARK_CAPTURE(BM_Surfaces, opencl, hs::Backend::kOpenCl)
     ->Name("Surfaces/opencl")
     ->Arg(8)
     ->Arg(16)
@@ -188,6 +171,7 @@ BENCHMARK(BM_ProgramBuild)
     ->Iterations(5)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+#endif
 BENCHMARK(BM_ReadPosesCsv)->Unit(benchmark::kMillisecond);
 
 } // namespace

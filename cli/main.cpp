@@ -1,12 +1,13 @@
 // handsynth command line: dofs, info, generate.
-#include "host/backend_opencl.h"
-#include "host/camera.h"
-#include "host/dofs.h"
-#include "host/error.h"
-#include "host/exr_io.h"
-#include "host/generate.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/cl_evaluator.h"
+#include "host/io/exr_io.h"
+#include "host/job/generate.h"
+#include "host/job/process.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/render/camera.h"
+#include "host/util/error.h"
 
 #include <CLI/CLI.hpp>
 
@@ -30,9 +31,6 @@ int printDofs(const std::string& profile_name) {
 }
 
 int printInfo(int tess) {
-  if (tess < hs::kMinTess || tess > hs::kMaxTess)
-    throw hs::Error("--tess: " + std::to_string(tess) + " outside " + std::to_string(hs::kMinTess) +
-                    ".." + std::to_string(hs::kMaxTess));
   hs::Topology topo = hs::buildTopology(tess);
   std::printf("tessellation T = %d (%d x %d samples per patch)\n", tess, topo.grid, topo.grid);
   std::printf("patches  %d\n", HS_NUM_PATCHES);
@@ -53,6 +51,11 @@ int printInfo(int tess) {
 }
 
 int printDevices() {
+  if (!hs::openClBuiltIn()) {
+    std::printf("this handsynth was built without OpenCL (HANDSYNTH_WITH_OPENCL=OFF); 'auto' "
+                "uses oneTBB\n");
+    return 0;
+  }
   std::vector<hs::ClDeviceInfo> devices = hs::listClDevices();
   if (devices.empty()) {
     std::printf("no OpenCL platform or device found; 'auto' uses oneTBB\n");
@@ -70,6 +73,23 @@ int printDevices() {
   return 0;
 }
 
+void printSummary(const hs::GenerateReport& r, const std::string& out_dir) {
+  double total = r.read_s + r.compute_s + r.write_s + r.record_s;
+  auto share = [&](double x) { return total > 0 ? 100.0 * x / total : 0.0; };
+  std::fprintf(stderr,
+               "handsynth: %zu poses, %zu files, %.1f MB in %s, %.2f s, %.0f poses/s (%s)\n"
+               "handsynth: stage time shares: read %.0f%%, compute %.0f%%, rasterize+write "
+               "%.0f%%, record %.0f%%\n",
+               r.poses, r.files, double(r.bytes) / 1e6, out_dir.c_str(), r.seconds,
+               r.seconds > 0 ? double(r.poses) / r.seconds : 0.0, r.backend.c_str(),
+               share(r.read_s), share(r.compute_s), share(r.write_s), share(r.record_s));
+}
+
+// A flag that takes one of a fixed set of words (CLI11 names the valid ones in its message).
+CLI::Validator oneOf(std::vector<std::string> names) {
+  return CLI::IsMember(std::move(names));
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -82,44 +102,64 @@ int main(int argc, char** argv) {
 
   int info_tess = hs::kDefaultTess;
   CLI::App* info = app.add_subcommand("info", "Print vertex, face and patch counts, part ids");
-  info->add_option("--tess", info_tess, "Quads per patch side");
+  info->add_option("--tess", info_tess, "Quads per patch side")
+      ->check(CLI::Range(hs::kMinTess, hs::kMaxTess));
 
   app.add_subcommand("devices", "List OpenCL platforms and devices, and the one 'auto' takes");
 
   hs::GenerateOptions gen;
+  int threads = 0;
   std::string backend = "auto", mesh_format = "ply", maps = "exr", size = "256x256";
   std::string codec = hs::exrCodecName(hs::kDefaultExrCodec);
   CLI::App* generate =
       app.add_subcommand("generate", "Poses -> meshes, maps, control nets, manifest");
   generate->add_option("--poses", gen.poses_path, "Pose file (.csv or .npy)")->required();
-  generate->add_option("--out", gen.out_dir, "Output directory (created if missing)")->required();
+  generate->add_option("--out", gen.out_dir, "Output directory (created if missing)")
+      ->required()
+      ->check([](const std::string& dir) {
+        return dir.empty() ? std::string("empty path (name a directory)") : std::string();
+      });
   generate->add_option("--profile", gen.profile, "Hand profile name (default, paper) or .json");
-  generate->add_option("--tess", gen.tess, "Quads per patch side (2..64, default 8)");
-  generate->add_option("--mesh", mesh_format, "Mesh output: ply, obj, npy or none");
-  generate->add_option("--maps", maps, "Depth/normal/part maps: exr (default) or none");
+  generate->add_option("--tess", gen.tess, "Quads per patch side (2..64, default 8)")
+      ->check(CLI::Range(hs::kMinTess, hs::kMaxTess));
+  generate->add_option("--mesh", mesh_format, "Mesh output: ply, obj, npy or none")
+      ->check(oneOf({"ply", "obj", "npy", "none"}));
+  generate->add_option("--maps", maps, "Depth/normal/part maps: exr (default) or none")
+      ->check(oneOf({"exr", "none"}));
   generate->add_option("--camera", gen.cameras,
                        "Camera preset (back, palm, thumb, little, tips), 'all', a comma list, or "
                        "a camera JSON file");
   generate->add_option("--size", size, "Map size WxH (default 256x256)");
-  generate->add_option("--exr-compression", codec, "EXR codec: none, rle, zips, zip, piz");
-  generate->add_flag("--float-normals", gen.float_normals, "Normals as FLOAT (default HALF)");
-  generate->add_flag("--geometry-image", gen.geometry_image,
+  generate->add_option("--exr-compression", codec, "EXR codec: none, rle, zips, zip, piz")
+      ->check(oneOf({"none", "rle", "zips", "zip", "piz"}));
+  generate->add_flag("--float-normals", gen.outputs.float_normals,
+                     "Normals as FLOAT (default HALF)");
+  generate->add_flag("--geometry-image", gen.outputs.geometry_image,
                      "Also write the mesh as an EXR geometry image per pose");
-  generate->add_flag("--preview", gen.preview, "Also write PNG previews and a contact sheet");
-  generate->add_option("--threads", gen.threads, "Worker threads (0 = all cores)");
-  generate->add_option("--chunk", gen.chunk, "Poses per pipeline chunk (default 64)");
+  generate->add_flag("--preview", gen.outputs.preview,
+                     "Also write PNG previews and a contact sheet");
+  generate->add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")
+      ->check(CLI::Range(0, 1024));
+  generate->add_option("--chunk", gen.chunk, "Poses per pipeline chunk (1..65536, default 64)")
+      ->check(CLI::Range(1, 65536));
   generate->add_flag("--clamp", gen.clamp, "Clamp values outside the joint limits (else: error)");
-  generate->add_flag("--controlnets", gen.controlnets, "Also write controlnets/<index>.json");
-  generate->add_option("--backend", backend, "auto (OpenCL if usable, else oneTBB), opencl, tbb");
-  generate->add_option("--cl-device", gen.cl_device,
-                       "OpenCL device index (see 'handsynth devices'; default "
-                       "$HANDSYNTH_CL_DEVICE or 0)");
+  generate->add_flag("--controlnets", gen.outputs.controlnets,
+                     "Also write controlnets/<index>.json");
+  generate->add_option("--backend", backend, "auto (OpenCL if usable, else oneTBB), opencl, tbb")
+      ->check(oneOf({"auto", "opencl", "tbb", "serial"}));
+  generate
+      ->add_option("--cl-device", gen.cl_device,
+                   "OpenCL device index (see 'handsynth devices'; default "
+                   "$HANDSYNTH_CL_DEVICE or 0)")
+      ->check(CLI::NonNegativeNumber);
   generate->add_flag("--quiet", gen.quiet, "No progress and no summary on stderr");
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help is a "parse error" with exit code 0; every real one is bad input: exit 1.
+    int code = app.exit(e);
+    return code == 0 ? 0 : 1;
   }
 
   try {
@@ -127,32 +167,17 @@ int main(int argc, char** argv) {
     if (*info) return printInfo(info_tess);
     if (app.got_subcommand("devices")) return printDevices();
     if (*generate) {
-      gen.mesh = hs::parseMeshFormat(mesh_format);
+      gen.outputs.mesh = hs::parseMeshFormat(mesh_format);
       gen.backend = hs::parseBackend(backend);
-      if (maps != "exr" && maps != "none")
-        throw hs::Error("--maps: unknown value '" + maps + "' (exr, none)");
-      gen.maps = maps == "exr";
+      gen.outputs.maps = maps == "exr";
       std::array<int, 2> wh = hs::parseSize(size);
       gen.width = wh[0];
       gen.height = wh[1];
-      gen.exr_codec = hs::parseExrCodec(codec);
-      if (gen.chunk == 0) throw hs::Error("--chunk: must be >= 1");
-      if (gen.threads < 0) throw hs::Error("--threads: must be >= 0");
-      // PoCL reads its thread cap when the platform is first opened: set it before that.
-      if (gen.threads > 0) setenv("POCL_MAX_PTHREAD_COUNT", std::to_string(gen.threads).c_str(), 1);
+      gen.outputs.exr_codec = hs::parseExrCodec(codec);
+      // Before any OpenCL or oneTBB work: the thread caps, OpenEXR's pool, the allocator.
+      hs::ProcessSettings process(threads);
       hs::GenerateReport r = hs::runGenerate(gen, stderr);
-      if (!gen.quiet) {
-        double total = r.read_s + r.compute_s + r.write_s + r.record_s;
-        auto share = [&](double x) { return total > 0 ? 100.0 * x / total : 0.0; };
-        std::fprintf(stderr,
-                     "handsynth: %zu poses, %zu files, %.1f MB in %s, %.2f s, %.0f poses/s "
-                     "(%s)\n"
-                     "handsynth: stage time shares: read %.0f%%, compute %.0f%%, rasterize+write "
-                     "%.0f%%, record %.0f%%\n",
-                     r.poses, r.files, double(r.bytes) / 1e6, gen.out_dir.c_str(), r.seconds,
-                     r.seconds > 0 ? double(r.poses) / r.seconds : 0.0, r.backend.c_str(),
-                     share(r.read_s), share(r.compute_s), share(r.write_s), share(r.record_s));
-      }
+      if (!gen.quiet) printSummary(r, gen.out_dir);
       return 0;
     }
   } catch (const hs::Error& e) {

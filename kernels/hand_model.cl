@@ -19,7 +19,7 @@ __kernel void hs_control_nets(__constant HsRig* rig, __global const float* dofs,
   for (int i = 0; i < HS_NUM_DOFS; ++i) dof[i] = dofs[pose * HS_NUM_DOFS + i];
   HsSkeleton sk;
   hs_skeleton(rig, dof, &sk);
-  hs_control_net(rig, &sk, ctrl + (size_t)pose * HS_NUM_PATCHES * HS_CTRL_PER_PATCH * 4);
+  hs_control_net(rig, &sk, ctrl + (size_t)pose * HS_NUM_PATCHES * HS_CTRL_PER_PATCH * HS_FLOATS_PER_CTRL_POINT);
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     __global float* q = joints + ((size_t)pose * HS_NUM_JOINTS + j) * 3;
     q[0] = sk.joint[j].x;
@@ -39,7 +39,7 @@ __kernel void hs_surfaces(__global const float* ctrl, __constant float* basis,
   size_t patch = item % HS_NUM_PATCHES, pose = item / HS_NUM_PATCHES;
   if (pose >= (size_t)count) return;
   size_t vertex = (pose * HS_NUM_PATCHES + patch) * HS_PATCH_VERTS + row * HS_GRID;
-  hs_eval_patch_row(ctrl + item * HS_CTRL_PER_PATCH * 4, HS_TESS, (int)row,
+  hs_eval_patch_row(ctrl + item * HS_CTRL_PER_PATCH * HS_FLOATS_PER_CTRL_POINT, HS_TESS, (int)row,
                     hs_patch_collapse((int)patch), basis, dbasis, pos + vertex * 3,
                     nrm + vertex * 3);
 }

@@ -69,8 +69,9 @@ HS_FN float hs_sin(float a) {
 /* Each chain: bone 0 is fixed to the hand (carpal base -> thumb CMC / finger MCP, our palm),
  * bones 1..3 move (thumb: metacarpal, proximal, distal; finger: proximal, middle, distal). */
 #define HS_BONES_PER_CHAIN 4
-#define HS_NUM_BONES 20
-#define HS_NUM_JOINTS 21
+#define HS_NUM_BONES (HS_NUM_CHAINS * HS_BONES_PER_CHAIN)
+/* The wrist point 0, then one joint at the far end of each chain's bones. */
+#define HS_NUM_JOINTS (1 + HS_NUM_BONES)
 /* Canonical DOF vector: index, middle, ring, little (mcp_flex, mcp_abd, pip_flex, dip_flex),
  * thumb (cmc_flex, cmc_abd, mcp_flex, ip_flex), rot_x, rot_y, rot_z, tx, ty, tz. */
 #define HS_NUM_DOFS 26
@@ -80,10 +81,12 @@ HS_FN float hs_sin(float a) {
 /* Patches per chain: upper + bottom for each of the 4 bones, then tip cap (upper, bottom),
  * then wrist cap (upper, bottom). */
 #define HS_PATCHES_PER_CHAIN 12
-#define HS_NUM_PATCHES 60
+#define HS_NUM_PATCHES (HS_NUM_CHAINS * HS_PATCHES_PER_CHAIN)
 #define HS_PATCH_TIP_CAP 8
 #define HS_PATCH_WRIST_CAP 10
+/* Bicubic: 4 x 4 control points (x, y, z, w) per patch. */
 #define HS_CTRL_PER_PATCH 16
+#define HS_FLOATS_PER_CTRL_POINT 4
 
 /* Which grid row of a patch collapses to a point (cap apex), from the patch index. */
 #define HS_COLLAPSE_NONE 0

@@ -1,12 +1,13 @@
 // OpenCL (PoCL) vs oneTBB agreement, and the fallback rules. Skips with a message when no
 // OpenCL device exists, unless HANDSYNTH_REQUIRE_OPENCL=1 (set by .ci/run), where a missing
 // device is a failure.
-#include "host/backend_opencl.h"
-#include "host/backend_tbb.h"
-#include "host/dofs.h"
-#include "host/error.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/cl_evaluator.h"
+#include "host/eval/evaluator.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/random_poses.h"
+#include "host/util/error.h"
 
 #include <gtest/gtest.h>
 
@@ -31,19 +32,15 @@ bool requireOpenCl() {
     }                                                                                              \
   } while (0)
 
-// Random poses inside the profile's limits, kernel units.
+// Random poses inside the profile's limits (hs::randomPoses, translation within +-100 mm),
+// kernel units.
 std::vector<float> randomPoses(const hs::HandProfile& prof, size_t count, unsigned seed) {
-  std::mt19937 rng(seed);
+  hs::RandomPoseRange range;
+  range.max_translation_mm = 100;
+  const std::vector<float> file_units = hs::randomPoses(prof, seed, count, range);
   std::vector<float> out(count * HS_NUM_DOFS);
-  for (size_t p = 0; p < count; ++p) {
-    float pose[HS_NUM_DOFS];
-    for (int i = 0; i < HS_NUM_DOFS; ++i) {
-      float lo = prof.limits[i].lo, hi = prof.limits[i].hi;
-      if (i >= HS_DOF_T_X) lo = -100, hi = 100;
-      pose[i] = lo + (hi - lo) * float(rng() % 100000) / 100000.0f;
-    }
-    hs::poseToKernelUnits(&out[p * HS_NUM_DOFS], pose);
-  }
+  for (size_t p = 0; p < count; ++p)
+    hs::poseToKernelUnits(&out[p * HS_NUM_DOFS], &file_units[p * HS_NUM_DOFS]);
   return out;
 }
 
@@ -62,8 +59,10 @@ TEST_P(BackendAgreement, ControlPointsVerticesNormalsAgree) {
 
   std::vector<float> ctrl_tbb(count * hs::kCtrlFloatsPerPose), ctrl_cl(ctrl_tbb.size());
   std::vector<float> joints_tbb(count * hs::kJointFloatsPerPose), joints_cl(joints_tbb.size());
-  hs::controlNetsTbb(ctrl_tbb.data(), joints_tbb.data(), prof.rig, dofs.data(), count);
-  hs::ClBackend cl(hs::defaultClDevice(), topo);
+  std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(topo);
+  tbb->controlNets(ctrl_tbb.data(), joints_tbb.data(), prof.rig, dofs.data(), count);
+  std::unique_ptr<hs::ClEvaluator> cl_owner = hs::makeClEvaluator(hs::defaultClDevice(), topo);
+  hs::ClEvaluator& cl = *cl_owner;
   cl.controlNets(ctrl_cl.data(), joints_cl.data(), prof.rig, dofs.data(), count);
   float worst_ctrl = 0, worst_joint = 0;
   for (size_t i = 0; i < ctrl_tbb.size(); ++i)
@@ -83,7 +82,7 @@ TEST_P(BackendAgreement, ControlPointsVerticesNormalsAgree) {
   std::vector<float> pos_tbb(count * topo.vertex_count * 3), nrm_tbb(pos_tbb.size());
   std::vector<float> pos_cl(pos_tbb.size()), nrm_cl(pos_tbb.size());
   std::vector<float> pos_cl_same(pos_tbb.size()), nrm_cl_same(pos_tbb.size());
-  hs::surfacesTbb(pos_tbb.data(), nrm_tbb.data(), topo, ctrl_tbb.data(), count);
+  tbb->surfaces(pos_tbb.data(), nrm_tbb.data(), ctrl_tbb.data(), count);
   cl.surfaces(pos_cl.data(), nrm_cl.data(), ctrl_cl.data(), count);
   cl.surfaces(pos_cl_same.data(), nrm_cl_same.data(), ctrl_tbb.data(), count);
   float worst_pos = 0, worst_nrm = 0, worst_pos_same = 0, worst_nrm_same = 0;
@@ -118,7 +117,7 @@ TEST(OpenClBackend, NoSuchDeviceIsAnError) {
   SKIP_WITHOUT_OPENCL();
   hs::Topology topo = hs::buildTopology(4);
   try {
-    hs::ClBackend cl(999, topo);
+    hs::makeClEvaluator(999, topo);
     FAIL() << "expected an error";
   } catch (const hs::Error& e) {
     EXPECT_NE(std::string(e.what()).find("no device 999"), std::string::npos) << e.what();

@@ -1,13 +1,13 @@
 // Cameras: projection, presets (rigidity, orientation, framing of the default hand and its
 // +-30 deg rotations), keypoint projection, camera files and their errors, image sizes.
-#include "host/camera.h"
+#include "host/render/camera.h"
 
-#include "host/backend_tbb.h"
-#include "host/dofs.h"
-#include "host/error.h"
-#include "host/pose_io.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/pose_io.h"
+#include "host/util/error.h"
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>
@@ -50,15 +50,11 @@ struct Hand {
 };
 
 Hand handMesh(const hs::HandProfile& prof, const hs::Topology& topo, const float* pose_file) {
-  float dof[HS_NUM_DOFS];
-  hs::poseToKernelUnits(dof, pose_file);
-  std::vector<float> ctrl(hs::kCtrlFloatsPerPose);
+  hs::PosedBatch hand = hs::posedMesh(prof, topo, pose_file);
   Hand h;
-  h.joints.resize(hs::kJointFloatsPerPose);
-  hs::controlNetsSerial(ctrl.data(), h.joints.data(), prof.rig, dof, 1);
-  h.pos.resize(topo.vertex_count * 3);
-  h.nrm.resize(topo.vertex_count * 3);
-  hs::surfacesSerial(h.pos.data(), h.nrm.data(), topo, ctrl.data(), 1);
+  h.pos = std::move(hand.positions);
+  h.nrm = std::move(hand.normals);
+  h.joints = std::move(hand.joints);
   return h;
 }
 

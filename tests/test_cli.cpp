@@ -1,11 +1,12 @@
 // End-to-end tests of the handsynth binary: file counts, manifest, control-net JSON, bad input
 // (clear message, non-zero exit, nothing written), determinism across thread counts.
-#include "host/backend_opencl.h"
-#include "host/backend_tbb.h"
-#include "host/dofs.h"
-#include "host/mesh_io.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/cl_evaluator.h"
+#include "host/eval/posed_mesh.h"
+#include "host/io/mesh_io.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/util/npy.h"
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>
@@ -144,12 +145,11 @@ TEST(Cli, PlyMatchesLibraryEvaluationAndControlNetJson) {
   while (std::getline(header, name, ',')) names.push_back(name);
   for (size_t k = 0; std::getline(row, field, ','); ++k)
     if (names[k] != "id") pose[size_t(hs::findDof(names[k]))] = std::stof(field);
+  const hs::PosedBatch hand = hs::posedMesh(prof, topo, pose.data());
+  const std::vector<float>&pos = hand.positions, &nrm = hand.normals, &ctrl = hand.ctrl,
+        &joints = hand.joints;
   float dof[HS_NUM_DOFS];
   hs::poseToKernelUnits(dof, pose.data());
-  std::vector<float> ctrl(hs::kCtrlFloatsPerPose), joints(hs::kJointFloatsPerPose);
-  hs::controlNetsSerial(ctrl.data(), joints.data(), prof.rig, dof, 1);
-  std::vector<float> pos(topo.vertex_count * 3), nrm(pos.size());
-  hs::surfacesSerial(pos.data(), nrm.data(), topo, ctrl.data(), 1);
 
   hs::MeshData mesh = hs::readPly(tmp / "meshes/000002.ply");
   EXPECT_EQ(mesh.positions, pos);
@@ -311,7 +311,7 @@ TEST(CliBackend, AutoFallsBackToTbbWithOneLineNotice) {
 
   RunResult forced = run_env(env, cmd + (tmp / "forced") + " --backend opencl");
   EXPECT_NE(forced.status, 0);
-  EXPECT_NE(forced.output.find("--backend opencl: OpenCL: no platform"), std::string::npos)
+  EXPECT_NE(forced.output.find("OpenCL back end requested but unusable: OpenCL: no platform"), std::string::npos)
       << forced.output;
   EXPECT_FALSE(fs::exists(tmp / "forced"));
 }

@@ -1,4 +1,4 @@
-#include "host/dofs.h"
+#include "host/model/dofs.h"
 
 #include <gtest/gtest.h>
 

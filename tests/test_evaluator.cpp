@@ -2,10 +2,11 @@
 // precision reference (de Casteljau on homogeneous points), its invariances, and the
 // orientation of the hand's normals (tubes point away from the bone axis, cap apexes along
 // the bone).
-#include "host/backend_tbb.h"
-#include "host/dofs.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/random_poses.h"
 #include "kernels/hand_model.h"
 #include "tests/test_support.h"
 
@@ -246,18 +247,16 @@ std::vector<float> kernelDofs(const std::vector<float>& file_units) {
   return dof;
 }
 
-// Random pose inside the profile's limits; the joint angles (not the global rotation) also
-// inside [-max_joint_deg, max_joint_deg]; translation within +-40 mm.
-std::vector<float> randomPose(const hs::HandProfile& prof, std::mt19937& rng,
+// Random pose `trial` of `seed` inside the profile's limits (hs::randomPoses); the joint
+// angles (not the global rotation) also inside [-max_joint_deg, max_joint_deg]; translation
+// within +-40 mm.
+std::vector<float> randomPose(const hs::HandProfile& prof, uint64_t seed, int trial,
                               double max_joint_deg = 1e9) {
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::vector<float> pose(HS_NUM_DOFS);
-  for (int i = 0; i < HS_NUM_DOFS; ++i) {
-    double lo = prof.limits[size_t(i)].lo, hi = prof.limits[size_t(i)].hi;
-    if (i < HS_DOF_ROT_X) lo = std::max(lo, -max_joint_deg), hi = std::min(hi, max_joint_deg);
-    if (i >= HS_DOF_T_X) lo = -40, hi = 40;
-    pose[size_t(i)] = float(lo + (hi - lo) * u01(rng));
-  }
+  hs::RandomPoseRange range;
+  range.max_joint_deg = max_joint_deg;
+  range.max_translation_mm = 40;
+  hs::randomPoses(pose.data(), prof, seed, size_t(trial), 1, range);
   return pose;
 }
 
@@ -271,11 +270,10 @@ Evaluated evaluateHand(const hs::HandProfile& prof, const hs::Topology& topo,
   std::vector<float> dof = kernelDofs(pose);
   Evaluated e;
   hs_skeleton(&prof.rig, dof.data(), &e.sk); // bone frames, independent of the net
-  e.ctrl.resize(hs::kCtrlFloatsPerPose);
-  hs::controlNetsSerial(e.ctrl.data(), nullptr, prof.rig, dof.data(), 1);
-  e.pos.resize(topo.vertex_count * 3);
-  e.nrm.resize(topo.vertex_count * 3);
-  hs::surfacesSerial(e.pos.data(), e.nrm.data(), topo, e.ctrl.data(), 1);
+  hs::PosedBatch hand = hs::posedMesh(prof, topo, pose.data());
+  e.ctrl = std::move(hand.ctrl);
+  e.pos = std::move(hand.positions);
+  e.nrm = std::move(hand.normals);
   return e;
 }
 
@@ -300,10 +298,9 @@ void checkTubeNormals(double max_joint_deg, int trials, unsigned seed) {
   const size_t per_patch = size_t(g) * size_t(g);
   for (const char* name : {"default", "paper"}) {
     hs::HandProfile prof = hs::loadProfile(name);
-    std::mt19937 rng(seed);
     for (int trial = 0; trial < trials; ++trial) {
       std::vector<float> pose = trial == 0 ? std::vector<float>(prof.rest.begin(), prof.rest.end())
-                                           : randomPose(prof, rng, max_joint_deg);
+                                           : randomPose(prof, seed, trial, max_joint_deg);
       Evaluated e = evaluateHand(prof, topo, pose);
       size_t bad = 0, bad_off_knuckle = 0, knuckle_vertices = 0;
       double min_bad_bend = 1e9, max_good_bend = 0;
@@ -378,10 +375,9 @@ TEST(Evaluator, CapApexIsTheControlPointWithAxialNormal) {
   const int g = topo.grid;
   for (const char* name : {"default", "paper"}) {
     hs::HandProfile prof = hs::loadProfile(name);
-    std::mt19937 rng(41);
     for (int trial = 0; trial < 5; ++trial) {
       std::vector<float> pose = trial == 0 ? std::vector<float>(prof.rest.begin(), prof.rest.end())
-                                           : randomPose(prof, rng);
+                                           : randomPose(prof, 41, trial);
       Evaluated e = evaluateHand(prof, topo, pose);
       for (int p = 0; p < HS_NUM_PATCHES; ++p) {
         int chain = p / 12, local = p % 12;

@@ -1,11 +1,11 @@
-#include "host/exr_io.h"
+#include "host/io/exr_io.h"
 #include "tests/test_support.h"
 
-#include "host/backend_tbb.h"
-#include "host/dofs.h"
-#include "host/error.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/util/error.h"
 
 #include <ImfChannelList.h>
 #include <ImfCompressionAttribute.h>
@@ -313,12 +313,8 @@ TEST_F(Exr, UnwritablePathsThrowNamingTheFile) {
 TEST_F(Exr, GeometryImageReproducesTheMesh) {
   const hs::Topology topo = hs::buildTopology(4);
   const hs::HandProfile prof = hs::loadProfile("default");
-  float dof[HS_NUM_DOFS];
-  hs::poseToKernelUnits(dof, prof.rest.data());
-  std::vector<float> ctrl(hs::kCtrlFloatsPerPose);
-  std::vector<float> pos(3 * topo.vertex_count), nrm(3 * topo.vertex_count);
-  hs::controlNetsSerial(ctrl.data(), nullptr, prof.rig, dof, 1);
-  hs::surfacesSerial(pos.data(), nrm.data(), topo, ctrl.data(), 1);
+  const hs::PosedBatch hand = hs::posedMesh(prof, topo, prof.rest.data());
+  const std::vector<float>&pos = hand.positions, &nrm = hand.normals;
 
   hs::ExrPoseInfo info = testInfo();
   info.view = "";

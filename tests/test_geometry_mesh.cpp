@@ -1,9 +1,10 @@
 // Mesh-level properties of the tessellated hand: no cracks, closed 2-manifold after merging
 // bit-identical vertices, consistent outward winding, positive enclosed volume.
-#include "host/backend_tbb.h"
-#include "host/dofs.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/random_poses.h"
 
 #include <gtest/gtest.h>
 
@@ -22,25 +23,20 @@ struct Mesh {
 };
 
 Mesh meshFor(const hs::HandProfile& prof, const hs::Topology& topo, const float* pose_file_units) {
-  float dof[HS_NUM_DOFS];
-  hs::poseToKernelUnits(dof, pose_file_units);
-  std::vector<float> ctrl(hs::kCtrlFloatsPerPose);
-  hs::controlNetsSerial(ctrl.data(), nullptr, prof.rig, dof, 1);
+  hs::PosedBatch hand = hs::posedMesh(prof, topo, pose_file_units);
   Mesh m;
-  m.pos.resize(topo.vertex_count * 3);
-  m.nrm.resize(topo.vertex_count * 3);
-  hs::surfacesSerial(m.pos.data(), m.nrm.data(), topo, ctrl.data(), 1);
+  m.pos = std::move(hand.positions);
+  m.nrm = std::move(hand.normals);
   return m;
 }
 
-// Random pose inside the profile's limits (global rotation included, translation small).
-std::vector<float> randomPose(const hs::HandProfile& prof, std::mt19937& rng) {
+// Random pose `trial` of `seed` inside the profile's limits (hs::randomPoses), global rotation
+// included, translation within +-50 mm.
+std::vector<float> randomPose(const hs::HandProfile& prof, uint64_t seed, int trial) {
+  hs::RandomPoseRange range;
+  range.max_translation_mm = 50;
   std::vector<float> pose(HS_NUM_DOFS);
-  for (int i = 0; i < HS_NUM_DOFS; ++i) {
-    float lo = prof.limits[i].lo, hi = prof.limits[i].hi;
-    if (i >= HS_DOF_T_X) lo = -50, hi = 50;
-    pose[i] = lo + (hi - lo) * float(rng() % 100000) / 100000.0f;
-  }
+  hs::randomPoses(pose.data(), prof, seed, size_t(trial), 1, range);
   return pose;
 }
 
@@ -98,10 +94,9 @@ TEST_P(MeshClosure, ClosedManifoldOutwardPositiveVolume) {
   auto [profile_name, tess] = GetParam();
   hs::HandProfile prof = hs::loadProfile(profile_name);
   hs::Topology topo = hs::buildTopology(tess);
-  std::mt19937 rng(1234);
   for (int trial = 0; trial < 6; ++trial) {
-    std::vector<float> pose =
-        trial == 0 ? std::vector<float>(prof.rest.begin(), prof.rest.end()) : randomPose(prof, rng);
+    std::vector<float> pose = trial == 0 ? std::vector<float>(prof.rest.begin(), prof.rest.end())
+                                         : randomPose(prof, 1234, trial);
     Mesh m = meshFor(prof, topo, pose.data());
     ClosureReport r = checkClosure(topo, m);
     EXPECT_EQ(r.boundary_edges, 0u) << profile_name << " T=" << tess << " trial " << trial;
@@ -126,8 +121,7 @@ INSTANTIATE_TEST_SUITE_P(Profiles, MeshClosure,
 TEST(MeshNormals, AgreeWithTriangleWinding) {
   hs::HandProfile prof = hs::loadProfile("default");
   hs::Topology topo = hs::buildTopology(8);
-  std::mt19937 rng(99);
-  std::vector<float> pose = randomPose(prof, rng);
+  std::vector<float> pose = randomPose(prof, 99, 0);
   Mesh m = meshFor(prof, topo, pose.data());
   size_t disagreements = 0;
   for (size_t t = 0; t < topo.triangle_count; ++t) {

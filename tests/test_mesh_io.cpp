@@ -1,7 +1,8 @@
-#include "host/mesh_io.h"
+#include "host/io/mesh_io.h"
+#include "host/util/npy.h"
 #include "tests/test_support.h"
 
-#include "host/error.h"
+#include "host/util/error.h"
 
 #include <gtest/gtest.h>
 

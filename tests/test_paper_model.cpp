@@ -7,10 +7,11 @@
 // flexion toward the palm, so the paper's alpha = -(sum of the flexions before the bone); the
 // paper profile's thumb has rest yaw 35 deg and flexes in the xz plane:
 // alpha_thumb = 35 deg - (sum of the flexions before the bone).
-#include "host/backend_tbb.h"
-#include "host/dofs.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/random_poses.h"
 #include "kernels/hand_model.h"
 #include "tests/test_support.h"
 
@@ -74,7 +75,8 @@ Net netFor(const hs::HandProfile& prof, const Pose& pose) {
   float dof[HS_NUM_DOFS];
   hs::poseToKernelUnits(dof, pose.v.data());
   Net n;
-  hs::controlNetsSerial(n.ctrl.data(), n.joints.data(), prof.rig, dof, 1);
+  hs::makeSerialEvaluator(hs::buildTopology(hs::kMinTess))
+      ->controlNets(n.ctrl.data(), n.joints.data(), prof.rig, dof, 1);
   return n;
 }
 
@@ -434,24 +436,21 @@ TEST(PaperTables, GlobalRotationTranslationMovesEveryPointRigidly) {
 
 // ---- Section 6: joins -----------------------------------------------------------------------
 
-// Random pose inside the profile's limits, global rotation included, small translation.
-Pose randomPose(const hs::HandProfile& prof, std::mt19937& rng) {
+// Random pose `trial` of `seed` inside the profile's limits (hs::randomPoses), global rotation
+// included, translation within +-40 mm.
+Pose randomPose(const hs::HandProfile& prof, uint64_t seed, int trial) {
   Pose pose;
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  for (int i = 0; i < HS_NUM_DOFS; ++i) {
-    double lo = prof.limits[size_t(i)].lo, hi = prof.limits[size_t(i)].hi;
-    if (i >= HS_DOF_T_X) lo = -40, hi = 40;
-    pose.v[size_t(i)] = float(lo + (hi - lo) * u01(rng));
-  }
+  hs::RandomPoseRange range;
+  range.max_translation_mm = 40;
+  hs::randomPoses(pose.v.data(), prof, seed, size_t(trial), 1, range);
   return pose;
 }
 
 TEST(Joins, ControlPointsOfConsecutiveBones) {
   for (const char* name : {"paper", "default"}) {
     hs::HandProfile prof = hs::loadProfile(name);
-    std::mt19937 rng(2024);
     for (int trial = 0; trial < 20; ++trial) {
-      Pose pose = trial == 0 ? Pose() : randomPose(prof, rng);
+      Pose pose = trial == 0 ? Pose() : randomPose(prof, 2024, trial);
       Net net = netFor(prof, pose);
       for (int c = 0; c < 5; ++c)
         for (int b = 0; b + 1 < 4; ++b) {
@@ -495,7 +494,7 @@ Surface surfaceFor(const hs::Topology& topo, const Net& net) {
   s.grid = topo.grid;
   s.pos.resize(topo.vertex_count * 3);
   s.nrm.resize(topo.vertex_count * 3);
-  hs::surfacesSerial(s.pos.data(), s.nrm.data(), topo, net.ctrl.data(), 1);
+  hs::makeSerialEvaluator(topo)->surfaces(s.pos.data(), s.nrm.data(), net.ctrl.data(), 1);
   return s;
 }
 
@@ -510,9 +509,8 @@ TEST(Joins, UpperSurfaceNormalsContinuousAcrossKnuckles) {
   hs::Topology topo = hs::buildTopology(tess);
   for (const char* name : {"paper", "default"}) {
     hs::HandProfile prof = hs::loadProfile(name);
-    std::mt19937 rng(77);
     for (int trial = 0; trial < 10; ++trial) {
-      Pose pose = trial == 0 ? Pose() : randomPose(prof, rng);
+      Pose pose = trial == 0 ? Pose() : randomPose(prof, 77, trial);
       Surface s = surfaceFor(topo, netFor(prof, pose));
       for (int c = 0; c < 5; ++c)
         for (int b = 0; b + 1 < 4; ++b) {

@@ -1,7 +1,7 @@
-#include "host/error.h"
-#include "host/file_util.h"
-#include "host/pose_io.h"
-#include "host/profile.h"
+#include "host/model/profile.h"
+#include "host/poses/pose_io.h"
+#include "host/util/error.h"
+#include "host/util/file_util.h"
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>

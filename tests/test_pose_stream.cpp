@@ -1,7 +1,7 @@
-#include "host/error.h"
-#include "host/pose_io.h"
-#include "host/pose_stream.h"
-#include "host/profile.h"
+#include "host/model/profile.h"
+#include "host/poses/pose_io.h"
+#include "host/poses/pose_source.h"
+#include "host/util/error.h"
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>
@@ -82,7 +82,7 @@ std::string npyFile(const std::vector<T>& values, size_t rows, const std::string
 }
 
 // Reads the whole stream in chunks of `chunk`, checking each chunk's size.
-hs::PoseBatch readAll(hs::PoseStream& stream, size_t chunk, size_t total) {
+hs::PoseBatch readAll(hs::PoseSource& stream, size_t chunk, size_t total) {
   hs::PoseBatch all, part;
   for (;;) {
     stream.next(part, chunk);
@@ -93,7 +93,7 @@ hs::PoseBatch readAll(hs::PoseStream& stream, size_t chunk, size_t total) {
     all.values.insert(all.values.end(), part.values.begin(), part.values.end());
     all.ids.insert(all.ids.end(), part.ids.begin(), part.ids.end());
     all.count += part.count;
-    EXPECT_EQ(stream.rowsRead(), all.count);
+    EXPECT_EQ(stream.nextIndex(), all.count);
   }
   stream.next(part, chunk); // the end stays the end
   EXPECT_EQ(part.count, 0u);
@@ -112,9 +112,10 @@ TEST(PoseStream, CsvMatchesReadPosesForEveryChunkSize) {
   EXPECT_EQ(whole.ids[0], "pose_0"); // the BOM is not part of the first id
   EXPECT_EQ(whole.pose(5)[3], defaultProfile().rest[3]);
   for (size_t chunk : kChunks) {
-    hs::PoseStream stream(path, defaultProfile(), false);
-    EXPECT_EQ(stream.knownTotal(), 0u);
-    EXPECT_EQ(stream.path(), path);
+    auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+    hs::PoseSource& stream = *stream_source;
+    EXPECT_EQ(stream.totalHint(), rows); // counted in a separate pass (a regular file)
+    EXPECT_EQ(stream.name(), path);
     hs::PoseBatch all = readAll(stream, chunk, rows);
     EXPECT_EQ(all.count, rows) << chunk;
     EXPECT_EQ(all.values, whole.values) << chunk;
@@ -136,8 +137,9 @@ TEST(PoseStream, NpyMatchesReadPosesForEveryChunkSize) {
     hs::PoseBatch whole = hs::readPoses(path, defaultProfile());
     EXPECT_EQ(whole.values, values);
     for (size_t chunk : kChunks) {
-      hs::PoseStream stream(path, defaultProfile(), false);
-      EXPECT_EQ(stream.knownTotal(), rows);
+      auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+      hs::PoseSource& stream = *stream_source;
+      EXPECT_EQ(stream.totalHint(), rows);
       hs::PoseBatch all = readAll(stream, chunk, rows);
       EXPECT_EQ(all.values, whole.values) << path << " " << chunk;
       EXPECT_EQ(all.ids, std::vector<std::string>(rows, "")) << chunk;
@@ -152,7 +154,8 @@ TEST(PoseStream, ChunkMemoryIsBoundedByTheChunk) {
   writeBytes(csv, csvText(sampleValues(rows), rows));
   writeBytes(npy, npyFile(sampleValues(rows), rows, "<f4"));
   for (const std::string& path : {csv, npy}) {
-    hs::PoseStream stream(path, defaultProfile(), false);
+    auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+    hs::PoseSource& stream = *stream_source;
     hs::PoseBatch part;
     size_t total = 0;
     do {
@@ -167,7 +170,7 @@ TEST(PoseStream, ChunkMemoryIsBoundedByTheChunk) {
 // Reads chunks of `chunk` until the stream throws; returns the message. Every whole chunk
 // before the one holding `bad_row` (1-based) comes out, in order, with the expected values;
 // the chunk holding it throws and returns none of its rows.
-std::string rowsThenError(hs::PoseStream& stream, size_t chunk, size_t bad_row,
+std::string rowsThenError(hs::PoseSource& stream, size_t chunk, size_t bad_row,
                           const hs::PoseBatch& expected) {
   const size_t good_rows = (bad_row - 1) / chunk * chunk;
   hs::PoseBatch part;
@@ -188,7 +191,7 @@ std::string rowsThenError(hs::PoseStream& stream, size_t chunk, size_t bad_row,
   });
   EXPECT_EQ(part.count, 0u); // the failed call hands out nothing
   EXPECT_EQ(got, good_rows) << "chunk " << chunk;
-  EXPECT_EQ(stream.rowsRead(), good_rows);
+  EXPECT_EQ(stream.nextIndex(), good_rows);
   // Sticky: the stream does not skip the bad row.
   EXPECT_EQ(errorOf([&] { stream.next(part, chunk); }), msg);
   return msg;
@@ -215,9 +218,11 @@ TEST(PoseStream, CsvBadRowInTheMiddle) {
   const std::string want_blank = blank + ": row 150 (line 151): expected 25 fields, found 0";
   EXPECT_EQ(errorOf([&] { hs::readPoses(blank, defaultProfile()); }), want_blank);
   for (size_t chunk : kChunks) {
-    hs::PoseStream stream(bad, defaultProfile(), false);
+    auto stream_source = hs::openPoseFile(bad, defaultProfile(), {false});
+    hs::PoseSource& stream = *stream_source;
     EXPECT_EQ(rowsThenError(stream, chunk, 150, expected), want) << chunk;
-    hs::PoseStream blank_stream(blank, defaultProfile(), false);
+    auto blank_stream_source = hs::openPoseFile(blank, defaultProfile(), {false});
+    hs::PoseSource& blank_stream = *blank_stream_source;
     EXPECT_EQ(rowsThenError(blank_stream, chunk, 150, expected), want_blank) << chunk;
   }
 }
@@ -235,7 +240,8 @@ TEST(PoseStream, EarliestErrorInAChunkWins) {
                if (row == 150) line += "x";
              }));
   for (size_t chunk : kChunks) {
-    hs::PoseStream stream(bad, defaultProfile(), false);
+    auto stream_source = hs::openPoseFile(bad, defaultProfile(), {false});
+    hs::PoseSource& stream = *stream_source;
     std::string msg = rowsThenError(stream, chunk, 140, expected);
     EXPECT_NE(msg.find(bad + ": row 140, column 'index_pip_flex': value 1000 outside"),
               std::string::npos)
@@ -262,7 +268,8 @@ TEST(PoseStream, NpyNonFiniteRowInTheMiddle) {
     std::string want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
     EXPECT_NE(want.find(path + ": row 150, column 21 'rot_x': "), std::string::npos) << want;
     for (size_t chunk : kChunks) {
-      hs::PoseStream stream(path, defaultProfile(), false);
+      auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+      hs::PoseSource& stream = *stream_source;
       EXPECT_EQ(rowsThenError(stream, chunk, 150, expected), want) << chunk;
     }
   }
@@ -278,14 +285,14 @@ TEST(PoseStream, NpyTruncatedOrOversizedFailsAtOpen) {
   EXPECT_NE(want.find(path + ": truncated data: expected 31200 data bytes, found 31195"),
             std::string::npos)
       << want;
-  EXPECT_EQ(errorOf([&] { hs::PoseStream stream(path, defaultProfile(), false); }), want);
+  EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), {false}); }), want);
   writeBytes(path, full + "xy");
   want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
   EXPECT_NE(
       want.find(path + ": extra bytes after the data: expected 31200 data bytes, found 31202"),
       std::string::npos)
       << want;
-  EXPECT_EQ(errorOf([&] { hs::PoseStream stream(path, defaultProfile(), false); }), want);
+  EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), {false}); }), want);
 }
 
 // A pipe has no size up front: truncation and extra bytes show when the data runs out.
@@ -310,8 +317,9 @@ TEST(PoseStream, NpyFromPipeChecksSizeWhileReading) {
     std::vector<float> got;
     std::string msg;
     try {
-      hs::PoseStream stream(fifo, defaultProfile(), false);
-      EXPECT_EQ(stream.knownTotal(), 300u);
+      auto stream_source = hs::openPoseFile(fifo, defaultProfile(), {false});
+      hs::PoseSource& stream = *stream_source;
+      EXPECT_EQ(stream.totalHint(), 300u);
       hs::PoseBatch part;
       for (stream.next(part, 64); part.count > 0; stream.next(part, 64))
         got.insert(got.end(), part.values.begin(), part.values.end());
@@ -345,10 +353,10 @@ TEST(PoseStream, OpenErrorsMatchReadPoses) {
     writeBytes(path, bytes);
     std::string want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
     EXPECT_NE(want.find(path + ": "), std::string::npos) << want;
-    EXPECT_EQ(errorOf([&] { hs::PoseStream stream(path, defaultProfile(), false); }), want);
+    EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), {false}); }), want);
   }
   std::string missing = dir.file("missing.npy");
-  EXPECT_EQ(errorOf([&] { hs::PoseStream stream(missing, defaultProfile(), false); }),
+  EXPECT_EQ(errorOf([&] { hs::openPoseFile(missing, defaultProfile(), {false}); }),
             errorOf([&] { hs::readPoses(missing, defaultProfile()); }));
 }
 
@@ -358,7 +366,8 @@ TEST(PoseStream, LongLinesAndNoFinalNewline) {
   std::string path = dir.file("long.csv");
   writeBytes(path, "id,tz\n" + long_id + ",1.5\nb,2");
   for (size_t chunk : kChunks) {
-    hs::PoseStream stream(path, defaultProfile(), false);
+    auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+    hs::PoseSource& stream = *stream_source;
     hs::PoseBatch all = readAll(stream, chunk, 2);
     ASSERT_EQ(all.count, 2u);
     EXPECT_EQ(all.ids[0], long_id);
@@ -382,7 +391,8 @@ TEST(PoseStream, LimitsPerChunkMatchApplyLimits) {
   const size_t want_clamped = hs::applyLimits(clamped, profile, true, path);
   EXPECT_EQ(want_clamped, 8u);
   for (size_t chunk : kChunks) {
-    hs::PoseStream stream(path, profile, true);
+    auto stream_source = hs::openPoseFile(path, profile, {true});
+    hs::PoseSource& stream = *stream_source;
     hs::PoseBatch all = readAll(stream, chunk, rows);
     EXPECT_EQ(stream.clampedCount(), want_clamped) << chunk;
     EXPECT_EQ(all.values, clamped.values) << chunk;
@@ -398,7 +408,8 @@ TEST(PoseStream, LimitsPerChunkMatchApplyLimits) {
             std::string::npos)
       << want;
   for (size_t chunk : kChunks) {
-    hs::PoseStream stream(path, profile, false);
+    auto stream_source = hs::openPoseFile(path, profile, {false});
+    hs::PoseSource& stream = *stream_source;
     EXPECT_EQ(rowsThenError(stream, chunk, 150, whole), want) << chunk;
   }
 }

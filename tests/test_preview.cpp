@@ -1,6 +1,7 @@
-#include "host/error.h"
-#include "host/preview.h"
-#include "host/raster.h"
+#include "host/io/png.h"
+#include "host/render/preview.h"
+#include "host/render/raster.h"
+#include "host/util/error.h"
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>

@@ -1,9 +1,9 @@
 // Hand profiles: the bundled ones load with the documented values; malformed profiles give an
 // error naming the file and the key.
-#include "host/dofs.h"
-#include "host/error.h"
-#include "host/pose_io.h"
-#include "host/profile.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/poses/pose_io.h"
+#include "host/util/error.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,14 +1,14 @@
 // The software rasterizer against closed-form scenes (plane, sphere, cylinder), exact coverage
 // rules (pixel-aligned squares, shared edges, a fan, a jittered triangulation), near-plane and
 // guard-band clipping, and the hand in every preset against a brute-force ray caster.
-#include "host/raster.h"
+#include "host/render/raster.h"
 
-#include "host/backend_tbb.h"
-#include "host/camera.h"
-#include "host/dofs.h"
-#include "host/error.h"
-#include "host/profile.h"
-#include "host/topology.h"
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/render/camera.h"
+#include "host/util/error.h"
 
 #include <gtest/gtest.h>
 
@@ -632,18 +632,15 @@ struct HandMesh {
 
 HandMesh handMesh(const hs::HandProfile& prof, const hs::Topology& topo, double rx, double ry,
                   double rz) {
-  float pose[HS_NUM_DOFS], dof[HS_NUM_DOFS];
+  float pose[HS_NUM_DOFS];
   std::copy(prof.rest.begin(), prof.rest.end(), pose);
   pose[HS_DOF_ROT_X] = float(rx);
   pose[HS_DOF_ROT_X + 1] = float(ry);
   pose[HS_DOF_ROT_X + 2] = float(rz);
-  hs::poseToKernelUnits(dof, pose);
-  std::vector<float> ctrl(hs::kCtrlFloatsPerPose);
-  hs::controlNetsSerial(ctrl.data(), nullptr, prof.rig, dof, 1);
+  hs::PosedBatch hand = hs::posedMesh(prof, topo, pose);
   HandMesh m;
-  m.pos.resize(topo.vertex_count * 3);
-  m.nrm.resize(topo.vertex_count * 3);
-  hs::surfacesSerial(m.pos.data(), m.nrm.data(), topo, ctrl.data(), 1);
+  m.pos = std::move(hand.positions);
+  m.nrm = std::move(hand.normals);
   return m;
 }
 

@@ -1,8 +1,8 @@
 // Shared helpers for the tests (all inline: tests/*.cpp are linked into one binary).
 #pragma once
 
-#include "host/error.h"
-#include "host/profile.h"
+#include "host/util/error.h"
+#include "host/model/profile.h"
 
 #include <gtest/gtest.h>
 

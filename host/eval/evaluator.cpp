@@ -1,0 +1,62 @@
+// The evaluator factory: the one place that picks the back end.
+#include "host/eval/evaluator.h"
+
+#include "host/eval/cl_evaluator.h"
+#include "host/util/error.h"
+
+namespace hs {
+
+Backend parseBackend(const std::string& name) {
+  if (name == "auto") return Backend::kAuto;
+  if (name == "opencl") return Backend::kOpenCl;
+  if (name == "tbb") return Backend::kTbb;
+  if (name == "serial") return Backend::kSerial;
+  throw Error("unknown back end '" + name + "' (auto, opencl, tbb, serial)");
+}
+
+#ifdef HANDSYNTH_WITH_OPENCL
+bool openClBuiltIn() {
+  return true;
+}
+#else
+bool openClBuiltIn() {
+  return false;
+}
+std::vector<ClDeviceInfo> listClDevices() {
+  return {};
+}
+int defaultClDevice() {
+  return 0;
+}
+std::unique_ptr<ClEvaluator> makeClEvaluator(int, const Topology&, const std::string&) {
+  throw Error("OpenCL: this handsynth was built without OpenCL (HANDSYNTH_WITH_OPENCL=OFF)");
+}
+#endif
+
+EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_device) {
+  EvaluatorChoice choice;
+  if (backend == Backend::kSerial) {
+    choice.evaluator = makeSerialEvaluator(topo);
+    return choice;
+  }
+  if (backend == Backend::kTbb) {
+    choice.evaluator = makeTbbEvaluator(topo);
+    return choice;
+  }
+  try {
+    std::unique_ptr<ClEvaluator> cl =
+        makeClEvaluator(cl_device >= 0 ? cl_device : defaultClDevice(), topo);
+    if (backend == Backend::kAuto) choice.notice = "back end: OpenCL on " + cl->deviceName();
+    choice.evaluator = std::move(cl);
+  } catch (const Error& e) {
+    if (backend == Backend::kOpenCl)
+      throw Error(std::string("OpenCL back end requested but unusable: ") + e.what());
+    std::string why = e.what();
+    if (size_t nl = why.find('\n'); nl != std::string::npos) why = why.substr(0, nl) + " ...";
+    choice.notice = "back end: oneTBB (OpenCL unavailable: " + why + ")";
+    choice.evaluator = makeTbbEvaluator(topo);
+  }
+  return choice;
+}
+
+} // namespace hs

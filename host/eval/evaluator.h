@@ -1,0 +1,71 @@
+// handsynth: the evaluators: pose vectors -> skeleton + control nets -> surface samples on the
+// fixed grid. One interface, one contract, three siblings (in the manner of OpenSubdiv's
+// CpuEvaluator / TbbEvaluator / CLEvaluator): serial, oneTBB (host/eval/cpu_evaluators.cpp) and
+// OpenCL on PoCL (host/eval/cl_evaluator.cpp), all running kernels/hand_model.h. One factory
+// picks one from the back-end choice. Flat arrays in, flat arrays out (host/model/layout.h).
+#pragma once
+
+#include "host/model/layout.h"
+#include "host/model/topology.h"
+#include "kernels/hand_model.h"
+
+#include <cstddef>
+#include <memory>
+#include <string>
+
+namespace hs {
+
+class Evaluator {
+public:
+  virtual ~Evaluator() = default;
+
+  // Skeleton + control nets for `count` poses (MODEL sections 2-7).
+  //   ctrl:   count x kCtrlFloatsPerPose (layout in host/model/layout.h)
+  //   joints: count x kJointFloatsPerPose (21 joints x, y, z in mm), may be null
+  //   dofs:   count x kDofFloatsPerPose, kernel units (radians, mm), canonical order
+  virtual void controlNets(float* ctrl, float* joints, const HsRig& rig, const float* dofs,
+                           size_t count) = 0;
+  // Surface samples for `count` poses on the grid of topology() (vertex order in
+  // host/model/topology.h). positions, normals: count x topology().vertex_count x 3 floats (mm;
+  // unit vectors). ctrl as filled by controlNets.
+  virtual void surfaces(float* positions, float* normals, const float* ctrl, size_t count) = 0;
+
+  // "serial", "tbb", or "opencl (<device name>)".
+  virtual std::string name() const = 0;
+  const Topology& topology() const { return topo_; }
+
+protected:
+  explicit Evaluator(const Topology& topo) : topo_(topo) {}
+
+private:
+  Topology topo_;
+};
+
+// The serial and oneTBB evaluators (results do not depend on the partition: both give the
+// same bits).
+std::unique_ptr<Evaluator> makeSerialEvaluator(const Topology& topo);
+std::unique_ptr<Evaluator> makeTbbEvaluator(const Topology& topo);
+
+// One pose, one patch, every grid row: the unit of work of the serial and oneTBB loops.
+//   positions, normals: (T+1)^2 x 3 floats; patch_ctrl: kCtrlFloatsPerPatch floats
+void evaluatePatch(float* positions, float* normals, const Topology& topo, const float* patch_ctrl,
+                   int patch);
+
+enum class Backend { kAuto, kOpenCl, kTbb, kSerial };
+// "auto" | "opencl" | "tbb" | "serial"; throws hs::Error naming the value otherwise.
+Backend parseBackend(const std::string& name);
+// True when this build has the OpenCL evaluator (HANDSYNTH_WITH_OPENCL).
+bool openClBuiltIn();
+
+struct EvaluatorChoice {
+  std::unique_ptr<Evaluator> evaluator;
+  std::string notice; // for auto: which back end and why (one line, no newline), else ""
+};
+
+// The one place that picks the back end. kAuto: OpenCL when this build has it, a device is
+// found and the program builds, else oneTBB, with a notice saying which and why. kOpenCl: any
+// failure is an hs::Error saying why. kTbb / kSerial never touch OpenCL. cl_device: a device
+// index of listClDevices (host/eval/cl_evaluator.h), or -1 for defaultClDevice().
+EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_device = -1);
+
+} // namespace hs

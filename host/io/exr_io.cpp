@@ -1,0 +1,271 @@
+#include "host/io/exr_io.h"
+
+#include "host/util/error.h"
+#include "host/util/file_util.h"
+#include "kernels/hand_model.h"
+
+#include <Iex.h>
+#include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfIO.h>
+#include <ImfIntAttribute.h>
+#include <ImfMatrixAttribute.h>
+#include <ImfOutputFile.h>
+#include <ImfStandardAttributes.h>
+#include <ImfStringAttribute.h>
+
+#include <Imath/ImathBox.h>
+#include <Imath/ImathMatrix.h>
+#include <Imath/half.h>
+
+#include <algorithm>
+#include <cassert>
+#include <climits>
+#include <cstring>
+#include <exception>
+#include <mutex>
+#include <vector>
+
+namespace hs {
+
+namespace {
+
+struct CodecName {
+  const char* name;
+  ExrCodec codec;
+  Imf::Compression compression;
+};
+
+constexpr CodecName kCodecs[] = {
+    {"none", ExrCodec::kNone, Imf::NO_COMPRESSION},   {"rle", ExrCodec::kRle, Imf::RLE_COMPRESSION},
+    {"zips", ExrCodec::kZips, Imf::ZIPS_COMPRESSION}, {"zip", ExrCodec::kZip, Imf::ZIP_COMPRESSION},
+    {"piz", ExrCodec::kPiz, Imf::PIZ_COMPRESSION},
+};
+
+constexpr const char* kValidCodecs = "none, rle, zips, zip, piz";
+
+Imf::Compression toCompression(ExrCodec codec) {
+  for (const CodecName& c : kCodecs)
+    if (c.codec == codec) return c.compression;
+  assert(false && "unknown ExrCodec");
+  return Imf::ZIPS_COMPRESSION;
+}
+
+// OpenEXR seeks back to patch the line-offset table, so the file is encoded into memory and then
+// written through AtomicFile (temporary + rename, full-disk errors, never a partial file). The
+// buffer is per thread and keeps its capacity: fresh pages per file (page faults, zero fill)
+// cost more than the encoding itself for the fast codecs.
+class MemoryOStream : public Imf::OStream {
+public:
+  MemoryOStream(const std::string& path, std::vector<char>& buffer)
+      : Imf::OStream(path.c_str()), buffer_(buffer) {}
+
+  void write(const char c[], int n) override {
+    const size_t end = pos_ + size_t(n);
+    if (end > buffer_.size()) buffer_.resize(std::max(end, 2 * buffer_.size()));
+    std::memcpy(buffer_.data() + pos_, c, size_t(n));
+    pos_ = end;
+    size_ = std::max(size_, end);
+  }
+  uint64_t tellp() override { return pos_; }
+  void seekp(uint64_t pos) override { pos_ = size_t(pos); }
+
+  const char* data() const { return buffer_.data(); }
+  size_t size() const { return size_; }
+
+private:
+  std::vector<char>& buffer_; // size() is the capacity in use; size_ the bytes written
+  size_t pos_ = 0, size_ = 0;
+};
+
+// Per-thread scratch that survives calls, dropped after an unusually large image so a single
+// 8k map does not pin hundreds of MB in every worker.
+constexpr size_t kKeepScratchBytes = size_t(32) << 20;
+
+template <class T> void trimScratch(std::vector<T>& v) {
+  if (v.capacity() * sizeof(T) > kKeepScratchBytes) std::vector<T>().swap(v);
+}
+
+constexpr const char* kPrefix = "handsynth:";
+
+std::string attrName(const char* name) {
+  return std::string(kPrefix) + name;
+}
+
+void addPoseInfo(Imf::Header& header, const std::string& path, const ExrPoseInfo& info) {
+  if (info.pose_index > size_t(INT_MAX))
+    throw Error(path + ": pose index " + std::to_string(info.pose_index) +
+                " does not fit the EXR int attribute handsynth:pose_index");
+  header.insert(attrName("pose_index"), Imf::IntAttribute(int(info.pose_index)));
+  header.insert(attrName("pose_id"), Imf::StringAttribute(info.pose_id));
+  header.insert(attrName("profile"), Imf::StringAttribute(info.profile));
+  header.insert(attrName("view"), Imf::StringAttribute(info.view));
+  header.insert(attrName("units"), Imf::StringAttribute("mm"));
+}
+
+// Encode with the frame buffer's slices, then commit the bytes to `path` atomically. Every
+// failure (OpenEXR's included) becomes an hs::Error naming the file; no temporary is left.
+void writeExr(const std::string& path, const Imf::Header& header, const Imf::FrameBuffer& fb,
+              int height) {
+  AtomicFile file(path); // first: a missing directory fails before any encoding work
+  thread_local std::vector<char> buffer;
+  MemoryOStream stream(path, buffer);
+  try {
+    Imf::OutputFile out(stream, header, 0); // 0: encode on the calling thread
+    out.setFrameBuffer(fb);
+    out.writePixels(height);
+  } catch (const Iex::BaseExc& e) {
+    trimScratch(buffer);
+    throw Error(path + ": EXR write failed: " + e.what());
+  } catch (const std::exception& e) {
+    trimScratch(buffer);
+    throw Error(path + ": EXR write failed: " + e.what());
+  }
+  // OutputFile's destructor has completed the file (offset table) in memory by now.
+  file.write(stream.data(), stream.size());
+  trimScratch(buffer);
+  file.commit();
+}
+
+// OpenEXR's output Slice takes a non-const base but only reads through it.
+char* base(const void* p) {
+  return const_cast<char*>(static_cast<const char*>(p));
+}
+
+} // namespace
+
+ExrCodec parseExrCodec(const std::string& name) {
+  for (const CodecName& c : kCodecs)
+    if (name == c.name) return c.codec;
+  if (name == "pxr24")
+    throw Error("EXR codec pxr24 rounds FLOAT channels (Z) to 24 bits; lossless codecs: " +
+                std::string(kValidCodecs));
+  if (name == "b44" || name == "b44a" || name == "dwaa" || name == "dwab")
+    throw Error("EXR codec " + name + " is lossy; lossless codecs: " + std::string(kValidCodecs));
+  throw Error("unknown EXR codec '" + name + "'; lossless codecs: " + std::string(kValidCodecs));
+}
+
+const char* exrCodecName(ExrCodec codec) {
+  for (const CodecName& c : kCodecs)
+    if (c.codec == codec) return c.name;
+  assert(false && "unknown ExrCodec");
+  return "?";
+}
+
+void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
+                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals) {
+  const int w = maps.width, h = maps.height;
+  assert(w > 0 && h > 0);
+  const size_t pixels = size_t(w) * size_t(h);
+  assert(maps.depth.size() == pixels && maps.part.size() == pixels &&
+         maps.normal.size() == 3 * pixels);
+
+  Imf::Header header(w, h);
+  header.compression() = toCompression(codec);
+  // Image size = data window; no separate width/height attributes.
+  header.insert(attrName("fx"), Imf::DoubleAttribute(camera.fx));
+  header.insert(attrName("fy"), Imf::DoubleAttribute(camera.fy));
+  header.insert(attrName("cx"), Imf::DoubleAttribute(camera.cx));
+  header.insert(attrName("cy"), Imf::DoubleAttribute(camera.cy));
+  // attr[i][j] == camera_from_hand[i*4 + j]: the row-major matrix element for element. Imath's
+  // M44d multiplies row vectors (v * M), so as an Imath matrix this is the transpose of the
+  // transform; readers apply it as p_cam = attr * p_hand with column vectors.
+  Imath::M44d m;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) m[i][j] = camera.camera_from_hand[size_t(i * 4 + j)];
+  header.insert(attrName("camera_from_hand"), Imf::M44dAttribute(m));
+  addPoseInfo(header, path, info);
+  header.insert(attrName("depth"),
+                Imf::StringAttribute("camera-space z along the optical axis, +inf background"));
+  header.insert(attrName("normals"),
+                Imf::StringAttribute("unit, camera space: x right, y down, z forward"));
+  Imf::addComments(header, "handsynth depth/normal/part map");
+
+  const Imf::PixelType normal_type = float_normals ? Imf::FLOAT : Imf::HALF;
+  Imf::ChannelList& channels = header.channels();
+  channels.insert("Z", Imf::Channel(Imf::FLOAT));
+  channels.insert("N.X", Imf::Channel(normal_type));
+  channels.insert("N.Y", Imf::Channel(normal_type));
+  channels.insert("N.Z", Imf::Channel(normal_type));
+  channels.insert("part", Imf::Channel(Imf::UINT));
+
+  // Z, part and FLOAT normals are read straight from the maps; HALF normals need a converted copy.
+  Imf::FrameBuffer fb;
+  fb.insert("Z", Imf::Slice(Imf::FLOAT, base(maps.depth.data()), sizeof(float),
+                            sizeof(float) * size_t(w)));
+  fb.insert("part", Imf::Slice(Imf::UINT, base(maps.part.data()), sizeof(uint32_t),
+                               sizeof(uint32_t) * size_t(w)));
+  static const char* const kNormalNames[3] = {"N.X", "N.Y", "N.Z"};
+  thread_local std::vector<Imath::half> half_normals; // reused: see MemoryOStream
+  if (float_normals) {
+    for (int c = 0; c < 3; ++c)
+      fb.insert(kNormalNames[c], Imf::Slice(Imf::FLOAT, base(maps.normal.data() + c),
+                                            3 * sizeof(float), 3 * sizeof(float) * size_t(w)));
+  } else {
+    half_normals.resize(3 * pixels);
+    for (size_t i = 0; i < 3 * pixels; ++i) half_normals[i] = Imath::half(maps.normal[i]);
+    for (int c = 0; c < 3; ++c)
+      fb.insert(kNormalNames[c],
+                Imf::Slice(Imf::HALF, base(half_normals.data() + c), 3 * sizeof(Imath::half),
+                           3 * sizeof(Imath::half) * size_t(w)));
+  }
+  writeExr(path, header, fb, h);
+  trimScratch(half_normals);
+}
+
+void writeGeometryImageExr(const std::string& path, const Topology& topo, const float* positions,
+                           const float* normals, const ExrPoseInfo& info, ExrCodec codec) {
+  constexpr int kBlockColumns = 10;
+  static_assert(HS_NUM_PATCHES % kBlockColumns == 0, "atlas rows must be full");
+  constexpr int kBlockRows = HS_NUM_PATCHES / kBlockColumns;
+  const int g = topo.grid;
+  assert(g == topo.tess + 1 && topo.vertex_count == size_t(HS_NUM_PATCHES) * size_t(g * g));
+  assert(topo.part_ids.size() == topo.vertex_count);
+  const int w = kBlockColumns * g, h = kBlockRows * g;
+  const size_t pixels = size_t(w) * size_t(h); // == vertex_count: the atlas has no gaps
+
+  // Interleaved P.xyz N.xyz per pixel, and part: the atlas order differs from vertex order.
+  std::vector<float> pn(6 * pixels);
+  std::vector<uint32_t> part(pixels);
+  for (int p = 0; p < HS_NUM_PATCHES; ++p) {
+    const int x0 = (p % kBlockColumns) * g, y0 = (p / kBlockColumns) * g;
+    for (int a = 0; a < g; ++a)
+      for (int b = 0; b < g; ++b) {
+        const size_t v = size_t(p) * size_t(g * g) + size_t(a * g + b);
+        const size_t px = size_t(y0 + a) * size_t(w) + size_t(x0 + b);
+        for (int c = 0; c < 3; ++c) {
+          pn[6 * px + size_t(c)] = positions[3 * v + size_t(c)];
+          pn[6 * px + 3 + size_t(c)] = normals[3 * v + size_t(c)];
+        }
+        part[px] = topo.part_ids[v];
+      }
+  }
+
+  Imf::Header header(w, h);
+  header.compression() = toCompression(codec);
+  addPoseInfo(header, path, info);
+  header.insert(attrName("tess"), Imf::IntAttribute(topo.tess));
+  header.insert(attrName("atlas"),
+                Imf::StringAttribute(
+                    "patch p is the (T+1)x(T+1) block at block column p % 10, block row p / 10; "
+                    "pixel (x, y) in a block = grid column b (u), row a (v); vertex index "
+                    "p*(T+1)^2 + a*(T+1) + b"));
+  header.insert(attrName("normals"), Imf::StringAttribute("unit, hand space"));
+  Imf::addComments(header, "handsynth geometry image (hand space, mm)");
+
+  static const char* const kNames[6] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z"};
+  Imf::FrameBuffer fb;
+  for (int c = 0; c < 6; ++c) {
+    header.channels().insert(kNames[c], Imf::Channel(Imf::FLOAT));
+    fb.insert(kNames[c], Imf::Slice(Imf::FLOAT, base(pn.data() + c), 6 * sizeof(float),
+                                    6 * sizeof(float) * size_t(w)));
+  }
+  header.channels().insert("part", Imf::Channel(Imf::UINT));
+  fb.insert("part", Imf::Slice(Imf::UINT, base(part.data()), sizeof(uint32_t),
+                               sizeof(uint32_t) * size_t(w)));
+  writeExr(path, header, fb, h);
+}
+
+} // namespace hs

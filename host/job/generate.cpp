@@ -1,0 +1,99 @@
+#include "host/job/generate.h"
+
+#include "host/job/pipeline.h"
+#include "host/job/progress.h"
+#include "host/poses/pose_source.h"
+#include "host/render/camera_provider.h"
+#include "host/util/error.h"
+#include "host/util/file_util.h"
+
+#include <chrono>
+#include <memory>
+
+namespace hs {
+
+namespace {
+
+// What the library can check of the options themselves (the CLI checks its flags first).
+void checkOptions(const GenerateOptions& opt) {
+  if (opt.tess < kMinTess || opt.tess > kMaxTess)
+    throw Error("tessellation " + std::to_string(opt.tess) + " outside " +
+                std::to_string(kMinTess) + ".." + std::to_string(kMaxTess));
+  if (opt.out_dir.empty()) throw Error("output directory: empty path");
+  if (opt.chunk == 0) throw Error("chunk size must be >= 1");
+}
+
+} // namespace
+
+GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
+  const auto start = std::chrono::steady_clock::now();
+  std::FILE* notes = opt.quiet ? nullptr : log;
+  checkOptions(opt);
+
+  // Everything that can be checked before writing: profile, cameras, back end, first chunk.
+  const HandProfile profile = loadProfile(opt.profile);
+  const Topology topo = buildTopology(opt.tess);
+  std::vector<std::unique_ptr<OutputSink>> sinks = makeSinks(opt.outputs);
+  bool want_views = false;
+  for (const auto& sink : sinks) want_views |= sink->views() != ViewNeed::kNone;
+  std::unique_ptr<CameraProvider> cameras;
+  if (want_views)
+    cameras = std::make_unique<FixedCameras>(loadCameras(opt.cameras, opt.width, opt.height));
+  std::unique_ptr<PoseSource> source =
+      openPoseFile(opt.poses_path, profile, {opt.clamp, opt.first, opt.count});
+  EvaluatorChoice eval = makeEvaluator(opt.backend, topo, opt.cl_device);
+  if (notes && !eval.notice.empty()) std::fprintf(notes, "handsynth: %s\n", eval.notice.c_str());
+
+  PipelineInput input;
+  input.source = source.get();
+  source->next(input.first_chunk, opt.chunk); // a bad first chunk: nothing written yet
+
+  makeDirectories(opt.out_dir);
+  RunContext run{opt.out_dir, opt.first, &topo, &profile};
+  for (const auto& sink : sinks) sink->begin(run);
+
+  Progress progress(notes, source->totalHint());
+  input.evaluator = eval.evaluator.get();
+  input.rig = &profile.rig;
+  input.cameras = cameras.get();
+  for (const auto& sink : sinks) input.sinks.push_back(sink.get());
+  input.out_dir = opt.out_dir;
+  input.chunk = opt.chunk;
+  input.progress = &progress;
+
+  SinkTotals totals;
+  PipelineStats stats;
+  try {
+    stats = runPipeline(input);
+  } catch (...) {
+    // A failed write (full disk, permissions): what is complete stays listed, then report.
+    for (const auto& sink : sinks) {
+      try {
+        sink->finish(totals);
+      } catch (...) {
+      }
+    }
+    throw;
+  }
+  for (const auto& sink : sinks) sink->finish(totals);
+  progress.update(stats.poses, true);
+
+  GenerateReport report;
+  report.poses = stats.poses;
+  report.files = stats.files + totals.files;
+  report.bytes = stats.bytes + totals.bytes;
+  report.clamped = source->clampedCount();
+  report.backend = eval.evaluator->name();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.read_s = stats.read_s;
+  report.compute_s = stats.compute_s;
+  report.write_s = stats.write_s;
+  report.record_s = stats.record_s;
+  if (opt.clamp && notes) std::fprintf(notes, "handsynth: clamped %zu values\n", report.clamped);
+  if (!stats.input_error.empty())
+    throw Error(stats.input_error + " (stopped; the " + std::to_string(stats.poses) +
+                " poses before it are complete and listed in " + opt.out_dir + "/manifest.jsonl)");
+  return report;
+}
+
+} // namespace hs

@@ -1,0 +1,48 @@
+// handsynth: the `generate` job: assembles a pose source, an evaluator, a camera provider and
+// the output sinks, checks everything that can be checked before writing, then runs the
+// pipeline (host/job/pipeline.h).
+#pragma once
+
+#include "host/eval/evaluator.h"
+#include "host/model/topology.h"
+#include "host/sinks/sinks.h"
+
+#include <cstdio>
+#include <string>
+
+namespace hs {
+
+struct GenerateOptions {
+  std::string poses_path;  // .csv or .npy
+  size_t first = 0;        // first data row of the pose file to read (0-based)
+  size_t count = SIZE_MAX; // rows to read from `first` on
+  bool clamp = false;      // clamp values outside the joint limits (else: error)
+  std::string out_dir;     // created if missing; must not be empty
+  std::string profile = "default";
+  int tess = kDefaultTess; // kMinTess..kMaxTess
+  Backend backend = Backend::kAuto;
+  int cl_device = -1;           // -1: defaultClDevice()
+  std::string cameras = "back"; // preset, "all", comma list, or camera JSON file
+  int width = 256, height = 256;
+  OutputOptions outputs;
+  size_t chunk = 64;  // poses per pipeline chunk, >= 1
+  bool quiet = false; // no notice, progress or summary on the log
+};
+
+struct GenerateReport {
+  size_t poses = 0, files = 0, clamped = 0;
+  unsigned long long bytes = 0;
+  double seconds = 0;
+  std::string backend; // the evaluator's name: "opencl (<device>)", "tbb", "serial"
+  // Wall time summed per stage (they overlap, so shares are of the summed total).
+  double read_s = 0, compute_s = 0, write_s = 0, record_s = 0;
+};
+
+// Runs the job. The options, profile, cameras, back end and first chunk of poses are checked
+// before anything is written; a bad row later stops the run after every chunk before it is
+// complete and listed in the manifest, and then throws. Throws hs::Error (bad input,
+// unwritable output) naming the file, row and column. `log` (may be null) receives the
+// back-end notice, progress and the clamp count unless quiet.
+GenerateReport runGenerate(const GenerateOptions& options, std::FILE* log);
+
+} // namespace hs

@@ -1,0 +1,187 @@
+#include "host/job/pipeline.h"
+
+#include "host/eval/posed_mesh.h"
+#include "host/render/raster.h"
+#include "host/util/error.h"
+
+#include <tbb/concurrent_queue.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+namespace hs {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string indexName(size_t index) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%06zu", index);
+  return buf;
+}
+
+unsigned long long fileBytes(const std::string& path) {
+  std::error_code ec;
+  auto n = std::filesystem::file_size(path, ec);
+  return ec ? 0 : n;
+}
+
+// Chunks in flight: read, evaluate and write overlap.
+constexpr size_t kChunksInFlight = 3;
+
+struct Chunk {
+  size_t first = 0; // global index of the first pose
+  PoseBatch poses;
+  PosedBatch posed;
+  std::vector<PoseFiles> files; // per pose, filled by the sinks
+  std::vector<unsigned long long> bytes;
+  std::vector<size_t> file_counts;
+};
+
+// Per-thread rasterization state, reused across poses (nothing allocated once warm).
+struct ViewScratch {
+  std::vector<Camera> cameras;
+  std::vector<RasterMaps> maps;
+  RasterScratch raster;
+};
+
+} // namespace
+
+PipelineStats runPipeline(PipelineInput& in) {
+  PipelineStats stats;
+  const Topology& topo = in.evaluator->topology();
+  const size_t chunk_size = std::max<size_t>(1, in.chunk);
+  ViewNeed need = ViewNeed::kNone;
+  for (OutputSink* sink : in.sinks) need = std::max(need, sink->views());
+  if (!in.cameras) need = ViewNeed::kNone;
+
+  std::vector<std::unique_ptr<Chunk>> pool;
+  tbb::concurrent_bounded_queue<Chunk*> free_chunks;
+  for (size_t t = 0; t < kChunksInFlight; ++t) {
+    pool.push_back(std::make_unique<Chunk>());
+    free_chunks.push(pool.back().get());
+  }
+  Chunk* first_chunk = nullptr;
+  free_chunks.pop(first_chunk);
+  std::swap(first_chunk->poses, in.first_chunk);
+  first_chunk->first = in.source->nextIndex() - first_chunk->poses.count;
+
+  tbb::enumerable_thread_specific<ViewScratch> view_scratch;
+  std::atomic<long long> write_ns{0};
+  bool input_done = false;
+
+  // Every output of one pose: rasterize the views a sink wants, then each sink in order.
+  auto writePose = [&](Chunk& ch, size_t i) {
+    PoseResult pose;
+    pose.index = ch.first + i;
+    pose.name = indexName(pose.index);
+    pose.id = ch.poses.ids[i].empty() ? pose.name : ch.poses.ids[i];
+    pose.dofs_file = ch.poses.pose(i);
+    pose.dofs_kernel = ch.posed.dofsOf(i);
+    pose.ctrl = ch.posed.ctrlOf(i);
+    pose.joints = ch.posed.jointsOf(i);
+    pose.mesh = ch.posed.mesh(i, topo);
+    if (need != ViewNeed::kNone) {
+      ViewScratch& vs = view_scratch.local();
+      in.cameras->camerasFor(pose.index, pose.dofs_file, vs.cameras);
+      const size_t n =
+          need == ViewNeed::kAll ? vs.cameras.size() : std::min<size_t>(1, vs.cameras.size());
+      if (vs.maps.size() < n) vs.maps.resize(n);
+      for (size_t v = 0; v < n; ++v) {
+        rasterize(vs.maps[v], vs.raster, vs.cameras[v], pose.mesh.positions, pose.mesh.normals,
+                  pose.mesh.vertex_count, pose.mesh.indices, pose.mesh.triangle_count,
+                  pose.mesh.part_ids);
+        pose.views.push_back({&vs.cameras[v], &vs.maps[v]});
+      }
+    }
+    PoseFiles& files = ch.files[i];
+    files = PoseFiles();
+    for (OutputSink* sink : in.sinks) sink->writePose(pose, files);
+    // The run's summary: every per-pose file once (batch files count themselves at the end).
+    unsigned long long bytes = 0;
+    size_t count = 0;
+    const std::string dir = in.out_dir + "/";
+    for (const PoseFiles::File& f : files.files)
+      if (f.per_pose) bytes += fileBytes(dir + f.path), ++count;
+    for (const std::string& f : files.view_files)
+      if (!f.empty()) bytes += fileBytes(dir + f), ++count;
+    ch.bytes[i] = bytes;
+    ch.file_counts[i] = count;
+  };
+
+  tbb::parallel_pipeline(
+      kChunksInFlight,
+      tbb::make_filter<
+          void, Chunk*>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> Chunk* {
+        if (input_done) {
+          fc.stop();
+          return nullptr;
+        }
+        Clock::time_point t0 = Clock::now();
+        Chunk* ch = first_chunk;
+        first_chunk = nullptr;
+        if (!ch) {
+          free_chunks.pop(ch);
+          ch->first = in.source->nextIndex();
+          try {
+            in.source->next(ch->poses, chunk_size);
+          } catch (const Error& e) {
+            // Stop reading; every complete chunk before this one still goes through.
+            stats.input_error = e.what();
+            ch->poses.count = 0;
+          }
+        }
+        stats.read_s += secondsSince(t0);
+        if (ch->poses.count == 0) {
+          input_done = true;
+          free_chunks.push(ch);
+          fc.stop();
+          return nullptr;
+        }
+        return ch;
+      }) & tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::serial_in_order, [&](Chunk* ch) {
+        Clock::time_point t0 = Clock::now();
+        evaluatePoses(ch->posed, *in.evaluator, *in.rig, ch->poses.values.data(), ch->poses.count);
+        stats.compute_s += secondsSince(t0);
+        return ch;
+      }) & tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::parallel, [&](Chunk* ch) {
+        Clock::time_point t0 = Clock::now();
+        const size_t n = ch->poses.count;
+        ch->files.resize(n);
+        ch->bytes.assign(n, 0);
+        ch->file_counts.assign(n, 0);
+        tbb::parallel_for(size_t(0), n, [&](size_t i) { writePose(*ch, i); });
+        write_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+        return ch;
+      }) & tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* ch) {
+        Clock::time_point t0 = Clock::now();
+        const size_t n = ch->poses.count;
+        const ChunkResult result{ch->first, n, ch->posed.positions.data(),
+                                 ch->posed.normals.data()};
+        for (OutputSink* sink : in.sinks) sink->appendChunk(result, ch->files);
+        for (size_t i = 0; i < n; ++i) {
+          stats.bytes += ch->bytes[i];
+          stats.files += ch->file_counts[i];
+        }
+        stats.poses += n;
+        free_chunks.push(ch);
+        stats.record_s += secondsSince(t0);
+        if (in.progress) in.progress->update(stats.poses, false);
+      }));
+  stats.write_s = double(write_ns.load()) * 1e-9;
+  return stats;
+}
+
+} // namespace hs

@@ -1,0 +1,47 @@
+// handsynth: the streaming pipeline: a oneTBB parallel_pipeline with a few chunks in flight:
+//   read (serial, in order: PoseSource) -> evaluate (serial stage, parallel inside: Evaluator)
+//   -> rasterize the views a sink wants and write every per-pose output (parallel over poses
+//   and chunks: OutputSink::writePose) -> append per chunk in pose order (serial:
+//   OutputSink::appendChunk) and progress.
+// Knows no file format. Memory is bounded by the chunk size, image size and views.
+#pragma once
+
+#include "host/eval/evaluator.h"
+#include "host/job/progress.h"
+#include "host/poses/pose_source.h"
+#include "host/render/camera_provider.h"
+#include "host/sinks/output_sink.h"
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace hs {
+
+struct PipelineInput {
+  PoseSource* source;
+  PoseBatch first_chunk; // already read from `source` (checked before anything was written)
+  Evaluator* evaluator;
+  const HsRig* rig;
+  const CameraProvider* cameras;  // may be null when no sink wants views
+  std::vector<OutputSink*> sinks; // in order; begin() already called
+  std::string out_dir;            // the sinks' output directory (for the summary's byte count)
+  size_t chunk = 64;              // poses per chunk
+  Progress* progress = nullptr;
+};
+
+struct PipelineStats {
+  size_t poses = 0, files = 0;
+  unsigned long long bytes = 0;
+  // Wall time summed per stage (they overlap, so shares are of the summed total).
+  double read_s = 0, compute_s = 0, write_s = 0, record_s = 0;
+  // Set when reading stopped on a bad row: every chunk before it went through.
+  std::string input_error;
+};
+
+// Runs every pose of the source through the stages. A failed write (an hs::Error from a sink)
+// propagates after the chunks before it were appended; a bad input row does not throw but is
+// returned in input_error. Sinks' finish() is the caller's.
+PipelineStats runPipeline(PipelineInput& input);
+
+} // namespace hs

@@ -1,0 +1,197 @@
+#include "host/model/profile.h"
+
+#include "host/util/error.h"
+#include "host/util/file_util.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <sys/stat.h>
+
+namespace hs {
+
+using nlohmann::json;
+
+const std::array<const char*, HS_NUM_CHAINS>& chainNames() {
+  static const std::array<const char*, HS_NUM_CHAINS> names = {"thumb", "index", "middle", "ring",
+                                                               "little"};
+  return names;
+}
+
+std::string profileDir() {
+  if (const char* dir = std::getenv("HANDSYNTH_DATA_DIR")) return std::string(dir) + "/profiles";
+  return std::string(HANDSYNTH_DATA_DIR) + "/profiles";
+}
+
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+struct Reader {
+  const std::string& origin;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw Error(origin + ": " + key + ": " + what);
+  }
+  const json& member(const json& obj, const std::string& key, const std::string& path) const {
+    auto it = obj.find(key);
+    if (it == obj.end()) fail(path + key, "missing");
+    return *it;
+  }
+  double number(const json& v, const std::string& path) const {
+    if (!v.is_number()) fail(path, "expected a number");
+    double x = v.get<double>();
+    if (!std::isfinite(x)) fail(path, "not finite");
+    return x;
+  }
+  double positive(const json& v, const std::string& path) const {
+    double x = number(v, path);
+    if (!(x > 0.0)) fail(path, "must be > 0");
+    return x;
+  }
+  void array(const json& v, size_t n, const std::string& path, double* out, bool pos) const {
+    if (!v.is_array() || v.size() != n)
+      fail(path, "expected an array of " + std::to_string(n) + " numbers");
+    for (size_t i = 0; i < n; ++i) {
+      std::string p = path + "[" + std::to_string(i) + "]";
+      out[i] = pos ? positive(v[i], p) : number(v[i], p);
+    }
+  }
+};
+
+void setVec(float* dst, const double* src) {
+  for (int i = 0; i < 3; ++i) dst[i] = float(src[i]);
+}
+
+// Rest frame from yaw (about y), pitch (about x), roll (about z):
+// M = Ry(yaw) Rx(pitch) Rz(roll); e = M x, n = M y, d = M (-z).
+void restFrame(double yaw, double pitch, double roll, float* e, float* n, float* d) {
+  double cy = std::cos(yaw), sy = std::sin(yaw), cp = std::cos(pitch), sp = std::sin(pitch);
+  double cr = std::cos(roll), sr = std::sin(roll);
+  auto apply = [&](double x, double y, double z, float* out) {
+    double x1 = x * cr - y * sr, y1 = x * sr + y * cr, z1 = z;       // Rz
+    double y2 = y1 * cp - z1 * sp, z2 = y1 * sp + z1 * cp, x2 = x1;  // Rx
+    double x3 = x2 * cy + z2 * sy, z3 = -x2 * sy + z2 * cy, y3 = y2; // Ry
+    out[0] = float(x3), out[1] = float(y3), out[2] = float(z3);
+  };
+  apply(1, 0, 0, e);
+  apply(0, 1, 0, n);
+  apply(0, 0, -1, d);
+}
+
+} // namespace
+
+HandProfile parseProfile(const std::string& json_text, const std::string& origin) {
+  json doc;
+  try {
+    doc = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    throw Error(origin + ": not valid JSON: " + e.what());
+  }
+  Reader rd{origin};
+  if (!doc.is_object()) rd.fail("(top level)", "expected an object");
+
+  HandProfile prof;
+  prof.origin = origin;
+  prof.name = doc.value("name", std::string());
+  bool paper_sections = doc.value("section_from_length", false);
+
+  const json& chains = rd.member(doc, "chains", "");
+  for (auto it = chains.begin(); it != chains.end(); ++it) {
+    bool known = false;
+    for (const char* c : chainNames()) known |= it.key() == c;
+    if (!known) rd.fail("chains." + it.key(), "unknown chain (thumb, index, middle, ring, little)");
+  }
+  HsRig& rig = prof.rig;
+  for (int c = 0; c < HS_NUM_CHAINS; ++c) {
+    std::string path = std::string("chains.") + chainNames()[c] + ".";
+    const json& ch = rd.member(chains, chainNames()[c], "chains.");
+    double v[4];
+    rd.array(rd.member(ch, "base", path), 3, path + "base", v, false);
+    setVec(rig.base[c], v);
+    rd.array(rd.member(ch, "root", path), 3, path + "root", v, false);
+    setVec(rig.root[c], v);
+    double base_to_root = std::sqrt(std::pow(rig.root[c][0] - rig.base[c][0], 2) +
+                                    std::pow(rig.root[c][1] - rig.base[c][1], 2) +
+                                    std::pow(rig.root[c][2] - rig.base[c][2], 2));
+    if (!(base_to_root > 1e-3)) rd.fail(path + "root", "must differ from base");
+    rd.array(rd.member(ch, "fixed_dorsal", path), 3, path + "fixed_dorsal", v, false);
+    setVec(rig.fixed_dorsal[c], v);
+    double yaw = rd.number(rd.member(ch, "rest_yaw_deg", path), path + "rest_yaw_deg");
+    double pitch = rd.number(rd.member(ch, "rest_pitch_deg", path), path + "rest_pitch_deg");
+    double roll = rd.number(rd.member(ch, "rest_roll_deg", path), path + "rest_roll_deg");
+    restFrame(yaw * kDegToRad, pitch * kDegToRad, roll * kDegToRad, rig.rest_e[c], rig.rest_n[c],
+              rig.rest_d[c]);
+    double patch_roll = rd.number(rd.member(ch, "patch_roll_deg", path), path + "patch_roll_deg");
+    rig.patch_roll_cos[c] = float(std::cos(patch_roll * kDegToRad));
+    rig.patch_roll_sin[c] = float(std::sin(patch_roll * kDegToRad));
+    // Positive abduction spreads away from the middle finger; the middle finger and the
+    // thumb (palmar abduction) turn about +n, ring and little about -n.
+    rig.abd_sign[c] = (c == 3 || c == 4) ? -1.0f : 1.0f;
+    rd.array(rd.member(ch, "lengths", path), 3, path + "lengths", v, true);
+    for (int b = 0; b < 3; ++b) rig.length[c][b] = float(v[b]);
+    if (paper_sections) {
+      // MODEL section 4: the cross-section half-size is a third of the bone's length.
+      rig.half_width[c][0] = rig.half_height[c][0] = float(base_to_root / 3.0);
+      for (int b = 1; b < 4; ++b)
+        rig.half_width[c][b] = rig.half_height[c][b] = float(double(rig.length[c][b - 1]) / 3.0);
+    } else {
+      rd.array(rd.member(ch, "half_width", path), 4, path + "half_width", v, true);
+      for (int b = 0; b < 4; ++b) rig.half_width[c][b] = float(v[b]);
+      rd.array(rd.member(ch, "half_height", path), 4, path + "half_height", v, true);
+      for (int b = 0; b < 4; ++b) rig.half_height[c][b] = float(v[b]);
+    }
+    if (ch.contains("section_weights")) {
+      rd.array(ch["section_weights"], 4, path + "section_weights", v, true);
+    } else {
+      v[0] = v[1] = v[2] = v[3] = 1.0; // MODEL section 3: weights 1
+    }
+    for (int i = 0; i < 4; ++i) rig.section_weight[c][i] = float(v[i]);
+    rig.tip_cap[c] = float(rd.positive(rd.member(ch, "tip_cap", path), path + "tip_cap"));
+    rig.wrist_cap[c] = float(rd.positive(rd.member(ch, "wrist_cap", path), path + "wrist_cap"));
+  }
+
+  // Joint limits: every DOF must have one; rest values default to 0.
+  const json& limits = rd.member(doc, "limits", "");
+  for (auto it = limits.begin(); it != limits.end(); ++it)
+    if (findDof(it.key()) < 0) rd.fail("limits." + it.key(), "unknown DOF");
+  const json rest = doc.value("rest", json::object());
+  for (auto it = rest.begin(); it != rest.end(); ++it)
+    if (findDof(it.key()) < 0) rd.fail("rest." + it.key(), "unknown DOF");
+  for (int i = 0; i < kNumDofs; ++i) {
+    const char* name = dofTable()[i].name;
+    std::string path = std::string("limits.") + name;
+    double lim[2];
+    rd.array(rd.member(limits, name, "limits."), 2, path, lim, false);
+    if (!(lim[0] <= lim[1])) rd.fail(path, "lower limit above upper limit");
+    prof.limits[i] = {float(lim[0]), float(lim[1])};
+    double r = rest.contains(name) ? rd.number(rest[name], std::string("rest.") + name) : 0.0;
+    if (r < lim[0] || r > lim[1]) rd.fail(std::string("rest.") + name, "outside the limits");
+    prof.rest[i] = float(r);
+  }
+  return prof;
+}
+
+HandProfile loadProfile(const std::string& name_or_path) {
+  std::string path = name_or_path;
+  bool is_path =
+      name_or_path.find('/') != std::string::npos ||
+      (name_or_path.size() > 5 && name_or_path.compare(name_or_path.size() - 5, 5, ".json") == 0);
+  if (!is_path) {
+    path = profileDir() + "/" + name_or_path + ".json";
+    struct stat st;
+    if (stat(path.c_str(), &st) != 0)
+      throw Error("unknown profile '" + name_or_path + "' (no " + path +
+                  "); bundled: default, paper; or give a path to a .json file");
+  }
+  HandProfile prof = parseProfile(readFile(path), path);
+  if (prof.name.empty()) {
+    size_t slash = path.find_last_of('/');
+    std::string stem = path.substr(slash == std::string::npos ? 0 : slash + 1);
+    prof.name = stem.substr(0, stem.rfind('.'));
+  }
+  return prof;
+}
+
+} // namespace hs

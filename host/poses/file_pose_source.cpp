@@ -1,0 +1,170 @@
+// The shared half of the pose-file readers: limits, row range, sticky errors (see
+// file_pose_source.h), and the factory openPoseFile.
+#include "host/poses/file_pose_source.h"
+
+#include "host/poses/pose_io.h"
+#include "host/util/error.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string_view>
+
+namespace hs {
+
+namespace {
+
+constexpr size_t kNoRow = SIZE_MAX;
+
+bool endsWithIgnoreCase(const std::string& s, std::string_view suffix) {
+  if (s.size() < suffix.size()) return false;
+  for (size_t i = 0; i < suffix.size(); ++i) {
+    char c = s[s.size() - suffix.size() + i];
+    if (c >= 'A' && c <= 'Z') c = char(c - 'A' + 'a');
+    if (c != suffix[i]) return false;
+  }
+  return true;
+}
+
+// Shortest text that reads back as the same float, for messages.
+std::string floatText(float v) {
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+struct LimitCheck {
+  size_t clamped = 0;
+  size_t bad_row = kNoRow; // batch row of the first bad value, kNoRow if none
+  std::string message;
+};
+
+// applyLimits' logic with the batch's first row at absolute 0-based row `first_row`; stops at
+// the first bad value instead of throwing, so a source can still hand out the rows before it.
+LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& limits, bool clamp,
+                       const std::string& path, size_t first_row) {
+  const auto& table = dofTable();
+  LimitCheck result;
+  for (size_t r = 0; r < batch.count; ++r) {
+    float* pose = batch.pose(r);
+    for (int i = 0; i < kNumDofs; ++i) {
+      const DofLimit lim = limits[i];
+      float& v = pose[i];
+      if (v >= lim.lo && v <= lim.hi) continue;
+      std::string where = path + ": row " + std::to_string(first_row + r + 1) + ", column '" +
+                          table[i].name + "': ";
+      // A NaN cannot be clamped meaningfully (the parsers never return one).
+      if (!std::isfinite(v) || !clamp) {
+        result.bad_row = r;
+        result.message = !std::isfinite(v)
+                             ? where + "not finite"
+                             : where + "value " + floatText(v) + " outside the joint limits [" +
+                                   floatText(lim.lo) + ", " + floatText(lim.hi) +
+                                   "] (use --clamp to clamp)";
+        return result;
+      }
+      v = std::clamp(v, lim.lo, lim.hi);
+      ++result.clamped;
+    }
+  }
+  return result;
+}
+
+} // namespace
+
+[[noreturn]] void throwCannotRead(const std::string& path, int err) {
+  // Same wording as readFile (host/util/file_util.h).
+  throw Error(path + ": cannot read: " + std::strerror(err ? err : EIO));
+}
+
+size_t readSome(std::FILE* file, const std::string& path, void* data, size_t size) {
+  errno = 0;
+  size_t n = std::fread(data, 1, size, file);
+  if (n < size && std::ferror(file)) throwCannotRead(path, errno); // a directory fails here
+  return n;
+}
+
+void truncateBatch(PoseBatch& batch, size_t count) {
+  batch.count = count;
+  batch.values.resize(count * kNumDofs);
+  batch.ids.resize(count);
+}
+
+FilePoseSource::FilePoseSource(const std::string& path, const HandProfile& profile,
+                               const PoseFileOptions& options)
+    : path_(path), rest_(profile.rest), limits_(profile.limits), options_(options) {
+  file_.reset(std::fopen(path.c_str(), "rb"));
+  if (!file_) throwCannotRead(path, errno);
+}
+
+void FilePoseSource::seekToFirst() {
+  skipped_ = skipRows(options_.first);
+  if (skipped_ < options_.first) options_.count = 0; // the range starts after the end
+}
+
+size_t FilePoseSource::totalHint() const {
+  const size_t rows = rowsInFile();
+  if (rows == 0) return 0;
+  return std::min(options_.count, rows - std::min(rows, options_.first));
+}
+
+void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
+  out.count = 0;
+  out.values.clear(); // keeps capacity: a reused batch allocates nothing once warmed up
+  out.ids.clear();
+  if (error_) throw Error(*error_);
+  // All or nothing per chunk: a chunk with a bad row throws and returns none of its rows, so a
+  // consumer never sees part of the chunk the error is in (generate writes nothing for it).
+  const size_t rows = std::min(max_poses, options_.count - std::min(options_.count, rows_read_));
+  if (rows > 0) {
+    try {
+      readRows(out, rows);
+    } catch (const Error& e) {
+      error_ = e.what(); // `out` still holds the good rows before it, for the limit check
+    }
+  }
+  LimitCheck check = checkLimits(out, limits_, options_.clamp, path_, nextIndex());
+  if (check.bad_row != kNoRow) error_ = std::move(check.message); // an earlier row
+  if (error_) {
+    truncateBatch(out, 0);
+    throw Error(*error_);
+  }
+  clamped_ += check.clamped;
+  rows_read_ += out.count;
+}
+
+std::unique_ptr<PoseSource> openPoseFile(const std::string& path, const HandProfile& profile,
+                                         const PoseFileOptions& options) {
+  std::unique_ptr<FilePoseSource> source;
+  if (endsWithIgnoreCase(path, ".csv"))
+    source = makeCsvPoseSource(path, profile, options);
+  else if (endsWithIgnoreCase(path, ".npy"))
+    source = makeNpyPoseSource(path, profile, options);
+  else
+    throw Error(path + ": unknown pose file type (expected a .csv or .npy file)");
+  source->seekToFirst();
+  return source;
+}
+
+PoseBatch readPoses(const std::string& path, const HandProfile& profile) {
+  // readPoses does not check limits (applyLimits does, separately): let every value through.
+  HandProfile unlimited = profile;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  for (DofLimit& limit : unlimited.limits) limit = {-kInf, kInf};
+  std::unique_ptr<PoseSource> source = openPoseFile(path, unlimited);
+  PoseBatch batch;
+  source->next(batch, SIZE_MAX); // the whole file as one chunk
+  return batch;
+}
+
+size_t applyLimits(PoseBatch& batch, const HandProfile& profile, bool clamp,
+                   const std::string& path) {
+  LimitCheck check = checkLimits(batch, profile.limits, clamp, path, 0);
+  if (check.bad_row != kNoRow) throw Error(check.message);
+  return check.clamped;
+}
+
+} // namespace hs

@@ -1,0 +1,46 @@
+#include "host/poses/random_poses.h"
+
+#include <algorithm>
+
+namespace hs {
+
+namespace {
+
+uint64_t splitmix64(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+} // namespace
+
+double uniform01(uint64_t seed, uint64_t index, uint64_t stream) {
+  const uint64_t h = splitmix64(splitmix64(splitmix64(seed) ^ index) ^ stream);
+  return double(h >> 11) * 0x1.0p-53;
+}
+
+void randomPoses(float* out, const HandProfile& profile, uint64_t seed, size_t first_index,
+                 size_t count, const RandomPoseRange& range) {
+  for (size_t p = 0; p < count; ++p) {
+    const size_t index = first_index + p;
+    for (int i = 0; i < kNumDofs; ++i) {
+      const double bound = i >= HS_DOF_T_X     ? range.max_translation_mm
+                           : i >= HS_DOF_ROT_X ? range.max_rotation_deg
+                                               : range.max_joint_deg;
+      const double lo = std::max(double(profile.limits[size_t(i)].lo), -bound);
+      const double hi = std::min(double(profile.limits[size_t(i)].hi), bound);
+      const double t = uniform01(seed, index, uint64_t(i));
+      out[p * kNumDofs + size_t(i)] = float(std::clamp(lo + (hi - lo) * t, lo, hi));
+    }
+  }
+}
+
+std::vector<float> randomPoses(const HandProfile& profile, uint64_t seed, size_t count,
+                               const RandomPoseRange& range) {
+  std::vector<float> out(count * kNumDofs);
+  randomPoses(out.data(), profile, seed, 0, count, range);
+  return out;
+}
+
+} // namespace hs

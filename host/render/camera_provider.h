@@ -1,0 +1,34 @@
+// handsynth: which cameras view each pose. The pipeline asks the provider per pose, so a
+// per-pose camera (sampled, fitted to the hand) is one new provider, not a pipeline change.
+#pragma once
+
+#include "host/render/camera.h"
+
+#include <cstddef>
+#include <vector>
+
+namespace hs {
+
+class CameraProvider {
+public:
+  virtual ~CameraProvider() = default;
+  // The views of pose `index` (global 0-based pose index; pose_file_units: kNumDofs values in
+  // file units) into `out` (replaced). Called from many threads at once for different poses.
+  virtual void camerasFor(size_t index, const float* pose_file_units,
+                          std::vector<Camera>& out) const = 0;
+  // Every pose has this many views (manifest and file layout rely on it); >= 1.
+  virtual size_t viewsPerPose() const = 0;
+};
+
+// The same cameras for every pose (the presets, a camera file).
+class FixedCameras final : public CameraProvider {
+public:
+  explicit FixedCameras(std::vector<Camera> cameras) : cameras_(std::move(cameras)) {}
+  void camerasFor(size_t, const float*, std::vector<Camera>& out) const override { out = cameras_; }
+  size_t viewsPerPose() const override { return cameras_.size(); }
+
+private:
+  std::vector<Camera> cameras_;
+};
+
+} // namespace hs

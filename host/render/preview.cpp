@@ -1,0 +1,128 @@
+#include "host/render/preview.h"
+
+#include "host/util/error.h"
+#include "host/util/file_util.h"
+
+#include <algorithm>
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <new>
+
+namespace hs {
+
+namespace {
+
+using Rgb = std::array<unsigned char, 3>;
+
+constexpr Rgb kBackground = {40, 40, 40}; // dark grey: distinct from every ramp colour
+constexpr Rgb kGutter = {0, 0, 0};        // contact sheet gutters and empty cells
+constexpr int kGutterPx = 2;
+constexpr float kAmbient = 0.15f;
+constexpr float kTint = 0.5f; // how much of the normal-as-colour mixes into the shading
+
+// Reversed viridis in four linear segments: near is bright yellow, far dark purple.
+constexpr std::array<std::array<float, 3>, 5> kRamp = {{
+    {253, 231, 37},
+    {94, 201, 98},
+    {33, 145, 140},
+    {59, 82, 139},
+    {68, 1, 84},
+}};
+
+unsigned char toByte(float v) {
+  return static_cast<unsigned char>(std::lround(std::clamp(v, 0.0f, 255.0f)));
+}
+
+void put(std::vector<unsigned char>& pixels, size_t index, const Rgb& c) {
+  std::memcpy(pixels.data() + 3 * index, c.data(), 3);
+}
+
+// t in [0, 1], 0 nearest.
+Rgb rampColour(float t) {
+  const float x = std::clamp(t, 0.0f, 1.0f) * float(kRamp.size() - 1);
+  const size_t k = std::min(size_t(x), kRamp.size() - 2);
+  const float f = x - float(k);
+  Rgb c;
+  for (int i = 0; i < 3; ++i) c[i] = toByte(kRamp[k][i] + f * (kRamp[k + 1][i] - kRamp[k][i]));
+  return c;
+}
+
+// Lambert with the light at the camera (toward -z in camera space), tinted by (n + 1) / 2.
+Rgb shadeNormal(const float* n) {
+  const float lambert = std::max(0.0f, -n[2]);
+  const float shade = kAmbient + (1.0f - kAmbient) * lambert;
+  Rgb c;
+  for (int i = 0; i < 3; ++i) {
+    const float as_colour = 0.5f * (n[i] + 1.0f);
+    c[i] = toByte(255.0f * shade * ((1.0f - kTint) + kTint * as_colour));
+  }
+  return c;
+}
+
+} // namespace
+
+Rgb8Image previewImage(const RasterMaps& maps) {
+  const int w = maps.width, h = maps.height;
+  assert(maps.depth.size() == size_t(w) * size_t(h) && maps.normal.size() == 3 * maps.depth.size());
+  Rgb8Image image;
+  image.width = 2 * w;
+  image.height = h;
+  image.pixels.resize(size_t(image.width) * size_t(h) * 3);
+
+  // The ramp spans the foreground's own depth range, so any hand distance uses all colours.
+  float near = std::numeric_limits<float>::infinity(), far = -near;
+  for (float d : maps.depth)
+    if (std::isfinite(d)) {
+      near = std::min(near, d);
+      far = std::max(far, d);
+    }
+  const float range = far > near ? far - near : 1.0f;
+
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const size_t src = size_t(y) * size_t(w) + size_t(x);
+      const size_t left = size_t(y) * size_t(image.width) + size_t(x);
+      const float d = maps.depth[src];
+      if (!std::isfinite(d)) {
+        put(image.pixels, left, kBackground);
+        put(image.pixels, left + size_t(w), kBackground);
+        continue;
+      }
+      put(image.pixels, left, shadeNormal(&maps.normal[3 * src]));
+      put(image.pixels, left + size_t(w), rampColour((d - near) / range));
+    }
+  return image;
+}
+
+// Image k sits at x = (k % columns) * (width + 2), y = (k / columns) * (height + 2); the sheet
+// is min(columns, count) images wide, with gutters only between images.
+Rgb8Image contactSheet(const std::vector<Rgb8Image>& images, int columns) {
+  if (columns < 1)
+    throw Error("contact sheet: columns must be at least 1 (got " + std::to_string(columns) + ")");
+  Rgb8Image sheet;
+  if (images.empty()) return sheet;
+  const int w = images[0].width, h = images[0].height;
+  const int count = int(images.size());
+  const int cols = std::min(columns, count), rows = (count + cols - 1) / cols;
+  sheet.width = cols * w + (cols - 1) * kGutterPx;
+  sheet.height = rows * h + (rows - 1) * kGutterPx;
+  sheet.pixels.resize(size_t(sheet.width) * size_t(sheet.height) * 3);
+  for (size_t i = 0; i < sheet.pixels.size(); i += 3)
+    std::memcpy(sheet.pixels.data() + i, kGutter.data(), 3);
+  const size_t row_bytes = size_t(w) * 3;
+  for (int k = 0; k < count; ++k) {
+    const Rgb8Image& img = images[size_t(k)];
+    assert(img.width == w && img.height == h && img.pixels.size() == row_bytes * size_t(h));
+    const int x0 = (k % cols) * (w + kGutterPx), y0 = (k / cols) * (h + kGutterPx);
+    for (int y = 0; y < h; ++y)
+      std::memcpy(sheet.pixels.data() + (size_t(y0 + y) * size_t(sheet.width) + size_t(x0)) * 3,
+                  img.pixels.data() + size_t(y) * row_bytes, row_bytes);
+  }
+  return sheet;
+}
+
+} // namespace hs

@@ -1,0 +1,72 @@
+// The EXR outputs (host/io/exr_io.h): maps/<index>_<camera>.exr per rasterized view, and
+// geometry/<index>.exr, the mesh as a geometry image.
+#include "host/io/exr_io.h"
+#include "host/sinks/sinks.h"
+#include "host/util/file_util.h"
+
+namespace hs {
+
+namespace {
+
+ExrPoseInfo poseInfo(const PoseResult& pose, const RunContext& run) {
+  return ExrPoseInfo{pose.index, pose.id, run.profile->name, ""};
+}
+
+class ExrMapsSink final : public OutputSink {
+public:
+  ExrMapsSink(ExrCodec codec, bool float_normals) : codec_(codec), float_normals_(float_normals) {}
+
+  ViewNeed views() const override { return ViewNeed::kAll; }
+  void begin(const RunContext& run) override {
+    run_ = run;
+    makeDirectories(run.out_dir + "/maps");
+  }
+  void writePose(const PoseResult& pose, PoseFiles& files) override {
+    ExrPoseInfo info = poseInfo(pose, run_);
+    for (size_t v = 0; v < pose.views.size(); ++v) {
+      const Camera& cam = *pose.views[v].camera;
+      const std::string rel = "maps/" + pose.name + "_" + cam.name + ".exr";
+      info.view = cam.name;
+      writeMapsExr(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info, codec_,
+                   float_normals_);
+      files.addViewFile(v, rel);
+    }
+  }
+
+private:
+  ExrCodec codec_;
+  bool float_normals_;
+  RunContext run_;
+};
+
+class GeometryImageSink final : public OutputSink {
+public:
+  explicit GeometryImageSink(ExrCodec codec) : codec_(codec) {}
+
+  void begin(const RunContext& run) override {
+    run_ = run;
+    makeDirectories(run.out_dir + "/geometry");
+  }
+  void writePose(const PoseResult& pose, PoseFiles& files) override {
+    const std::string rel = "geometry/" + pose.name + ".exr";
+    writeGeometryImageExr(run_.out_dir + "/" + rel, *run_.topo, pose.mesh.positions,
+                          pose.mesh.normals, poseInfo(pose, run_), codec_);
+    files.add("geometry_image", rel);
+  }
+
+private:
+  ExrCodec codec_;
+  RunContext run_;
+};
+
+} // namespace
+
+std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals) {
+  return std::make_unique<ExrMapsSink>(codec, float_normals);
+}
+
+std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec) {
+  return std::make_unique<GeometryImageSink>(codec);
+}
+
+} // namespace hs

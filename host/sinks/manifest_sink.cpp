@@ -1,0 +1,163 @@
+// manifest.jsonl: one JSON record per pose, in pose order (README "Outputs"): the pose, the
+// files every other sink wrote for it, and its keypoints in hand space and per view.
+//
+// Durable: records are appended per completed chunk (every file of every pose in it is
+// complete by then), in one write each, under the final name; after any stop, a crash
+// included, the manifest lists exactly the poses whose files are complete.
+#include "host/model/dofs.h"
+#include "host/render/keypoints.h"
+#include "host/sinks/sinks.h"
+#include "host/util/file_util.h"
+#include "host/util/json_text.h"
+
+#include <map>
+#include <memory>
+#include <mutex>
+
+namespace hs {
+
+namespace {
+
+void appendCamera(std::string& out, const Camera& cam) {
+  out += "{\"name\":";
+  appendJsonString(out, cam.name);
+  const std::pair<const char*, double> intrinsics[] = {
+      {"fx", cam.fx}, {"fy", cam.fy}, {"cx", cam.cx}, {"cy", cam.cy}};
+  for (const auto& [key, value] : intrinsics) {
+    out += ',';
+    appendKey(out, key);
+    appendDouble(out, value);
+  }
+  out += ",\"width\":" + std::to_string(cam.width) + ",\"height\":" + std::to_string(cam.height);
+  out += ",\"camera_from_hand\":[";
+  for (size_t i = 0; i < cam.camera_from_hand.size(); ++i) {
+    if (i) out += ',';
+    appendDouble(out, cam.camera_from_hand[i]);
+  }
+  out += "]}";
+}
+
+void appendView(std::string& out, const PoseView& view, const std::string& file,
+                const float* joints) {
+  const Camera& cam = *view.camera;
+  out += "{\"camera\":";
+  appendCamera(out, cam);
+  if (!file.empty()) {
+    out += ",\"file\":";
+    appendJsonString(out, file);
+  }
+  const ViewKeypoints k = projectKeypoints(cam, joints, view.maps->depth.data());
+  out += ",\"keypoints_camera\":[";
+  for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+    if (j) out += ',';
+    out += '[';
+    for (size_t c = 0; c < 3; ++c) {
+      if (c) out += ',';
+      appendDouble(out, k.camera[size_t(j)][c]);
+    }
+    out += ']';
+  }
+  out += "],\"keypoints_2d\":[";
+  for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+    if (j) out += ',';
+    if (k.in_front[size_t(j)]) {
+      out += '[';
+      appendDouble(out, k.pixel[size_t(j)][0]);
+      out += ',';
+      appendDouble(out, k.pixel[size_t(j)][1]);
+      out += ']';
+    } else {
+      out += "null";
+    }
+  }
+  out += "],\"visible\":[";
+  for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+    if (j) out += ',';
+    out += k.visible[size_t(j)] ? "true" : "false";
+  }
+  out += "]}";
+}
+
+class ManifestSink final : public OutputSink {
+public:
+  void begin(const RunContext& run) override {
+    file_ = std::make_unique<AppendFile>(run.out_dir + "/manifest.jsonl");
+    path_ = file_->path();
+  }
+
+  void writePose(const PoseResult& pose, PoseFiles& files) override {
+    std::string rec;
+    rec.reserve(4096);
+    rec += "{\"index\":" + std::to_string(pose.index) + ",\"id\":";
+    appendJsonString(rec, pose.id);
+    rec += ",\"dofs\":{";
+    for (int d = 0; d < kNumDofs; ++d) {
+      if (d) rec += ',';
+      appendKey(rec, dofTable()[d].name);
+      appendFloat(rec, pose.dofs_file[d]);
+    }
+    rec += "},\"files\":{";
+    for (size_t f = 0; f < files.files.size(); ++f) {
+      if (f) rec += ',';
+      appendKey(rec, files.files[f].key.c_str());
+      appendJsonString(rec, files.files[f].path);
+    }
+    rec += "},\"keypoints_hand\":[";
+    for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+      if (j) rec += ',';
+      appendFloats(rec, pose.joints + j * 3, 3);
+    }
+    rec += ']';
+    if (!pose.views.empty()) {
+      rec += ",\"views\":[";
+      for (size_t v = 0; v < pose.views.size(); ++v) {
+        if (v) rec += ',';
+        const std::string& file = v < files.view_files.size() ? files.view_files[v] : kNoFile;
+        appendView(rec, pose.views[v], file, pose.joints);
+      }
+      rec += ']';
+    }
+    for (const auto& [key, json] : files.fields) {
+      rec += ',';
+      appendKey(rec, key.c_str());
+      rec += json;
+    }
+    rec += "}\n";
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_[pose.index] = std::move(rec);
+  }
+
+  void appendChunk(const ChunkResult& chunk, const std::vector<PoseFiles>&) override {
+    std::string lines;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (size_t i = chunk.first; i < chunk.first + chunk.count; ++i) {
+        auto it = pending_.find(i);
+        lines += it->second;
+        pending_.erase(it);
+      }
+    }
+    file_->append(lines); // one write: the chunk is listed whole or not at all
+  }
+
+  void finish(SinkTotals& totals) override {
+    if (!file_) return;
+    file_->close();
+    totals.addFile(path_);
+  }
+
+private:
+  static inline const std::string kNoFile;
+  std::unique_ptr<AppendFile> file_;
+  std::string path_;
+  std::mutex mutex_;
+  std::map<size_t, std::string> pending_; // written poses whose chunk is not yet complete
+};
+
+} // namespace
+
+std::unique_ptr<OutputSink> makeManifestSink() {
+  return std::make_unique<ManifestSink>();
+}
+
+} // namespace hs

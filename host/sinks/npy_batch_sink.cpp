@@ -1,0 +1,83 @@
+// The batched arrays of --mesh npy: vertices.npy and normals.npy (N, V, 3) float32 grow by one
+// chunk at a time; faces.npy (F, 3) and part_ids.npy (V,) int32 are the same for every pose.
+//
+// Durability: vertices.npy and normals.npy are written in place under their final names. Per
+// chunk the rows are appended first, then the header is rewritten with the new row count
+// (the header is padded to a fixed 128 bytes, so it is rewritten in place), and only then does
+// the manifest list the chunk's poses. So after any stop the headers count at least every pose
+// the manifest lists, and the files read as valid arrays of those rows; a kill between the row
+// append and the header rewrite leaves rows after the header's count, which numpy.load
+// ignores. Per-chunk files would need no header rewrite but change the batch layout users read.
+#include "host/sinks/sinks.h"
+#include "host/util/file_util.h"
+#include "host/util/npy.h"
+
+#include <cassert>
+#include <cstdint>
+#include <memory>
+
+namespace hs {
+
+namespace {
+
+constexpr size_t kHeaderBytes = 128; // room for any row count; rewritten in place
+
+class NpyBatchSink final : public OutputSink {
+public:
+  void begin(const RunContext& run) override {
+    run_ = run;
+    const Topology& topo = *run.topo;
+    std::vector<int32_t> faces(topo.indices.begin(), topo.indices.end());
+    writeNpy(run.out_dir + "/faces.npy", NpyType::kInt32, {topo.triangle_count, 3}, faces.data());
+    std::vector<int32_t> parts(topo.part_ids.begin(), topo.part_ids.end());
+    writeNpy(run.out_dir + "/part_ids.npy", NpyType::kInt32, {topo.vertex_count}, parts.data());
+    positions_ = std::make_unique<AppendFile>(run.out_dir + "/vertices.npy");
+    normals_ = std::make_unique<AppendFile>(run.out_dir + "/normals.npy");
+    positions_->append(header());
+    normals_->append(header());
+  }
+
+  void writePose(const PoseResult& pose, PoseFiles& files) override {
+    files.add("vertices", "vertices.npy", false);
+    files.add("normals", "normals.npy", false);
+    files.add("faces", "faces.npy", false);
+    files.fields.emplace_back("npy_row", std::to_string(pose.index - run_.first_index));
+  }
+
+  void appendChunk(const ChunkResult& chunk, const std::vector<PoseFiles>&) override {
+    const size_t bytes = chunk.count * run_.topo->vertex_count * 3 * sizeof(float);
+    positions_->append(chunk.positions, bytes);
+    normals_->append(chunk.normals, bytes);
+    rows_ += chunk.count;
+    const std::string h = header();
+    positions_->writeAt(0, h.data(), h.size());
+    normals_->writeAt(0, h.data(), h.size());
+  }
+
+  void finish(SinkTotals& totals) override {
+    if (!positions_) return;
+    positions_->close();
+    normals_->close();
+    for (const char* f : {"vertices.npy", "normals.npy", "faces.npy", "part_ids.npy"})
+      totals.addFile(run_.out_dir + "/" + f);
+  }
+
+private:
+  std::string header() const {
+    std::string h = npyHeader(NpyType::kFloat32, {rows_, run_.topo->vertex_count, 3}, kHeaderBytes);
+    assert(h.size() == kHeaderBytes);
+    return h;
+  }
+
+  RunContext run_;
+  std::unique_ptr<AppendFile> positions_, normals_;
+  size_t rows_ = 0;
+};
+
+} // namespace
+
+std::unique_ptr<OutputSink> makeNpyBatchSink() {
+  return std::make_unique<NpyBatchSink>();
+}
+
+} // namespace hs

@@ -1,0 +1,105 @@
+// handsynth: the output seam. Each output (a mesh format, the batched arrays, EXR maps,
+// geometry images, previews, control nets, the manifest) is one OutputSink; the pipeline
+// (host/job) calls every sink for every pose and knows no file format, and a sink knows no
+// pipeline. Sinks are made by makeSinks (host/sinks/sinks.h), in the order they run.
+#pragma once
+
+#include "host/model/mesh.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/render/camera.h"
+#include "host/render/raster.h"
+
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace hs {
+
+// Which rasterized views a sink needs; the pipeline rasterizes the most any sink asks for.
+enum class ViewNeed { kNone = 0, kFirst = 1, kAll = 2 };
+
+// What every sink knows about the run.
+struct RunContext {
+  std::string out_dir;    // existing, writable; files go below it
+  size_t first_index = 0; // global index of the run's first pose (row 0 of batch files)
+  const Topology* topo = nullptr;
+  const HandProfile* profile = nullptr;
+};
+
+// One rasterized view of a pose.
+struct PoseView {
+  const Camera* camera;
+  const RasterMaps* maps;
+};
+
+// One evaluated pose, as the sinks see it (valid during writePose only).
+struct PoseResult {
+  size_t index = 0;         // global 0-based pose index
+  std::string name;         // zero-padded index, the stem of every per-pose file
+  std::string id;           // the input's id, else `name`
+  const float* dofs_file;   // kNumDofs values, file units (degrees, mm)
+  const float* dofs_kernel; // kDofFloatsPerPose values, kernel units
+  const float* ctrl;        // kCtrlFloatsPerPose
+  const float* joints;      // kJointFloatsPerPose, hand space, mm
+  MeshView mesh;
+  std::vector<PoseView> views; // rasterized views, in camera order (see ViewNeed)
+};
+
+// What the sinks wrote for one pose, in sink order; the manifest sink lists it.
+struct PoseFiles {
+  struct File {
+    std::string key;  // e.g. "mesh", "controlnet"
+    std::string path; // relative to the output directory
+    bool per_pose;    // false: a batch file shared by every pose (listed, not counted per pose)
+  };
+  std::vector<File> files;
+  std::vector<std::string> view_files; // per rasterized view: its map file, or ""
+  std::vector<std::pair<std::string, std::string>> fields; // extra record fields: key, JSON
+
+  void add(std::string key, std::string path, bool per_pose = true) {
+    files.push_back({std::move(key), std::move(path), per_pose});
+  }
+  void addViewFile(size_t view, std::string path) {
+    if (view_files.size() <= view) view_files.resize(view + 1);
+    view_files[view] = std::move(path);
+  }
+};
+
+// One chunk of consecutive poses, all written by every sink's writePose.
+struct ChunkResult {
+  size_t first = 0, count = 0; // global index of the first pose; poses in the chunk
+  const float* positions;      // count x V x 3
+  const float* normals;        // count x V x 3
+};
+
+// Files and bytes a sink wrote outside writePose (batch files), for the run's summary.
+struct SinkTotals {
+  size_t files = 0;
+  unsigned long long bytes = 0;
+  void addFile(const std::string& path); // counts the file and its size
+};
+
+class OutputSink {
+public:
+  virtual ~OutputSink() = default;
+
+  virtual ViewNeed views() const { return ViewNeed::kNone; }
+  // Before the first pose (after every input was checked): directories, streamed files.
+  virtual void begin(const RunContext& run) { (void)run; }
+  // One pose; called from many threads at once for different poses. Per-pose files are written
+  // atomically (temporary + rename) and listed in `files`.
+  virtual void writePose(const PoseResult& pose, PoseFiles& files) = 0;
+  // After every pose of the chunk was written by every sink: serial, in pose order. Streamed
+  // outputs append here; `files` holds each pose's PoseFiles.
+  virtual void appendChunk(const ChunkResult& chunk, const std::vector<PoseFiles>& files) {
+    (void)chunk;
+    (void)files;
+  }
+  // After the last chunk, and also when the run stops on an error (then best effort: what is
+  // complete stays readable). Batch files count themselves in `totals`.
+  virtual void finish(SinkTotals& totals) { (void)totals; }
+};
+
+} // namespace hs

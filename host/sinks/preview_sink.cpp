@@ -1,0 +1,65 @@
+// previews/<index>.png (the first camera's view, host/render/preview.h) and, for the first
+// poses, previews/contact_sheet.png.
+#include "host/io/png.h"
+#include "host/render/preview.h"
+#include "host/sinks/sinks.h"
+#include "host/util/file_util.h"
+
+#include <map>
+#include <mutex>
+
+namespace hs {
+
+namespace {
+
+class PreviewSink final : public OutputSink {
+public:
+  explicit PreviewSink(size_t sheet_poses) : sheet_poses_(sheet_poses) {}
+
+  ViewNeed views() const override { return ViewNeed::kFirst; }
+  void begin(const RunContext& run) override {
+    out_dir_ = run.out_dir;
+    makeDirectories(out_dir_ + "/previews");
+  }
+  void writePose(const PoseResult& pose, PoseFiles& files) override {
+    if (pose.views.empty()) return;
+    Rgb8Image img = previewImage(*pose.views[0].maps);
+    const std::string rel = "previews/" + pose.name + ".png";
+    writePng(out_dir_ + "/" + rel, img);
+    files.add("preview", rel);
+    if (pose.index < sheet_poses_) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      sheet_[pose.index] = std::move(img);
+    }
+  }
+  void appendChunk(const ChunkResult& chunk, const std::vector<PoseFiles>&) override {
+    // Only poses whose chunk is complete go on the sheet (a stopped run shows what is listed).
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto it = sheet_.lower_bound(chunk.first);
+         it != sheet_.end() && it->first < chunk.first + chunk.count;) {
+      done_.push_back(std::move(it->second));
+      it = sheet_.erase(it);
+    }
+  }
+  void finish(SinkTotals& totals) override {
+    if (done_.empty()) return;
+    const std::string path = out_dir_ + "/previews/contact_sheet.png";
+    writePng(path, contactSheet(done_, 4));
+    totals.addFile(path);
+  }
+
+private:
+  size_t sheet_poses_;
+  std::string out_dir_;
+  std::mutex mutex_;
+  std::map<size_t, Rgb8Image> sheet_; // written, chunk not yet complete
+  std::vector<Rgb8Image> done_;       // in pose order
+};
+
+} // namespace
+
+std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses) {
+  return std::make_unique<PreviewSink>(contact_sheet_poses);
+}
+
+} // namespace hs

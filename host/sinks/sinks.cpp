@@ -1,0 +1,38 @@
+#include "host/sinks/sinks.h"
+
+#include "host/util/error.h"
+
+#include <filesystem>
+
+namespace hs {
+
+MeshFormat parseMeshFormat(const std::string& name) {
+  if (name == "ply") return MeshFormat::kPly;
+  if (name == "obj") return MeshFormat::kObj;
+  if (name == "npy") return MeshFormat::kNpy;
+  if (name == "none") return MeshFormat::kNone;
+  throw Error("unknown mesh format '" + name + "' (ply, obj, npy, none)");
+}
+
+void SinkTotals::addFile(const std::string& path) {
+  std::error_code ec;
+  auto n = std::filesystem::file_size(path, ec);
+  bytes += ec ? 0 : n;
+  ++files;
+}
+
+std::vector<std::unique_ptr<OutputSink>> makeSinks(const OutputOptions& o) {
+  // The order is the order of the manifest's "files" keys.
+  std::vector<std::unique_ptr<OutputSink>> sinks;
+  if (o.mesh == MeshFormat::kPly) sinks.push_back(makePlySink());
+  if (o.mesh == MeshFormat::kObj) sinks.push_back(makeObjSink());
+  if (o.mesh == MeshFormat::kNpy) sinks.push_back(makeNpyBatchSink());
+  if (o.controlnets) sinks.push_back(makeControlNetSink());
+  if (o.geometry_image) sinks.push_back(makeGeometryImageSink(o.exr_codec));
+  if (o.maps) sinks.push_back(makeExrMapsSink(o.exr_codec, o.float_normals));
+  if (o.preview) sinks.push_back(makePreviewSink(o.contact_sheet_poses));
+  sinks.push_back(makeManifestSink());
+  return sinks;
+}
+
+} // namespace hs

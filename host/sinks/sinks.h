@@ -1,0 +1,44 @@
+// handsynth: the output sinks and the one place that registers them (makeSinks). A new output
+// format is one new sink file in host/sinks/ and one line in sinks.cpp.
+#pragma once
+
+#include "host/io/exr_io.h"
+#include "host/sinks/output_sink.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace hs {
+
+enum class MeshFormat { kPly, kObj, kNpy, kNone };
+// "ply" | "obj" | "npy" | "none"; throws hs::Error naming the value otherwise.
+MeshFormat parseMeshFormat(const std::string& name);
+
+// Which outputs a run writes (README "Outputs").
+struct OutputOptions {
+  MeshFormat mesh = MeshFormat::kPly;
+  bool maps = true; // maps/<index>_<camera>.exr
+  ExrCodec exr_codec = kDefaultExrCodec;
+  bool float_normals = false;
+  bool geometry_image = false;
+  bool preview = false;
+  size_t contact_sheet_poses = 16; // first poses on previews/contact_sheet.png
+  bool controlnets = false;
+};
+
+// The sinks `options` asks for, in the order they run; the manifest is always last (it lists
+// what the others wrote).
+std::vector<std::unique_ptr<OutputSink>> makeSinks(const OutputOptions& options);
+
+// One factory per sink (host/sinks/<name>_sink.cpp).
+std::unique_ptr<OutputSink> makePlySink();
+std::unique_ptr<OutputSink> makeObjSink();
+std::unique_ptr<OutputSink> makeNpyBatchSink();
+std::unique_ptr<OutputSink> makeControlNetSink();
+std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec);
+std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals);
+std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses);
+std::unique_ptr<OutputSink> makeManifestSink();
+
+} // namespace hs

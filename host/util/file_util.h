@@ -1,0 +1,82 @@
+// handsynth: output files that appear whole or not at all.
+#pragma once
+
+#include <cstddef>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+namespace hs {
+
+// A FILE* that closes itself (read-side use; writers go through AtomicFile, whose close is
+// checked).
+struct FileCloser {
+  void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
+
+// Writes to a temporary file beside `path` and renames it into place on commit(). If the
+// object is destroyed without commit() (an exception, a failed write), the temporary is
+// removed and any existing file at `path` is left as it was. Every failed write, flush or
+// close throws hs::Error naming `path` (a full disk included), and once any of them failed
+// commit() throws too: a file whose write failed is never renamed into place.
+class AtomicFile {
+public:
+  explicit AtomicFile(std::string path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  void write(const void* data, size_t size);
+  void write(const std::string& text) { write(text.data(), text.size()); }
+  // Overwrite bytes already written at `offset` (e.g. a header whose counts are known only at
+  // the end), then continue appending at the end.
+  void rewriteAt(size_t offset, const void* data, size_t size);
+  void commit();
+  const std::string& path() const { return path_; }
+
+private:
+  std::string path_, temp_path_;
+  std::FILE* file_ = nullptr;
+  bool committed_ = false;
+  bool failed_ = false;
+};
+
+// A file written in place under its final name, in whole records, for outputs that must be
+// readable while a run goes on and after it stops (the manifest, the batched .npy arrays):
+// each append() is complete when it returns (one write(2) loop, nothing buffered in the
+// process), so after a crash the file ends at the last append that returned; a failed or short
+// write cuts the file back to its length before that append and throws hs::Error naming it.
+// The constructor creates the file (truncating an old one).
+class AppendFile {
+public:
+  explicit AppendFile(std::string path);
+  ~AppendFile();
+  AppendFile(const AppendFile&) = delete;
+  AppendFile& operator=(const AppendFile&) = delete;
+
+  void append(const void* data, size_t size);
+  void append(const std::string& text) { append(text.data(), text.size()); }
+  // Overwrite bytes already written at `offset` (a header whose counts grow per chunk).
+  void writeAt(size_t offset, const void* data, size_t size);
+  // Close, checking for errors (a full disk can show up here); the destructor closes silently.
+  void close();
+  size_t size() const { return size_; }
+  const std::string& path() const { return path_; }
+
+private:
+  std::string path_;
+  int fd_ = -1;
+  size_t size_ = 0;
+};
+
+// Write a whole file atomically.
+void writeFileAtomic(const std::string& path, const std::string& contents);
+
+// Read a whole file; throws hs::Error naming the file when it cannot be read.
+std::string readFile(const std::string& path);
+
+// mkdir -p; throws hs::Error naming the directory on failure (or if it is not writable).
+void makeDirectories(const std::string& dir);
+
+} // namespace hs
