@@ -93,6 +93,7 @@ void BM_Surfaces(benchmark::State& state, hs::Backend backend) {
                                                    benchmark::Counter::kIsIterationInvariantRate);
 }
 
+#ifdef HANDSYNTH_WITH_OPENCL
 // Program build: cold (a unique comment defeats every cache) and warm (PoCL's disk cache).
 void BM_ProgramBuild(benchmark::State& state) {
   if (hs::listClDevices().empty()) return state.SkipWithError("no OpenCL device");
@@ -108,6 +109,8 @@ void BM_ProgramBuild(benchmark::State& state) {
   }
   state.counters["build_s"] = build / double(state.iterations());
 }
+
+#endif
 
 void BM_ReadPosesCsv(benchmark::State& state) {
   const size_t rows = 100000;

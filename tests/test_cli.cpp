@@ -311,7 +311,10 @@ TEST(CliBackend, AutoFallsBackToTbbWithOneLineNotice) {
 
   RunResult forced = run_env(env, cmd + (tmp / "forced") + " --backend opencl");
   EXPECT_NE(forced.status, 0);
-  EXPECT_NE(forced.output.find("OpenCL back end requested but unusable: OpenCL: no platform"), std::string::npos)
+  // Without OpenCL in the build, the reason is that, not the missing platform.
+  const std::string why = hs::openClBuiltIn() ? "OpenCL: no platform"
+                                              : "OpenCL: this handsynth was built without OpenCL";
+  EXPECT_NE(forced.output.find("OpenCL back end requested but unusable: " + why), std::string::npos)
       << forced.output;
   EXPECT_FALSE(fs::exists(tmp / "forced"));
 }
@@ -348,7 +351,9 @@ TEST(CliBackend, OpenClOutputAgreesWithTbb) {
 TEST(CliBackend, DevicesCommand) {
   RunResult r = run_env("", "devices");
   ASSERT_EQ(r.status, 0) << r.output;
-  if (hs::listClDevices().empty())
+  if (!hs::openClBuiltIn())
+    EXPECT_NE(r.output.find("built without OpenCL"), std::string::npos) << r.output;
+  else if (hs::listClDevices().empty())
     EXPECT_NE(r.output.find("no OpenCL platform"), std::string::npos) << r.output;
   else
     EXPECT_NE(r.output.find("<- auto"), std::string::npos) << r.output;
