@@ -1,7 +1,11 @@
-// Keypoint annotations in manifest.jsonl against the files they describe: 2D positions equal
-// K * camera_from_hand * keypoint, camera-space keypoints equal camera_from_hand * keypoint, and
-// each visibility flag follows the documented rule applied to the written depth map (Z channel
-// read back with OpenEXR).
+// Keypoint annotations in manifest.jsonl against the files they describe: the camera-space
+// keypoints, 2D positions and visibility flags of each view equal hs::projectKeypoints (whose
+// pinhole projection and visibility rule tests/test_keypoints.cpp checks against closed form)
+// applied to the manifest's camera and hand keypoints and to the depth map written for that
+// view (Z channel read back independently with OpenEXR).
+#include "host/render/camera.h"
+#include "host/render/keypoints.h"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -10,6 +14,7 @@
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -22,8 +27,6 @@
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr double kMarginMm = 15.0; // README: visible unless the surface is > 15 mm in front
 
 std::vector<float> readZ(const std::string& path, int& width, int& height) {
   Imf::InputFile file(path.c_str());
@@ -54,37 +57,39 @@ TEST(Annotations, KeypointsProjectAndVisibilityFollowsDepthMap) {
     const auto& hand = rec["keypoints_hand"];
     ASSERT_EQ(hand.size(), 21u);
     ASSERT_EQ(rec["views"].size(), 5u);
+    // Keypoints are float32 values written as their shortest decimal: read them back as float.
+    std::vector<float> joints(21 * 3);
+    for (int j = 0; j < 21; ++j)
+      for (int r = 0; r < 3; ++r) joints[size_t(j * 3 + r)] = hand[j][r].get<float>();
     for (const auto& view : rec["views"]) {
-      const auto& cam = view["camera"];
-      double fx = cam["fx"], fy = cam["fy"], cx = cam["cx"], cy = cam["cy"];
-      std::vector<double> m = cam["camera_from_hand"].get<std::vector<double>>();
+      const auto& json_cam = view["camera"];
+      hs::Camera cam;
+      cam.name = json_cam["name"].get<std::string>();
+      cam.fx = json_cam["fx"];
+      cam.fy = json_cam["fy"];
+      cam.cx = json_cam["cx"];
+      cam.cy = json_cam["cy"];
+      cam.width = json_cam["width"];
+      cam.height = json_cam["height"];
+      std::vector<double> m = json_cam["camera_from_hand"].get<std::vector<double>>();
       ASSERT_EQ(m.size(), 16u);
+      std::copy(m.begin(), m.end(), cam.camera_from_hand.begin());
       int w = 0, h = 0;
       std::vector<float> z = readZ(dir + "/" + view["file"].get<std::string>(), w, h);
-      EXPECT_EQ(w, cam["width"].get<int>());
-      EXPECT_EQ(h, cam["height"].get<int>());
+      ASSERT_EQ(w, cam.width);
+      ASSERT_EQ(h, cam.height);
+      const hs::ViewKeypoints want = hs::projectKeypoints(cam, joints.data(), z.data());
       for (int j = 0; j < 21; ++j) {
-        // Keypoints are float32 values written as their shortest decimal: read them back as
-        // float, then compute in double as the writer does.
-        double p[3] = {hand[j][0].get<float>(), hand[j][1].get<float>(), hand[j][2].get<float>()};
-        double c[3];
+        const size_t k = size_t(j);
+        ASSERT_TRUE(want.in_front[k]) << rec["id"] << " " << cam.name << " keypoint " << j;
         for (int r = 0; r < 3; ++r)
-          c[r] = m[r * 4] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
-        for (int r = 0; r < 3; ++r)
-          EXPECT_NEAR(view["keypoints_camera"][j][r].get<double>(), c[r], 1e-6);
-        ASSERT_GT(c[2], 0.0);
-        double u = fx * c[0] / c[2] + cx, v = fy * c[1] / c[2] + cy;
-        EXPECT_NEAR(view["keypoints_2d"][j][0].get<double>(), u, 1e-6);
-        EXPECT_NEAR(view["keypoints_2d"][j][1].get<double>(), v, 1e-6);
-        bool inside = u >= 0 && v >= 0 && u < w && v < h;
-        bool expect = false;
-        if (inside) {
-          float depth = z[size_t(int(v)) * size_t(w) + size_t(int(u))];
-          expect = !(double(depth) < c[2] - kMarginMm);
-        }
-        EXPECT_EQ(view["visible"][j].get<bool>(), expect)
-            << rec["id"] << " " << cam["name"] << " keypoint " << j;
-        (expect ? visible : hidden)++;
+          EXPECT_NEAR(view["keypoints_camera"][j][r].get<double>(), want.camera[k][size_t(r)],
+                      1e-6);
+        EXPECT_NEAR(view["keypoints_2d"][j][0].get<double>(), want.pixel[k][0], 1e-6);
+        EXPECT_NEAR(view["keypoints_2d"][j][1].get<double>(), want.pixel[k][1], 1e-6);
+        EXPECT_EQ(view["visible"][j].get<bool>(), want.visible[k])
+            << rec["id"] << " " << cam.name << " keypoint " << j;
+        (want.visible[k] ? visible : hidden)++;
         ++checked;
       }
     }

@@ -27,30 +27,19 @@ namespace {
 using hs_test::readBytes;
 using hs_test::TempDir;
 
-struct RunResult {
-  int status;
-  std::string output; // stdout + stderr
-};
+using RunResult = hs_test::CliRun;
 
 // Runs the binary with `env` ("NAME=value " pairs, may be empty) in front of it.
 RunResult run_env(const std::string& env, const std::string& args) {
-  std::string cmd = env + std::string(HANDSYNTH_CLI) + " " + args + " 2>&1";
-  RunResult r{0, {}};
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
-  int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
+  return hs_test::runCli(args, env);
 }
 
 RunResult run(const std::string& args) {
-  return run_env("", args);
+  return hs_test::runCli(args);
 }
 
 std::string data(const std::string& name) {
-  return std::string(HANDSYNTH_SOURCE_DIR) + "/data/" + name;
+  return hs_test::dataFile(name);
 }
 
 size_t countFiles(const std::string& dir, const std::string& ext) {

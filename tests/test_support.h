@@ -1,8 +1,8 @@
 // Shared helpers for the tests (all inline: tests/*.cpp are linked into one binary).
 #pragma once
 
-#include "host/util/error.h"
 #include "host/model/profile.h"
+#include "host/util/error.h"
 
 #include <gtest/gtest.h>
 
@@ -210,6 +210,19 @@ inline CliRun runCli(const std::string& args, const std::string& env = "") {
 // Path of a bundled data file.
 inline std::string dataFile(const std::string& name) {
   return std::string(HANDSYNTH_SOURCE_DIR) + "/data/" + name;
+}
+
+// Expects `fn` to throw hs::Error whose message names `file` (and contains `what`).
+template <class Fn>
+void expectErrorNaming(Fn fn, const std::string& file, const std::string& what = "") {
+  try {
+    fn();
+    ADD_FAILURE() << "no hs::Error for " << file;
+  } catch (const hs::Error& e) {
+    std::string message = e.what();
+    EXPECT_NE(message.find(file), std::string::npos) << message;
+    EXPECT_NE(message.find(what), std::string::npos) << message;
+  }
 }
 
 } // namespace hs_test

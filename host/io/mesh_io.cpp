@@ -1,6 +1,7 @@
 // handsynth: mesh files (PLY, OBJ, NPY) and their readers.
 #include "host/io/mesh_io.h"
 
+#include "host/util/checked.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 
@@ -25,21 +26,6 @@ constexpr size_t kPlyFaceBytes = 1 + 3 * sizeof(int32_t); // count + 3 indices
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw Error(path + ": " + what);
-}
-
-// Parses a whole string_view as an unsigned decimal; false on anything else.
-bool parseSize(std::string_view text, size_t& value) {
-  if (text.empty()) return false;
-  const char* end = text.data() + text.size();
-  auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  return ec == std::errc() && ptr == end;
-}
-
-// a * b without wrapping; false on overflow.
-bool mulSize(size_t a, size_t b, size_t& out) {
-  if (a != 0 && b > std::numeric_limits<size_t>::max() / a) return false;
-  out = a * b;
-  return true;
 }
 
 std::string plyHeader(size_t vertex_count, size_t triangle_count) {

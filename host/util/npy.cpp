@@ -2,6 +2,7 @@
 // writing and reading. Used by pose reading (host/poses) and by the batched mesh output.
 #include "host/util/npy.h"
 
+#include "host/util/checked.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 
@@ -22,21 +23,6 @@ constexpr std::string_view kNpyMagic{"\x93NUMPY", 6};
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw Error(path + ": " + what);
-}
-
-// Parses a whole string_view as an unsigned decimal; false on anything else.
-bool parseSize(std::string_view text, size_t& value) {
-  if (text.empty()) return false;
-  const char* end = text.data() + text.size();
-  auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  return ec == std::errc() && ptr == end;
-}
-
-// a * b without wrapping; false on overflow.
-bool mulSize(size_t a, size_t b, size_t& out) {
-  if (a != 0 && b > std::numeric_limits<size_t>::max() / a) return false;
-  out = a * b;
-  return true;
 }
 
 // Minimal reader for the Python-literal dict in an NPY header.

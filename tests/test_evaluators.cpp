@@ -1,0 +1,395 @@
+// The evaluator siblings and their factory: serial and oneTBB give the same bits, the factory
+// picks and names the back end (and falls back with a notice), evaluatePoses / PosedBatch are
+// the per-pose chain batched, and hs::randomPoses is counter-based and uniform in the limits.
+#include "host/eval/cl_evaluator.h"
+#include "host/eval/evaluator.h"
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/layout.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/random_poses.h"
+#include "host/util/error.h"
+#include "tests/test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace {
+
+using hs_test::errorOf;
+
+bool requireOpenCl() {
+  const char* env = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
+  return env && std::string(env) == "1";
+}
+
+bool startsWith(const std::string& s, const std::string& prefix) {
+  return s.compare(0, prefix.size(), prefix) == 0;
+}
+
+// Index of the first float whose bits differ, or -1 when the arrays are bit-identical.
+long firstBitDifference(const float* a, const float* b, size_t n) {
+  for (size_t i = 0; i < n; ++i)
+    if (std::memcmp(a + i, b + i, sizeof(float)) != 0) return long(i);
+  return -1;
+}
+
+long firstBitDifference(const std::vector<float>& a, const std::vector<float>& b) {
+  if (a.size() != b.size()) return 0;
+  return firstBitDifference(a.data(), b.data(), a.size());
+}
+
+// Random poses in kernel units (translation within +-100 mm).
+std::vector<float> kernelPoses(const hs::HandProfile& prof, uint64_t seed, size_t count) {
+  hs::RandomPoseRange range;
+  range.max_translation_mm = 100;
+  const std::vector<float> file_units = hs::randomPoses(prof, seed, count, range);
+  std::vector<float> out(count * hs::kDofFloatsPerPose);
+  for (size_t p = 0; p < count; ++p)
+    hs::poseToKernelUnits(&out[p * hs::kDofFloatsPerPose], &file_units[p * hs::kNumDofs]);
+  return out;
+}
+
+struct Evaluated {
+  std::vector<float> ctrl, joints, positions, normals;
+};
+
+Evaluated evaluate(hs::Evaluator& ev, const hs::HandProfile& prof, const std::vector<float>& dofs,
+                   size_t count) {
+  const hs::Topology& topo = ev.topology();
+  Evaluated e;
+  e.ctrl.assign(count * hs::kCtrlFloatsPerPose, -1.0f);
+  e.joints.assign(count * hs::kJointFloatsPerPose, -1.0f);
+  e.positions.assign(count * topo.vertex_count * 3, -1.0f);
+  e.normals.assign(e.positions.size(), -1.0f);
+  ev.controlNets(e.ctrl.data(), e.joints.data(), prof.rig, dofs.data(), count);
+  ev.surfaces(e.positions.data(), e.normals.data(), e.ctrl.data(), count);
+  return e;
+}
+
+// ---- (a) serial == oneTBB, bit for bit ----------------------------------------------------
+
+TEST(Evaluators, SerialAndTbbAreBitIdentical) {
+  const size_t count = 50;
+  for (const char* profile_name : {"default", "paper"}) {
+    const hs::HandProfile prof = hs::loadProfile(profile_name);
+    const std::vector<float> dofs = kernelPoses(prof, 2024, count);
+    for (int tess : {4, 9}) {
+      SCOPED_TRACE(std::string(profile_name) + " T=" + std::to_string(tess));
+      const hs::Topology topo = hs::buildTopology(tess);
+      std::unique_ptr<hs::Evaluator> serial = hs::makeSerialEvaluator(topo);
+      std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(topo);
+      EXPECT_EQ(serial->name(), "serial");
+      EXPECT_EQ(tbb->name(), "tbb");
+      EXPECT_EQ(tbb->topology().vertex_count, topo.vertex_count);
+      const Evaluated s = evaluate(*serial, prof, dofs, count);
+      const Evaluated t = evaluate(*tbb, prof, dofs, count);
+      EXPECT_EQ(firstBitDifference(s.ctrl, t.ctrl), -1) << "ctrl";
+      EXPECT_EQ(firstBitDifference(s.joints, t.joints), -1) << "joints";
+      EXPECT_EQ(firstBitDifference(s.positions, t.positions), -1) << "positions";
+      EXPECT_EQ(firstBitDifference(s.normals, t.normals), -1) << "normals";
+      // Every output was written (the -1 fill would survive in a skipped range of normals,
+      // which are unit vectors) and is finite.
+      for (size_t v = 0; v < s.normals.size() / 3; ++v) {
+        const double n = std::sqrt(double(s.normals[v * 3]) * s.normals[v * 3] +
+                                   double(s.normals[v * 3 + 1]) * s.normals[v * 3 + 1] +
+                                   double(s.normals[v * 3 + 2]) * s.normals[v * 3 + 2]);
+        ASSERT_NEAR(n, 1.0, 1e-3) << "normal " << v;
+      }
+      for (float x : s.positions) ASSERT_TRUE(std::isfinite(x));
+      // The poses differ, so the meshes do (a loop stuck on pose 0 would give equal copies).
+      EXPECT_NE(firstBitDifference(s.positions.data(), s.positions.data() + topo.vertex_count * 3,
+                                   topo.vertex_count * 3),
+                -1);
+      // joints may be null: the control nets stay the same.
+      std::vector<float> ctrl_no_joints(s.ctrl.size());
+      tbb->controlNets(ctrl_no_joints.data(), nullptr, prof.rig, dofs.data(), count);
+      EXPECT_EQ(firstBitDifference(ctrl_no_joints, s.ctrl), -1);
+    }
+  }
+}
+
+// ---- (b), (c), (d) the factory -------------------------------------------------------------
+
+TEST(EvaluatorFactory, SerialAndTbbAreNamedWithoutNotice) {
+  const hs::Topology topo = hs::buildTopology(4);
+  hs::EvaluatorChoice serial = hs::makeEvaluator(hs::Backend::kSerial, topo);
+  ASSERT_TRUE(serial.evaluator);
+  EXPECT_EQ(serial.evaluator->name(), "serial");
+  EXPECT_EQ(serial.notice, "");
+  EXPECT_EQ(serial.evaluator->topology().tess, 4);
+  hs::EvaluatorChoice tbb = hs::makeEvaluator(hs::Backend::kTbb, topo);
+  ASSERT_TRUE(tbb.evaluator);
+  EXPECT_EQ(tbb.evaluator->name(), "tbb");
+  EXPECT_EQ(tbb.notice, "");
+  // kTbb / kSerial never touch OpenCL: a bad device index does not matter.
+  EXPECT_EQ(hs::makeEvaluator(hs::Backend::kTbb, topo, 999).evaluator->name(), "tbb");
+  EXPECT_EQ(hs::makeEvaluator(hs::Backend::kSerial, topo, 999).evaluator->name(), "serial");
+}
+
+TEST(EvaluatorFactory, AutoPicksOpenClOrFallsBackToTbbWithNotice) {
+  const hs::HandProfile& prof = hs_test::defaultProfile();
+  const hs::Topology topo = hs::buildTopology(4);
+  hs::EvaluatorChoice choice = hs::makeEvaluator(hs::Backend::kAuto, topo);
+  ASSERT_TRUE(choice.evaluator);
+  const std::string name = choice.evaluator->name();
+  EXPECT_EQ(choice.notice.find('\n'), std::string::npos) << choice.notice;
+  const size_t count = 5;
+  const std::vector<float> dofs = kernelPoses(prof, 77, count);
+  std::unique_ptr<hs::Evaluator> serial = hs::makeSerialEvaluator(topo);
+  const Evaluated want = evaluate(*serial, prof, dofs, count);
+  const Evaluated got = evaluate(*choice.evaluator, prof, dofs, count);
+  if (startsWith(name, "opencl (")) {
+    EXPECT_TRUE(hs::openClBuiltIn());
+    ASSERT_EQ(name.back(), ')') << name;
+    const std::string device = name.substr(8, name.size() - 9);
+    EXPECT_FALSE(device.empty());
+    EXPECT_EQ(choice.notice, "back end: OpenCL on " + device);
+    // The OpenCL evaluator agrees with serial within the documented 1e-3 mm.
+    float worst = 0;
+    for (size_t i = 0; i < want.positions.size(); ++i)
+      worst = std::max(worst, std::fabs(want.positions[i] - got.positions[i]));
+    EXPECT_LE(worst, 1e-3f);
+  } else {
+    EXPECT_EQ(name, "tbb");
+    EXPECT_TRUE(startsWith(choice.notice, "back end: oneTBB (OpenCL unavailable: "))
+        << choice.notice;
+    EXPECT_EQ(choice.notice.back(), ')') << choice.notice;
+    EXPECT_FALSE(requireOpenCl()) << "HANDSYNTH_REQUIRE_OPENCL=1 but auto fell back: "
+                                  << choice.notice;
+    EXPECT_EQ(firstBitDifference(want.positions, got.positions), -1);
+  }
+  if (!hs::openClBuiltIn()) {
+    EXPECT_EQ(name, "tbb");
+  }
+}
+
+TEST(EvaluatorFactory, OpenClWithBadDeviceThrowsAndAutoFallsBack) {
+  if (!hs::openClBuiltIn() || hs::listClDevices().empty()) {
+    if (requireOpenCl()) FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";
+    GTEST_SKIP() << "no OpenCL device (or built without OpenCL); bad-device test skipped";
+  }
+  const hs::Topology topo = hs::buildTopology(4);
+  const std::string msg = errorOf([&] { hs::makeEvaluator(hs::Backend::kOpenCl, topo, 999); });
+  EXPECT_NE(msg.find("no device 999"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("OpenCL"), std::string::npos) << msg;
+
+  hs::EvaluatorChoice fallback = hs::makeEvaluator(hs::Backend::kAuto, topo, 999);
+  ASSERT_TRUE(fallback.evaluator);
+  EXPECT_EQ(fallback.evaluator->name(), "tbb");
+  EXPECT_TRUE(startsWith(fallback.notice, "back end: oneTBB (OpenCL unavailable: "))
+      << fallback.notice;
+  EXPECT_NE(fallback.notice.find("no device 999"), std::string::npos) << fallback.notice;
+  EXPECT_EQ(fallback.notice.find('\n'), std::string::npos) << fallback.notice;
+
+  // Device 0 exists: kOpenCl gives the OpenCL evaluator, without a notice.
+  hs::EvaluatorChoice cl = hs::makeEvaluator(hs::Backend::kOpenCl, topo, 0);
+  ASSERT_TRUE(cl.evaluator);
+  EXPECT_TRUE(startsWith(cl.evaluator->name(), "opencl (")) << cl.evaluator->name();
+  EXPECT_EQ(cl.notice, "");
+}
+
+// ---- (e) parseBackend ------------------------------------------------------------------------
+
+TEST(EvaluatorFactory, ParseBackend) {
+  EXPECT_EQ(hs::parseBackend("auto"), hs::Backend::kAuto);
+  EXPECT_EQ(hs::parseBackend("opencl"), hs::Backend::kOpenCl);
+  EXPECT_EQ(hs::parseBackend("tbb"), hs::Backend::kTbb);
+  EXPECT_EQ(hs::parseBackend("serial"), hs::Backend::kSerial);
+  for (const char* bad : {"gpu", "OpenCL", "", "tbb ", "cuda"}) {
+    const std::string msg = errorOf([&] { hs::parseBackend(bad); });
+    EXPECT_NE(msg.find("'" + std::string(bad) + "'"), std::string::npos) << msg;
+  }
+}
+
+// ---- (f) evaluatePoses / PosedBatch -----------------------------------------------------------
+
+TEST(PosedBatch, EvaluatePosesEqualsPosedMeshPerPose) {
+  const hs::HandProfile& prof = hs_test::defaultProfile();
+  const hs::Topology topo = hs::buildTopology(5);
+  const size_t V = topo.vertex_count;
+  hs::RandomPoseRange range;
+  range.max_translation_mm = 80;
+  const std::vector<float> poses = hs::randomPoses(prof, 99, 3, range);
+
+  for (const bool use_tbb : {false, true}) {
+    SCOPED_TRACE(use_tbb ? "tbb" : "serial");
+    std::unique_ptr<hs::Evaluator> ev =
+        use_tbb ? hs::makeTbbEvaluator(topo) : hs::makeSerialEvaluator(topo);
+    hs::PosedBatch batch;
+    hs::evaluatePoses(batch, *ev, prof.rig, poses.data(), 3);
+    ASSERT_EQ(batch.count, 3u);
+    ASSERT_EQ(batch.dofs.size(), 3 * hs::kDofFloatsPerPose);
+    ASSERT_EQ(batch.ctrl.size(), 3 * hs::kCtrlFloatsPerPose);
+    ASSERT_EQ(batch.joints.size(), 3 * hs::kJointFloatsPerPose);
+    ASSERT_EQ(batch.positions.size(), 3 * V * 3);
+    ASSERT_EQ(batch.normals.size(), 3 * V * 3);
+    for (size_t i = 0; i < 3; ++i) {
+      SCOPED_TRACE("pose " + std::to_string(i));
+      const hs::PosedBatch one = hs::posedMesh(prof, topo, &poses[i * hs::kNumDofs]);
+      ASSERT_EQ(one.count, 1u);
+      // Kernel units: degrees -> radians, mm unchanged.
+      for (int d = 0; d < hs::kNumDofs; ++d) {
+        const double file = poses[i * hs::kNumDofs + size_t(d)];
+        const bool deg = hs::dofTable()[size_t(d)].unit == hs::DofUnit::kDegrees;
+        EXPECT_NEAR(batch.dofsOf(i)[d], deg ? file * M_PI / 180.0 : file, 1e-6) << d;
+      }
+      EXPECT_EQ(firstBitDifference(batch.dofsOf(i), one.dofs.data(), hs::kDofFloatsPerPose), -1);
+      EXPECT_EQ(firstBitDifference(batch.ctrlOf(i), one.ctrl.data(), hs::kCtrlFloatsPerPose), -1);
+      EXPECT_EQ(firstBitDifference(batch.jointsOf(i), one.joints.data(), hs::kJointFloatsPerPose),
+                -1);
+      EXPECT_EQ(firstBitDifference(batch.positionsOf(i, topo), one.positions.data(), V * 3), -1);
+      EXPECT_EQ(firstBitDifference(batch.normalsOf(i, topo), one.normals.data(), V * 3), -1);
+      // The accessors point into the flat arrays at pose i's offset.
+      EXPECT_EQ(batch.jointsOf(i), &batch.joints[i * 63]);
+      EXPECT_EQ(batch.positionsOf(i, topo), &batch.positions[i * V * 3]);
+      const hs::MeshView mesh = batch.mesh(i, topo);
+      EXPECT_EQ(mesh.positions, batch.positionsOf(i, topo));
+      EXPECT_EQ(mesh.normals, batch.normalsOf(i, topo));
+      EXPECT_EQ(firstBitDifference(mesh.positions, one.positions.data(), V * 3), -1);
+      EXPECT_EQ(mesh.part_ids, topo.part_ids.data());
+      EXPECT_EQ(mesh.vertex_count, V);
+      EXPECT_EQ(mesh.indices, topo.indices.data());
+      EXPECT_EQ(mesh.triangle_count, topo.triangle_count);
+    }
+    // Distinct poses, distinct meshes.
+    EXPECT_NE(firstBitDifference(batch.positionsOf(0, topo), batch.positionsOf(1, topo), V * 3),
+              -1);
+
+    // Reused for fewer poses: resized, the same values for the poses kept.
+    const std::vector<float> first_mesh(batch.positionsOf(1, topo),
+                                        batch.positionsOf(1, topo) + V * 3);
+    hs::evaluatePoses(batch, *ev, prof.rig, poses.data() + hs::kNumDofs, 2);
+    EXPECT_EQ(batch.count, 2u);
+    EXPECT_EQ(batch.positions.size(), 2 * V * 3);
+    EXPECT_EQ(batch.joints.size(), 2 * hs::kJointFloatsPerPose);
+    EXPECT_EQ(firstBitDifference(batch.positionsOf(0, topo), first_mesh.data(), V * 3), -1);
+  }
+}
+
+// ---- (g) randomPoses -------------------------------------------------------------------------
+
+TEST(RandomPoses, CounterBasedWithinLimitsAndUniform) {
+  for (const char* profile_name : {"default", "paper"}) {
+    SCOPED_TRACE(profile_name);
+    const hs::HandProfile prof = hs::loadProfile(profile_name);
+    hs::RandomPoseRange bounded;
+    bounded.max_joint_deg = 45;
+    bounded.max_rotation_deg = 30;
+    bounded.max_translation_mm = 50;
+    for (const hs::RandomPoseRange& range : {hs::RandomPoseRange{}, bounded}) {
+      const bool is_bounded = range.max_translation_mm > 0;
+      SCOPED_TRACE(is_bounded ? "bounded" : "default range");
+      const uint64_t seed = 12345;
+      const std::vector<float> all = hs::randomPoses(prof, seed, 100, range);
+      ASSERT_EQ(all.size(), 100u * hs::kNumDofs);
+      // Pose k alone equals pose k of the batch; so does a range in the middle.
+      for (size_t k : {0, 1, 37, 99}) {
+        std::vector<float> one(hs::kNumDofs, -999.0f);
+        hs::randomPoses(one.data(), prof, seed, k, 1, range);
+        EXPECT_EQ(firstBitDifference(one.data(), &all[k * hs::kNumDofs], hs::kNumDofs), -1) << k;
+      }
+      std::vector<float> middle(10 * hs::kNumDofs);
+      hs::randomPoses(middle.data(), prof, seed, 45, 10, range);
+      EXPECT_EQ(firstBitDifference(middle.data(), &all[45 * hs::kNumDofs], middle.size()), -1);
+
+      // Within limits and bounds; and spread over the whole allowed interval.
+      const size_t n = 2000;
+      const std::vector<float> many = hs::randomPoses(prof, seed, n, range);
+      for (int d = 0; d < hs::kNumDofs; ++d) {
+        const double bound = d >= HS_DOF_T_X     ? range.max_translation_mm
+                             : d >= HS_DOF_ROT_X ? range.max_rotation_deg
+                                                 : range.max_joint_deg;
+        const double lo = std::max(double(prof.limits[size_t(d)].lo), -bound);
+        const double hi = std::min(double(prof.limits[size_t(d)].hi), bound);
+        double mn = 1e300, mx = -1e300, sum = 0;
+        for (size_t p = 0; p < n; ++p) {
+          const float v = many[p * hs::kNumDofs + size_t(d)];
+          ASSERT_GE(v, prof.limits[size_t(d)].lo) << hs::dofTable()[size_t(d)].name;
+          ASSERT_LE(v, prof.limits[size_t(d)].hi) << hs::dofTable()[size_t(d)].name;
+          ASSERT_LE(std::fabs(double(v)), bound) << hs::dofTable()[size_t(d)].name;
+          mn = std::min(mn, double(v));
+          mx = std::max(mx, double(v));
+          sum += v;
+        }
+        const char* name = hs::dofTable()[size_t(d)].name;
+        if (hi == lo) {
+          EXPECT_EQ(mn, lo) << name;
+          EXPECT_EQ(mx, lo) << name;
+          continue;
+        }
+        const double width = hi - lo;
+        EXPECT_LE(mn, lo + 0.02 * width) << name;
+        EXPECT_GE(mx, hi - 0.02 * width) << name;
+        // Mean of a uniform on [lo, hi]: sd of the mean is width / sqrt(12 n) ~ 0.0065 width.
+        EXPECT_NEAR(sum / double(n), 0.5 * (lo + hi), 0.04 * width) << name;
+      }
+      if (!is_bounded) {
+        for (size_t p = 0; p < n; ++p)
+          for (int d = HS_DOF_T_X; d < hs::kNumDofs; ++d)
+            EXPECT_EQ(many[p * hs::kNumDofs + size_t(d)], 0.0f); // default: no translation
+      }
+    }
+  }
+}
+
+TEST(RandomPoses, SeedsAndIndicesGiveDifferentPoses) {
+  const hs::HandProfile& prof = hs_test::defaultProfile();
+  const std::vector<float> a = hs::randomPoses(prof, 1, 100);
+  const std::vector<float> b = hs::randomPoses(prof, 2, 100);
+  const std::vector<float> a2 = hs::randomPoses(prof, 1, 100);
+  EXPECT_EQ(firstBitDifference(a, a2), -1); // deterministic
+  size_t same_values = 0;
+  for (size_t p = 0; p < 100; ++p) {
+    EXPECT_NE(firstBitDifference(&a[p * hs::kNumDofs], &b[p * hs::kNumDofs], hs::kNumDofs), -1)
+        << p;
+    if (p > 0) {
+      EXPECT_NE(firstBitDifference(&a[p * hs::kNumDofs], &a[0], hs::kNumDofs), -1) << p;
+    }
+    for (int d = 0; d < HS_DOF_T_X; ++d)
+      same_values += a[p * hs::kNumDofs + size_t(d)] == b[p * hs::kNumDofs + size_t(d)];
+  }
+  EXPECT_LE(same_values, 5u); // float collisions of independent uniforms are rare
+}
+
+TEST(RandomPoses, Uniform01MeanAndVariance) {
+  const size_t n = 100000;
+  for (uint64_t stream : {0u, 3u, 25u}) {
+    double sum = 0, sum2 = 0;
+    double mn = 1, mx = 0;
+    for (size_t k = 0; k < n; ++k) {
+      const double u = hs::uniform01(42, k, stream);
+      ASSERT_GE(u, 0.0);
+      ASSERT_LT(u, 1.0);
+      sum += u;
+      sum2 += u * u;
+      mn = std::min(mn, u);
+      mx = std::max(mx, u);
+    }
+    const double mean = sum / double(n);
+    const double var = sum2 / double(n) - mean * mean;
+    EXPECT_NEAR(mean, 0.5, 0.005) << "stream " << stream;
+    EXPECT_NEAR(var, 1.0 / 12.0, 0.002) << "stream " << stream;
+    EXPECT_LT(mn, 1e-3);
+    EXPECT_GT(mx, 1 - 1e-3);
+  }
+  // Each argument matters.
+  EXPECT_NE(hs::uniform01(1, 2, 3), hs::uniform01(2, 2, 3));
+  EXPECT_NE(hs::uniform01(1, 2, 3), hs::uniform01(1, 3, 3));
+  EXPECT_NE(hs::uniform01(1, 2, 3), hs::uniform01(1, 2, 4));
+  // Neighbouring indices are not correlated: lag-1 correlation near 0.
+  double c = 0;
+  for (size_t k = 0; k + 1 < n; ++k)
+    c += (hs::uniform01(9, k, 0) - 0.5) * (hs::uniform01(9, k + 1, 0) - 0.5);
+  EXPECT_NEAR(c / double(n - 1) * 12.0, 0.0, 0.02);
+}
+
+} // namespace

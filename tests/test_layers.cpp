@@ -1,0 +1,277 @@
+// The include graph of the sources runs one way (CMakeLists.txt, "host/ in stage folders"):
+//   util, kernels (0) <- model (1) <- poses, eval, render (2) <- io (3) <- sinks (4) <- job (5)
+//   <- cli, bench, tests (6).
+// A file may include files of strictly lower rank or of its own folder; folders of the same
+// rank do not see each other (poses does not include render, kernels includes nothing from
+// host). Also: no include cycles, and every quoted include names an existing file relative to
+// the source root (the generated "kernel_sources.h" only from host/eval/cl_evaluator.cpp).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Include {
+  std::string target; // as written between the quotes
+  int line = 0;       // 1-based line of the #include
+};
+
+// Source-root-relative path (e.g. "host/eval/evaluator.h") -> its quoted includes.
+using IncludeGraph = std::map<std::string, std::vector<Include>>;
+
+const char* const kGeneratedHeader = "kernel_sources.h";
+const char* const kGeneratedHeaderUser = "host/eval/cl_evaluator.cpp";
+
+// The layer folder of a path: "host/<stage>" under host/, else the top folder ("kernels",
+// "cli", "bench", "tests"). Files in subfolders of a layer (e.g. tests/golden/...) belong to it.
+std::string layerFolder(const std::string& path) {
+  const size_t slash = path.find('/');
+  if (slash == std::string::npos) return "";
+  const std::string top = path.substr(0, slash);
+  if (top != "host") return top;
+  const size_t next = path.find('/', slash + 1);
+  if (next == std::string::npos) return "";
+  return path.substr(0, next);
+}
+
+// Rank of a layer folder, -1 if it is not one of the known layers.
+int layerRank(const std::string& folder) {
+  static const std::map<std::string, int> ranks = {
+      {"host/util", 0}, {"kernels", 0},     {"host/model", 1}, {"host/poses", 2},
+      {"host/eval", 2}, {"host/render", 2}, {"host/io", 3},    {"host/sinks", 4},
+      {"host/job", 5},  {"cli", 6},         {"bench", 6},      {"tests", 6},
+  };
+  auto it = ranks.find(folder);
+  return it == ranks.end() ? -1 : it->second;
+}
+
+// Quoted includes of one file's text (lines inside /* */ comments are ignored).
+std::vector<Include> parseIncludes(const std::string& text) {
+  static const std::regex include_re(R"re(^\s*#\s*include\s*"([^"]*)")re");
+  std::vector<Include> out;
+  std::istringstream in(text);
+  bool in_comment = false;
+  int line_no = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_no;
+    // Strip block comments (enough for this code base: no "/*" inside string literals on
+    // #include lines).
+    std::string code;
+    for (size_t i = 0; i < line.size();) {
+      if (in_comment) {
+        size_t end = line.find("*/", i);
+        if (end == std::string::npos) {
+          i = line.size();
+        } else {
+          in_comment = false;
+          i = end + 2;
+        }
+      } else {
+        size_t start = line.find("/*", i);
+        size_t slashes = line.find("//", i);
+        if (slashes != std::string::npos && (start == std::string::npos || slashes < start)) {
+          code += line.substr(i, slashes - i);
+          break;
+        }
+        if (start == std::string::npos) {
+          code += line.substr(i);
+          break;
+        }
+        code += line.substr(i, start - i);
+        in_comment = true;
+        i = start + 2;
+      }
+    }
+    std::smatch m;
+    if (std::regex_search(code, m, include_re)) out.push_back({m[1].str(), line_no});
+  }
+  return out;
+}
+
+// Every violation of the rules in `graph`, one line each ("file:line -> include: why"). A
+// target resolves when it is a key of `graph` (the caller reads every file of the layers).
+std::vector<std::string> checkLayers(const IncludeGraph& graph) {
+  std::vector<std::string> problems;
+  auto where = [](const std::string& file, const Include& inc) {
+    return file + ":" + std::to_string(inc.line) + " -> \"" + inc.target + "\": ";
+  };
+
+  // (a) ranks and (c) resolution.
+  for (const auto& [file, includes] : graph) {
+    const std::string folder = layerFolder(file);
+    const int rank = layerRank(folder);
+    if (rank < 0) problems.push_back(file + ": not in a known layer folder ('" + folder + "')");
+    for (const Include& inc : includes) {
+      if (inc.target == kGeneratedHeader) {
+        if (file != kGeneratedHeaderUser)
+          problems.push_back(where(file, inc) + "the generated header may only be included by " +
+                             kGeneratedHeaderUser);
+        continue;
+      }
+      if (!graph.count(inc.target)) {
+        problems.push_back(where(file, inc) +
+                           "does not resolve to a file under host/, kernels/, cli/, bench/ or "
+                           "tests/ (paths are relative to the source root)");
+        continue;
+      }
+      const std::string to_folder = layerFolder(inc.target);
+      const int to_rank = layerRank(to_folder);
+      if (rank < 0 || to_rank < 0 || to_folder == folder) continue;
+      if (to_rank == rank)
+        problems.push_back(where(file, inc) + "same rank, other folder (" + folder + " and " +
+                           to_folder + " are both rank " + std::to_string(rank) + ")");
+      else if (to_rank > rank)
+        problems.push_back(where(file, inc) + "upward include (" + folder + " is rank " +
+                           std::to_string(rank) + ", " + to_folder + " is rank " +
+                           std::to_string(to_rank) + ")");
+    }
+  }
+
+  // (b) cycles: depth-first search over the resolved edges; every back edge is one cycle,
+  // reported as the path around it.
+  enum Color { kWhite, kGrey, kBlack };
+  std::map<std::string, Color> color;
+  for (const auto& entry : graph) color[entry.first] = kWhite;
+  std::vector<std::string> stack;
+  std::function<void(const std::string&)> visit = [&](const std::string& file) {
+    color[file] = kGrey;
+    stack.push_back(file);
+    for (const Include& inc : graph.at(file)) {
+      auto it = color.find(inc.target);
+      if (it == color.end()) continue; // unresolved: reported above
+      if (it->second == kGrey) {
+        std::string cycle;
+        auto from = std::find(stack.begin(), stack.end(), inc.target);
+        for (auto s = from; s != stack.end(); ++s) cycle += *s + " -> ";
+        problems.push_back("include cycle: " + cycle + inc.target);
+      } else if (it->second == kWhite) {
+        visit(inc.target);
+      }
+    }
+    stack.pop_back();
+    color[file] = kBlack;
+  };
+  for (const auto& entry : graph)
+    if (color[entry.first] == kWhite) visit(entry.first);
+  return problems;
+}
+
+std::string joinLines(const std::vector<std::string>& lines) {
+  std::string out;
+  for (const std::string& l : lines) out += "  " + l + "\n";
+  return out;
+}
+
+// Every .h/.cpp/.cl file under the layer roots of the source tree, with its includes.
+IncludeGraph readSourceTree(const std::string& root) {
+  IncludeGraph graph;
+  for (const char* top : {"host", "kernels", "cli", "bench", "tests"}) {
+    const fs::path dir = fs::path(root) / top;
+    if (!fs::is_directory(dir)) continue;
+    for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+      if (!entry.is_regular_file()) continue;
+      const std::string ext = entry.path().extension().string();
+      if (ext != ".h" && ext != ".cpp" && ext != ".cl") continue;
+      std::ifstream in(entry.path(), std::ios::binary);
+      std::ostringstream text;
+      text << in.rdbuf();
+      const std::string rel = fs::relative(entry.path(), root).generic_string();
+      graph[rel] = parseIncludes(text.str());
+    }
+  }
+  return graph;
+}
+
+bool contains(const std::vector<std::string>& problems, const std::string& a,
+              const std::string& b = "") {
+  return std::any_of(problems.begin(), problems.end(), [&](const std::string& p) {
+    return p.find(a) != std::string::npos && p.find(b) != std::string::npos;
+  });
+}
+
+TEST(Layers, IncludeGraphHasNoCycleAndRunsOneWay) {
+  const IncludeGraph graph = readSourceTree(HANDSYNTH_SOURCE_DIR);
+  // Not vacuous: the tree was read, with its includes.
+  EXPECT_GT(graph.size(), 50u);
+  size_t edges = 0;
+  for (const auto& entry : graph) edges += entry.second.size();
+  EXPECT_GT(edges, 100u);
+  for (const char* known : {"host/util/error.h", "host/eval/evaluator.h", "kernels/hand_model.h",
+                            "kernels/hand_model.cl", "cli/main.cpp", "tests/test_layers.cpp"})
+    EXPECT_TRUE(graph.count(known)) << known;
+  ASSERT_TRUE(graph.count("host/eval/evaluator.h"));
+  bool saw_kernel_include = false;
+  for (const Include& inc : graph.at("host/eval/evaluator.h"))
+    saw_kernel_include |= inc.target == "kernels/hand_model.h";
+  EXPECT_TRUE(saw_kernel_include) << "parser missed #include \"kernels/hand_model.h\"";
+
+  const std::vector<std::string> problems = checkLayers(graph);
+  EXPECT_TRUE(problems.empty()) << problems.size() << " layering violation(s):\n"
+                                << joinLines(problems);
+}
+
+TEST(Layers, CheckerReportsCyclesUpwardAndSideIncludes) {
+  // The parser: quoted includes only, comments skipped, line numbers kept.
+  const std::vector<Include> parsed = parseIncludes("// #include \"host/a.h\"\n"
+                                                    "#include <vector>\n"
+                                                    "  #  include \"host/util/error.h\"\n"
+                                                    "/* #include \"host/b.h\"\n"
+                                                    "   #include \"host/c.h\" */\n"
+                                                    "#include \"host/model/dofs.h\" // why\n");
+  ASSERT_EQ(parsed.size(), 2u);
+  EXPECT_EQ(parsed[0].target, "host/util/error.h");
+  EXPECT_EQ(parsed[0].line, 3);
+  EXPECT_EQ(parsed[1].target, "host/model/dofs.h");
+  EXPECT_EQ(parsed[1].line, 6);
+
+  // A clean graph passes.
+  IncludeGraph clean = {
+      {"host/util/error.h", {}},
+      {"kernels/hand_model.h", {}},
+      {"host/model/dofs.h", {{"kernels/hand_model.h", 1}, {"host/util/error.h", 2}}},
+      {"host/eval/cl_evaluator.cpp", {{"host/model/dofs.h", 1}, {"kernel_sources.h", 2}}},
+      {"tests/test_x.cpp", {{"host/eval/cl_evaluator.cpp", 1}, {"tests/test_support.h", 2}}},
+      {"tests/test_support.h", {{"host/util/error.h", 1}}},
+  };
+  EXPECT_TRUE(checkLayers(clean).empty()) << joinLines(checkLayers(clean));
+
+  IncludeGraph bad = clean;
+  bad["host/util/a.h"] = {{"host/util/b.h", 4}};            // cycle a -> b -> a
+  bad["host/util/b.h"] = {{"host/util/a.h", 7}};            //
+  bad["host/model/up.h"] = {{"host/job/pipeline.h", 3}};    // upward
+  bad["host/job/pipeline.h"] = {};                          //
+  bad["host/poses/side.h"] = {{"host/render/camera.h", 2}}; // same rank, other folder
+  bad["host/render/camera.h"] = {};                         //
+  bad["kernels/k.h"] = {{"host/util/error.h", 1}};          // kernels into host
+  bad["host/io/missing.cpp"] = {{"host/io/nowhere.h", 9}};  // unresolved
+  bad["host/eval/other.cpp"] = {{"kernel_sources.h", 5}};   // generated, wrong user
+  bad["host/eval/self.h"] = {{"host/eval/self.h", 1}};      // self cycle
+  bad["stray/file.cpp"] = {};                               // no layer
+  const std::vector<std::string> problems = checkLayers(bad);
+  const std::string all = joinLines(problems);
+  EXPECT_TRUE(contains(problems, "include cycle: host/util/a.h -> host/util/b.h -> host/util/a.h"))
+      << all;
+  EXPECT_TRUE(contains(problems, "include cycle: host/eval/self.h -> host/eval/self.h")) << all;
+  EXPECT_TRUE(contains(problems, "host/model/up.h:3 -> \"host/job/pipeline.h\"", "upward")) << all;
+  EXPECT_TRUE(contains(problems, "host/poses/side.h:2 -> \"host/render/camera.h\"", "same rank"))
+      << all;
+  EXPECT_TRUE(contains(problems, "kernels/k.h:1 -> \"host/util/error.h\"", "same rank")) << all;
+  EXPECT_TRUE(contains(problems, "host/io/missing.cpp:9 -> \"host/io/nowhere.h\"", "resolve"))
+      << all;
+  EXPECT_TRUE(contains(problems, "host/eval/other.cpp:5 -> \"kernel_sources.h\"")) << all;
+  EXPECT_TRUE(contains(problems, "stray/file.cpp", "not in a known layer")) << all;
+  EXPECT_EQ(problems.size(), 8u) << all; // and nothing from the clean part
+}
+
+} // namespace
