@@ -3,7 +3,8 @@
 //
 // Durable: records are appended per completed chunk (every file of every pose in it is
 // complete by then), in one write each, under the final name; after any stop, a crash
-// included, the manifest lists exactly the poses whose files are complete.
+// included, its complete lines list exactly poses whose files are complete. A kill in the
+// middle of that write can leave a torn last line (no '\n'): not a record, readers drop it.
 #include "host/model/dofs.h"
 #include "host/render/keypoints.h"
 #include "host/sinks/sinks.h"
@@ -137,7 +138,7 @@ public:
         pending_.erase(it);
       }
     }
-    file_->append(lines); // one write: the chunk is listed whole or not at all
+    file_->append(lines); // one write; only a kill during it can leave a torn last line
   }
 
   void finish(SinkTotals& totals) override {

@@ -44,10 +44,12 @@ private:
 
 // A file written in place under its final name, in whole records, for outputs that must be
 // readable while a run goes on and after it stops (the manifest, the batched .npy arrays):
-// each append() is complete when it returns (one write(2) loop, nothing buffered in the
-// process), so after a crash the file ends at the last append that returned; a failed or short
-// write cuts the file back to its length before that append and throws hs::Error naming it.
-// The constructor creates the file (truncating an old one).
+// each append() is one pwrite loop, nothing buffered in the process, so what an append wrote
+// is in the file when it returns; a failed or short write cuts the file back to its length
+// before that append and throws hs::Error naming it. What no program can prevent: a process
+// killed (SIGKILL, power cut) in the middle of an append leaves that append torn (Linux stops
+// a write to a regular file between pages), so readers treat bytes after the last record
+// separator as not written. The constructor creates the file (truncating an old one).
 class AppendFile {
 public:
   explicit AppendFile(std::string path);
