@@ -181,7 +181,11 @@ int main(int argc, char** argv) {
       return 0;
     }
   } catch (const hs::Error& e) {
-    std::fprintf(stderr, "handsynth: error: %s\n", e.what());
+    // The library names values and files; the flag that changes the rule is the CLI's to say.
+    std::string message = e.what();
+    if (message.find("(clamping is off)") != std::string::npos)
+      message += " (use --clamp to clamp)";
+    std::fprintf(stderr, "handsynth: error: %s\n", message.c_str());
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "handsynth: internal error: %s\n", e.what());

@@ -349,7 +349,7 @@ TEST(PoseIo, ApplyLimitsErrorNamesRowAndDof) {
   batch.pose(2)[pip] = profile.limits[pip].hi + 0.5f;
   std::string msg = errorOf([&] { hs::applyLimits(batch, profile, false, "in.csv"); });
   EXPECT_NE(msg.find("in.csv: row 3, column 'index_pip_flex': value 110.5 outside the joint "
-                     "limits [-5, 110] (use --clamp to clamp)"),
+                     "limits [-5, 110] (clamping is off)"),
             std::string::npos)
       << msg;
 }

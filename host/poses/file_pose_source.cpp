@@ -59,11 +59,10 @@ LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& l
       // A NaN cannot be clamped meaningfully (the parsers never return one).
       if (!std::isfinite(v) || !clamp) {
         result.bad_row = r;
-        result.message = !std::isfinite(v)
-                             ? where + "not finite"
-                             : where + "value " + floatText(v) + " outside the joint limits [" +
-                                   floatText(lim.lo) + ", " + floatText(lim.hi) +
-                                   "] (use --clamp to clamp)";
+        result.message = !std::isfinite(v) ? where + "not finite"
+                                           : where + "value " + floatText(v) +
+                                                 " outside the joint limits [" + floatText(lim.lo) +
+                                                 ", " + floatText(lim.hi) + "] (clamping is off)";
         return result;
       }
       v = std::clamp(v, lim.lo, lim.hi);
