@@ -127,7 +127,12 @@ typedef struct HsRig {
   float section_weight[HS_NUM_CHAINS][4]; /* NURBS weight of control column i (all rows) */
   float tip_cap[HS_NUM_CHAINS];           /* axial length of the fingertip dome, mm */
   float wrist_cap[HS_NUM_CHAINS];         /* axial length of the wrist-end dome, mm */
+  float joint_rule; /* HS_JOINT_PAPER (MODEL section 6) or HS_JOINT_BALL (ours, see below) */
 } HsRig;
+
+/* How consecutive bones' patches meet (HsRig.joint_rule; a float so HsRig is all floats). */
+#define HS_JOINT_PAPER 0.0f
+#define HS_JOINT_BALL 1.0f
 
 /* ---- Small vector algebra ------------------------------------------------------------- */
 
@@ -360,6 +365,122 @@ HS_FN void hs_cap_upper(HS_GLOBAL float* cap, HS_GLOBAL const float* upper, int 
   }
 }
 
+/* MODEL section 6 joins of one chain's unjoined upper patches, then the bottom patches (the
+ * `paper` profile's rule; see hs_control_net). */
+HS_FN void hs_join_paper(const HS_PRIVATE HsSkeleton* sk, int c, HS_GLOBAL float* chain,
+                         HS_CONSTANT const float* weight) {
+  int b, i;
+  /* MODEL section 6, palm side: the bottom patches meet C0, with a crease when the joint
+   * bends. Their shared boundary row keeps the side points of the joined back row (the seam
+   * must close); its two inner points move from the C1 position (the reflection of the joined
+   * back row, the midpoint of their neighbours) toward Q, the mean of the two bones' unjoined
+   * bottom end points (eq. (10) on the unjoined rows, on the palm side of the joint), by
+   * f = 1 - cos(bend) clamped to [0, 1]: smooth when straight, a sharp crease at 90 deg. */
+  HsVec3 crease[HS_BONES_PER_CHAIN - 1][2];
+  for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
+    HS_GLOBAL const float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
+    HS_GLOBAL const float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
+    float f = 1.0f - hs_dot(sk->bone[c * HS_BONES_PER_CHAIN + b].d,
+                            sk->bone[c * HS_BONES_PER_CHAIN + b + 1].d);
+    f = f < 0.0f ? 0.0f : (f > 1.0f ? 1.0f : f);
+    for (i = 1; i <= 2; ++i) {
+      int side = i == 1 ? 0 : 3;
+      HsVec3 s1 = hs_fetch_point(h1, side, 2), s2 = hs_fetch_point(h2, side, 1);
+      HsVec3 m_side = hs_scale(hs_add(s1, s2), 0.5f);
+      HsVec3 m_in = hs_scale(hs_add(hs_fetch_point(h1, i, 2), hs_fetch_point(h2, i, 1)), 0.5f);
+      HsVec3 smooth = hs_sub(hs_scale(m_side, 2.0f), m_in);
+      HsVec3 u1 = hs_sub(hs_scale(hs_fetch_point(h1, side, 3), 2.0f), hs_fetch_point(h1, i, 3));
+      HsVec3 u2 = hs_sub(hs_scale(hs_fetch_point(h2, side, 0), 2.0f), hs_fetch_point(h2, i, 0));
+      HsVec3 q = hs_scale(hs_add(u1, u2), 0.5f);
+      crease[b][i - 1] = hs_add(smooth, hs_scale(hs_sub(q, smooth), f));
+    }
+  }
+  /* MODEL section 6, back: C1 midpoint join. */
+  for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
+    HS_GLOBAL float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
+    HS_GLOBAL float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
+    for (i = 0; i < 4; ++i) {
+      HsVec3 m = hs_scale(hs_add(hs_fetch_point(h1, i, 2), hs_fetch_point(h2, i, 1)), 0.5f);
+      hs_store_point(h1, i, 3, m, weight[i]);
+      hs_store_point(h2, i, 0, m, weight[i]);
+    }
+  }
+  /* MODEL eq. (10): bottom patches by reflection, then the crease rows at the joints (the
+   * bottom patch runs v backwards: its row j = 0 is at the bone's end). */
+  for (b = 0; b < HS_BONES_PER_CHAIN; ++b)
+    hs_reflect_bottom(chain + (2 * b + 1) * HS_CTRL_PER_PATCH * 4,
+                      chain + (2 * b) * HS_CTRL_PER_PATCH * 4, weight);
+  for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b)
+    for (i = 1; i <= 2; ++i) {
+      hs_store_point(chain + (2 * b + 1) * HS_CTRL_PER_PATCH * 4, i, 0, crease[b][i - 1],
+                     weight[i]);
+      hs_store_point(chain + (2 * b + 3) * HS_CTRL_PER_PATCH * 4, i, 3, crease[b][i - 1],
+                     weight[i]);
+    }
+}
+
+/*
+ * Ball joints (ours; the default profile's rule, HsRig.joint_rule = HS_JOINT_BALL). The paper's
+ * C1 midpoint join places the shared back row at the midpoint of H1[i][2] and H2[i][1], which
+ * cuts the corner of a bent joint: from about 60 deg the joint centre leaves the skin and the
+ * finger loses volume (a fifth of it in a fist). Here every joint is a ring around the joint
+ * centre J instead, in the bisecting frame of the two bones (d_b = the mean direction, n_b,
+ * e_b = d_b x n_b), with the two bones' mean half-sizes w, t:
+ *   R[i] = J + s_i w e_b + h_i t_r n_b,   t_r = t / cos(bend/2)^(3/4)
+ * (the MODEL section 4 section turned by half the bend). t_r lies between the circle about J
+ * (t: keeps the knuckle round but loses about 12% of a finger bent to its limits) and the miter
+ * of the two tubes (t / cos(bend/2): exactly the straight volume, but a sharp corner); with the
+ * 3/4 power a finger bent to its limits keeps its volume within about 1% (tests/test_knuckles.cpp).
+ * The rows next to the ring are R[i] -+ a d_b on the two bones: the three are collinear and
+ * equally spaced, so the join is C1 (tangent and speed), as the paper's back side is. The
+ * handle length a is L/3 (the unjoined spacing, L the shorter bone) when straight and shrinks
+ * with the bend so that the control polygon, and with it the surface (convex hull), rises at
+ * most HS_BALL_BULGE t above the section's extent:
+ *   a = min(L/3, (t (1 + HS_BALL_BULGE) - t_r cos(bend/2)) / sin(bend/2)).
+ * Every control point of a bone lies on its own side of the bisecting plane, so the two bones'
+ * surfaces cannot cross at the joint (palm side included). The palm side is the reflection of
+ * the back (eq. (10)) and stays smooth: no crease rule. Unjoined ends (the wrist end of bone 0,
+ * the tip end of bone 3) keep MODEL section 4's rows.
+ */
+#define HS_BALL_BULGE 0.25f
+HS_FN void hs_join_ball(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk, int c,
+                        HS_GLOBAL float* chain, HS_CONSTANT const float* weight) {
+  int b, i;
+  for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
+    HsBone b1 = sk->bone[c * HS_BONES_PER_CHAIN + b];
+    HsBone b2 = sk->bone[c * HS_BONES_PER_CHAIN + b + 1];
+    HS_GLOBAL float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
+    HS_GLOBAL float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
+    HsVec3 joint = b2.start;
+    HsVec3 db = hs_normalize(hs_add(b1.d, b2.d));
+    HsVec3 eb = hs_normalize(hs_cross(db, hs_add(b1.n, b2.n)));
+    HsVec3 nb = hs_cross(eb, db);
+    float w = 0.5f * (rig->half_width[c][b] + rig->half_width[c][b + 1]);
+    float t = 0.5f * (rig->half_height[c][b] + rig->half_height[c][b + 1]);
+    /* Half-angle of the bend from its cosine (no inverse trigonometry: both back ends round
+     * sqrt alike). */
+    float cos_bend = hs_dot(b1.d, b2.d);
+    cos_bend = cos_bend > 1.0f ? 1.0f : (cos_bend < -1.0f ? -1.0f : cos_bend);
+    float cos_half = sqrt(0.5f * (1.0f + cos_bend)), sin_half = sqrt(0.5f * (1.0f - cos_bend));
+    float spacing = (b1.length < b2.length ? b1.length : b2.length) / 3.0f;
+    float root_half = sqrt(cos_half);
+    float tr = t / (root_half * sqrt(root_half));
+    float rise = t * (1.0f + HS_BALL_BULGE) - tr * cos_half;
+    float a = sin_half * spacing > rise ? rise / sin_half : spacing;
+    for (i = 0; i < 4; ++i) {
+      HsVec3 ring = hs_add(
+          joint, hs_add(hs_scale(eb, hs_section_s(i) * w), hs_scale(nb, hs_section_h(i) * tr)));
+      hs_store_point(h1, i, 3, ring, weight[i]);
+      hs_store_point(h2, i, 0, ring, weight[i]);
+      hs_store_point(h1, i, 2, hs_sub(ring, hs_scale(db, a)), weight[i]);
+      hs_store_point(h2, i, 1, hs_add(ring, hs_scale(db, a)), weight[i]);
+    }
+  }
+  for (b = 0; b < HS_BONES_PER_CHAIN; ++b)
+    hs_reflect_bottom(chain + (2 * b + 1) * HS_CTRL_PER_PATCH * 4,
+                      chain + (2 * b) * HS_CTRL_PER_PATCH * 4, weight);
+}
+
 /*
  * All control nets of one pose. out: HS_NUM_PATCHES * 16 * 4 floats.
  * Per chain: bone patches unjoined (MODEL section 4, and section 7 for the thumb, which is the
@@ -384,53 +505,10 @@ HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkele
                          hs_upper_point(bone, rig->half_width[c][b], rig->half_height[c][b], i, j),
                          weight[i]);
     }
-    /* MODEL section 6, palm side: the bottom patches meet C0, with a crease when the joint
-     * bends. Their shared boundary row keeps the side points of the joined back row (the seam
-     * must close); its two inner points move from the C1 position (the reflection of the joined
-     * back row, the midpoint of their neighbours) toward Q, the mean of the two bones' unjoined
-     * bottom end points (eq. (10) on the unjoined rows, on the palm side of the joint), by
-     * f = 1 - cos(bend) clamped to [0, 1]: smooth when straight, a sharp crease at 90 deg. */
-    HsVec3 crease[HS_BONES_PER_CHAIN - 1][2];
-    for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
-      HS_GLOBAL const float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
-      HS_GLOBAL const float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
-      float f = 1.0f - hs_dot(sk->bone[c * HS_BONES_PER_CHAIN + b].d,
-                              sk->bone[c * HS_BONES_PER_CHAIN + b + 1].d);
-      f = f < 0.0f ? 0.0f : (f > 1.0f ? 1.0f : f);
-      for (i = 1; i <= 2; ++i) {
-        int side = i == 1 ? 0 : 3;
-        HsVec3 s1 = hs_fetch_point(h1, side, 2), s2 = hs_fetch_point(h2, side, 1);
-        HsVec3 m_side = hs_scale(hs_add(s1, s2), 0.5f);
-        HsVec3 m_in = hs_scale(hs_add(hs_fetch_point(h1, i, 2), hs_fetch_point(h2, i, 1)), 0.5f);
-        HsVec3 smooth = hs_sub(hs_scale(m_side, 2.0f), m_in);
-        HsVec3 u1 = hs_sub(hs_scale(hs_fetch_point(h1, side, 3), 2.0f), hs_fetch_point(h1, i, 3));
-        HsVec3 u2 = hs_sub(hs_scale(hs_fetch_point(h2, side, 0), 2.0f), hs_fetch_point(h2, i, 0));
-        HsVec3 q = hs_scale(hs_add(u1, u2), 0.5f);
-        crease[b][i - 1] = hs_add(smooth, hs_scale(hs_sub(q, smooth), f));
-      }
-    }
-    /* MODEL section 6, back: C1 midpoint join. */
-    for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
-      HS_GLOBAL float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
-      HS_GLOBAL float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
-      for (i = 0; i < 4; ++i) {
-        HsVec3 m = hs_scale(hs_add(hs_fetch_point(h1, i, 2), hs_fetch_point(h2, i, 1)), 0.5f);
-        hs_store_point(h1, i, 3, m, weight[i]);
-        hs_store_point(h2, i, 0, m, weight[i]);
-      }
-    }
-    /* MODEL eq. (10): bottom patches by reflection, then the crease rows at the joints (the
-     * bottom patch runs v backwards: its row j = 0 is at the bone's end). */
-    for (b = 0; b < HS_BONES_PER_CHAIN; ++b)
-      hs_reflect_bottom(chain + (2 * b + 1) * HS_CTRL_PER_PATCH * 4,
-                        chain + (2 * b) * HS_CTRL_PER_PATCH * 4, weight);
-    for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b)
-      for (i = 1; i <= 2; ++i) {
-        hs_store_point(chain + (2 * b + 1) * HS_CTRL_PER_PATCH * 4, i, 0, crease[b][i - 1],
-                       weight[i]);
-        hs_store_point(chain + (2 * b + 3) * HS_CTRL_PER_PATCH * 4, i, 3, crease[b][i - 1],
-                       weight[i]);
-      }
+    if (rig->joint_rule == HS_JOINT_BALL)
+      hs_join_ball(rig, sk, c, chain, weight);
+    else
+      hs_join_paper(sk, c, chain, weight);
     /* Caps: fingertip on the distal bone's end row, wrist dome on the fixed bone's start row. */
     {
       HsBone tip = sk->bone[c * HS_BONES_PER_CHAIN + 3];

@@ -291,12 +291,13 @@ double bendDeg(const HsBone& a, const HsBone& b) {
 // axis segment: n . (x - closest point of start + s d, s in [0, L]) > 0, at rest and in random
 // poses whose joint angles stay within +-max_joint_deg. The failure report separates vertices
 // on a joined knuckle row (the MODEL section 6 join) from the rest and gives the knuckle's bend.
-void checkTubeNormals(double max_joint_deg, int trials, unsigned seed) {
+void checkTubeNormals(double max_joint_deg, int trials, unsigned seed,
+                      std::vector<const char*> profiles = {"default", "paper"}) {
   const int tess = 8;
   hs::Topology topo = hs::buildTopology(tess);
   const int g = topo.grid;
   const size_t per_patch = size_t(g) * size_t(g);
-  for (const char* name : {"default", "paper"}) {
+  for (const char* name : profiles) {
     hs::HandProfile prof = hs::loadProfile(name);
     for (int trial = 0; trial < trials; ++trial) {
       std::vector<float> pose = trial == 0 ? std::vector<float>(prof.rest.begin(), prof.rest.end())
@@ -360,13 +361,18 @@ TEST(Evaluator, TubeNormalsPointAwayFromBoneAxis) {
   checkTubeNormals(40.0, 25, 31);
 }
 
-// The whole range of the profiles' joint limits. Strongly bent knuckles (from about 56 deg at
-// the default profile's MCP and 74 deg in the paper profile) are where the MODEL section 6
-// midpoint join cuts the corner so deeply that the back surface passes the joint centre.
-// Disabled: this is a limitation of the paper's join rule with thick bones (README, "Known
-// limitations"), not a regression; it stays here as the measurement of where it starts.
-TEST(Evaluator, DISABLED_TubeNormalsPointAwayFromBoneAxisFullLimits) {
-  checkTubeNormals(1e9, 8, 31);
+// The whole range of the default profile's joint limits: its ball joints (kernels/hand_model.h
+// hs_join_ball) keep every knuckle round at any bend.
+TEST(Evaluator, TubeNormalsPointAwayFromBoneAxisFullLimits) {
+  checkTubeNormals(1e9, 40, 31, {"default"});
+}
+
+// The paper profile over its whole range: strongly bent knuckles (from about 74 deg) are where
+// the MODEL section 6 midpoint join cuts the corner so deeply that the back surface passes the
+// joint centre. Disabled: a property of the paper's join rule with thick bones, which the
+// `paper` profile keeps exactly (README, "Known limitations"); it stays as the measurement.
+TEST(Evaluator, DISABLED_PaperTubeNormalsPointAwayFromBoneAxisFullLimits) {
+  checkTubeNormals(1e9, 8, 31, {"paper"});
 }
 
 TEST(Evaluator, CapApexIsTheControlPointWithAxialNormal) {

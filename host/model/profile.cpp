@@ -96,6 +96,16 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
   prof.origin = origin;
   prof.name = doc.value("name", std::string());
   bool paper_sections = doc.value("section_from_length", false);
+  // How consecutive bones meet: "paper" (MODEL section 6, the default when absent) or "ball"
+  // (volume-keeping rings about each joint centre, kernels/hand_model.h hs_join_ball).
+  const json* joints = doc.contains("joint_rule") ? &doc["joint_rule"] : nullptr;
+  if (!joints || (joints->is_string() && *joints == "paper"))
+    prof.rig.joint_rule = HS_JOINT_PAPER;
+  else if (joints->is_string() && *joints == "ball")
+    prof.rig.joint_rule = HS_JOINT_BALL;
+  else
+    throw Error(origin + ": key \"joint_rule\": expected \"paper\" or \"ball\", found " +
+                joints->dump());
 
   const json& chains = rd.member(doc, "chains", "");
   for (auto it = chains.begin(); it != chains.end(); ++it) {
