@@ -129,7 +129,15 @@ int main(int argc, char** argv) {
   generate->add_option("--camera", gen.cameras,
                        "Camera preset (back, palm, thumb, little, tips), 'all', a comma list, or "
                        "a camera JSON file");
-  generate->add_option("--size", size, "Map size WxH (default 256x256)");
+  generate->add_option("--size", size, "Map size WxH (default 256x256)")
+      ->check([](const std::string& text) {
+        try {
+          hs::parseSize(text);
+          return std::string();
+        } catch (const hs::Error& e) {
+          return std::string(e.what());
+        }
+      });
   generate->add_option("--exr-compression", codec, "EXR codec: none, rle, zips, zip, piz")
       ->check(oneOf({"none", "rle", "zips", "zip", "piz"}));
   generate->add_flag("--float-normals", gen.outputs.float_normals,
@@ -145,7 +153,9 @@ int main(int argc, char** argv) {
   generate->add_flag("--clamp", gen.clamp, "Clamp values outside the joint limits (else: error)");
   generate->add_flag("--controlnets", gen.outputs.controlnets,
                      "Also write controlnets/<index>.json");
-  generate->add_option("--backend", backend, "auto (OpenCL if usable, else oneTBB), opencl, tbb")
+  generate
+      ->add_option("--backend", backend,
+                   "auto (OpenCL if usable, else oneTBB), opencl, tbb, serial")
       ->check(oneOf({"auto", "opencl", "tbb", "serial"}));
   generate
       ->add_option("--cl-device", gen.cl_device,

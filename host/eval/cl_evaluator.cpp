@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <string>
 #include <utility>
 
@@ -106,6 +107,16 @@ int defaultClDevice() {
 }
 
 namespace {
+
+// Declared after the buffers that wrap caller memory, so it runs before they are released: on
+// an error after a launch, wait for the device before the caller's arrays can go away.
+struct FinishOnUnwind {
+  cl_command_queue queue;
+  int uncaught = std::uncaught_exceptions();
+  ~FinishOnUnwind() {
+    if (std::uncaught_exceptions() > uncaught) clFinish(queue);
+  }
+};
 
 class ClEvaluatorImpl final : public ClEvaluator {
 public:
@@ -232,6 +243,7 @@ void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, const HsRig& rig, 
   ClMem dof_mem = wrap(const_cast<float*>(dofs), dof_bytes, CL_MEM_READ_ONLY);
   ClMem ctrl_mem = wrap(ctrl, ctrl_bytes, CL_MEM_WRITE_ONLY);
   ClMem joint_mem = wrap(joints, joint_bytes, CL_MEM_WRITE_ONLY);
+  FinishOnUnwind finish_on_error{queue_.get()};
   cl_int n = cl_int(count);
   setArg(k_nets_, 0, rig_);
   setArg(k_nets_, 1, dof_mem);
@@ -257,6 +269,7 @@ void ClEvaluatorImpl::surfaces(float* positions, float* normals, const float* ct
   ClMem ctrl_mem = wrap(const_cast<float*>(ctrl), ctrl_bytes, CL_MEM_READ_ONLY);
   ClMem pos_mem = wrap(positions, out_bytes, CL_MEM_WRITE_ONLY);
   ClMem nrm_mem = wrap(normals, out_bytes, CL_MEM_WRITE_ONLY);
+  FinishOnUnwind finish_on_error{queue_.get()};
   cl_int n = cl_int(count);
   setArg(k_surfaces_, 0, ctrl_mem);
   setArg(k_surfaces_, 1, basis_);

@@ -15,6 +15,8 @@
 
 namespace hs {
 
+// Not thread-safe: one caller at a time per evaluator (the OpenCL one sets kernel arguments
+// and caches the rig per call); the parallelism is inside each call.
 class Evaluator {
 public:
   virtual ~Evaluator() = default;

@@ -8,6 +8,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -15,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 
 namespace hs {
 
@@ -65,7 +67,8 @@ PipelineStats runPipeline(PipelineInput& in) {
   const size_t chunk_size = std::max<size_t>(1, in.chunk);
   ViewNeed need = ViewNeed::kNone;
   for (OutputSink* sink : in.sinks) need = std::max(need, sink->views());
-  if (!in.cameras) need = ViewNeed::kNone;
+  if (need != ViewNeed::kNone && !in.cameras)
+    throw std::logic_error("pipeline: a sink needs views but there is no camera provider");
 
   std::vector<std::unique_ptr<Chunk>> pool;
   tbb::concurrent_bounded_queue<Chunk*> free_chunks;
@@ -96,6 +99,10 @@ PipelineStats runPipeline(PipelineInput& in) {
     if (need != ViewNeed::kNone) {
       ViewScratch& vs = view_scratch.local();
       in.cameras->camerasFor(pose.index, pose.dofs_file, vs.cameras);
+      if (vs.cameras.size() != in.cameras->viewsPerPose() || vs.cameras.empty())
+        throw std::logic_error("camera provider: pose " + std::to_string(pose.index) + " has " +
+                               std::to_string(vs.cameras.size()) + " views, expected " +
+                               std::to_string(in.cameras->viewsPerPose()) + " (>= 1)");
       const size_t n =
           need == ViewNeed::kAll ? vs.cameras.size() : std::min<size_t>(1, vs.cameras.size());
       if (vs.maps.size() < n) vs.maps.resize(n);
@@ -162,7 +169,11 @@ PipelineStats runPipeline(PipelineInput& in) {
         ch->files.resize(n);
         ch->bytes.assign(n, 0);
         ch->file_counts.assign(n, 0);
-        tbb::parallel_for(size_t(0), n, [&](size_t i) { writePose(*ch, i); });
+        // Isolated: a thread waiting inside one pose's work must not pick up another pose (it
+        // would reuse this thread's view scratch while the first pose still holds it).
+        tbb::parallel_for(size_t(0), n, [&](size_t i) {
+          tbb::this_task_arena::isolate([&] { writePose(*ch, i); });
+        });
         write_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
         return ch;
       }) & tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* ch) {

@@ -40,8 +40,10 @@ struct PipelineStats {
 };
 
 // Runs every pose of the source through the stages. A failed write (an hs::Error from a sink)
-// propagates after the chunks before it were appended; a bad input row does not throw but is
-// returned in input_error. Sinks' finish() is the caller's.
+// cancels the pipeline and propagates: chunks already appended stay listed; a chunk whose files
+// were written but not yet appended is not listed (its files exist, unlisted), so the manifest
+// is always a correct subset. A bad input row does not throw but is returned in input_error,
+// after every chunk before it went through. Sinks' finish() is the caller's.
 PipelineStats runPipeline(PipelineInput& input);
 
 } // namespace hs

@@ -1,6 +1,9 @@
 #include "host/poses/random_poses.h"
 
+#include "host/util/error.h"
+
 #include <algorithm>
+#include <string>
 
 namespace hs {
 
@@ -30,6 +33,10 @@ void randomPoses(float* out, const HandProfile& profile, uint64_t seed, size_t f
                                                : range.max_joint_deg;
       const double lo = std::max(double(profile.limits[size_t(i)].lo), -bound);
       const double hi = std::min(double(profile.limits[size_t(i)].hi), bound);
+      if (!(lo <= hi))
+        throw Error(std::string("random poses: DOF '") + dofTable()[size_t(i)].name +
+                    "': the range bound " + std::to_string(bound) +
+                    " excludes the profile's limits");
       const double t = uniform01(seed, index, uint64_t(i));
       out[p * kNumDofs + size_t(i)] = float(std::clamp(lo + (hi - lo) * t, lo, hi));
     }

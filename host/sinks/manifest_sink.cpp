@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 
 namespace hs {
 
@@ -134,6 +135,8 @@ public:
       std::lock_guard<std::mutex> lock(mutex_);
       for (size_t i = chunk.first; i < chunk.first + chunk.count; ++i) {
         auto it = pending_.find(i);
+        if (it == pending_.end())
+          throw std::logic_error("manifest: pose " + std::to_string(i) + " was not written");
         lines += it->second;
         pending_.erase(it);
       }

@@ -12,9 +12,9 @@
 #include "host/util/file_util.h"
 #include "host/util/npy.h"
 
-#include <cassert>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 
 namespace hs {
 
@@ -65,7 +65,9 @@ public:
 private:
   std::string header() const {
     std::string h = npyHeader(NpyType::kFloat32, {rows_, run_.topo->vertex_count, 3}, kHeaderBytes);
-    assert(h.size() == kHeaderBytes);
+    // Rewritten in place: a longer header would overwrite the first row.
+    if (h.size() != kHeaderBytes)
+      throw std::logic_error("npy header grew past " + std::to_string(kHeaderBytes) + " bytes");
     return h;
   }
 

@@ -19,6 +19,7 @@ public:
   ViewNeed views() const override { return ViewNeed::kFirst; }
   void begin(const RunContext& run) override {
     out_dir_ = run.out_dir;
+    first_index_ = run.first_index;
     makeDirectories(out_dir_ + "/previews");
   }
   void writePose(const PoseResult& pose, PoseFiles& files) override {
@@ -27,7 +28,7 @@ public:
     const std::string rel = "previews/" + pose.name + ".png";
     writePng(out_dir_ + "/" + rel, img);
     files.add("preview", rel);
-    if (pose.index < sheet_poses_) {
+    if (pose.index - first_index_ < sheet_poses_) { // the run's first poses (a range too)
       std::lock_guard<std::mutex> lock(mutex_);
       sheet_[pose.index] = std::move(img);
     }
@@ -50,6 +51,7 @@ public:
 
 private:
   size_t sheet_poses_;
+  size_t first_index_ = 0;
   std::string out_dir_;
   std::mutex mutex_;
   std::map<size_t, Rgb8Image> sheet_; // written, chunk not yet complete
