@@ -3,6 +3,8 @@
 // pinhole projection and visibility rule tests/test_keypoints.cpp checks against closed form)
 // applied to the manifest's camera and hand keypoints and to the depth map written for that
 // view (Z channel read back independently with OpenEXR).
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
 
@@ -51,6 +53,7 @@ TEST(Annotations, KeypointsProjectAndVisibilityFollowsDepthMap) {
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << cmd;
 
   std::ifstream manifest(dir + "/manifest.jsonl");
+  const hs::HandProfile prof = hs::loadProfile("default");
   size_t checked = 0, visible = 0, hidden = 0;
   for (std::string line; std::getline(manifest, line);) {
     nlohmann::json rec = nlohmann::json::parse(line);
@@ -61,6 +64,11 @@ TEST(Annotations, KeypointsProjectAndVisibilityFollowsDepthMap) {
     std::vector<float> joints(21 * 3);
     for (int j = 0; j < 21; ++j)
       for (int r = 0; r < 3; ++r) joints[size_t(j * 3 + r)] = hand[j][r].get<float>();
+    // The pose as the manifest gives it (file units, shortest round-trip decimals).
+    float pose[HS_NUM_DOFS], dofs[HS_NUM_DOFS];
+    for (int d = 0; d < HS_NUM_DOFS; ++d)
+      pose[d] = rec["dofs"][hs::dofTable()[d].name].get<float>();
+    hs::poseToKernelUnits(dofs, pose);
     for (const auto& view : rec["views"]) {
       const auto& json_cam = view["camera"];
       hs::Camera cam;
@@ -78,7 +86,9 @@ TEST(Annotations, KeypointsProjectAndVisibilityFollowsDepthMap) {
       std::vector<float> z = readZ(dir + "/" + view["file"].get<std::string>(), w, h);
       ASSERT_EQ(w, cam.width);
       ASSERT_EQ(h, cam.height);
-      const hs::ViewKeypoints want = hs::projectKeypoints(cam, joints.data(), z.data());
+      double margins[21];
+      hs::keypointMargins(margins, prof.rig, dofs, cam, joints.data());
+      const hs::ViewKeypoints want = hs::projectKeypoints(cam, joints.data(), z.data(), margins);
       for (int j = 0; j < 21; ++j) {
         const size_t k = size_t(j);
         ASSERT_TRUE(want.in_front[k]) << rec["id"] << " " << cam.name << " keypoint " << j;

@@ -1,9 +1,12 @@
 // hs::projectKeypoints against closed form: a camera 500 mm behind the hand along its z axis,
 // identity rotation, fx = fy = 100, principal point (32, 24), 64 x 48 pixels. A hand point p
 // is at p + (0, 0, 500) in camera space and projects to (100 x / z + 32, 100 y / z + 24).
+#include "host/eval/posed_mesh.h"
+#include "host/poses/random_poses.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
 #include "kernels/hand_model.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -196,6 +199,118 @@ TEST(Keypoints, VisibilityAgainstDepthMaps) {
     for (int k = 0; k < HS_NUM_JOINTS; ++k) n += kp.visible[size_t(k)];
     EXPECT_EQ(n, 14);
   }
+}
+
+// Fingertip keypoints lie on the skin: each is a vertex of the mesh (the tip cap's apex, to
+// float rounding), at the tip_cap length beyond the tip joint along the distal bone; every
+// other keypoint is its joint centre, bit for bit. Both profiles, random poses.
+TEST(Keypoints, FingertipsOnTheSkinJointsAtTheirCentres) {
+  for (const char* name : {"default", "paper"}) {
+    const hs::HandProfile prof = hs::loadProfile(name);
+    const hs::Topology topo = hs::buildTopology(6);
+    hs::RandomPoseRange range;
+    range.max_translation_mm = 30;
+    for (int trial = 0; trial < 10; ++trial) {
+      std::vector<float> pose(HS_NUM_DOFS);
+      hs::randomPoses(pose.data(), prof, 404, size_t(trial), 1, range);
+      const hs::PosedBatch hand = hs::posedMesh(prof, topo, pose.data());
+      float keypoints[3 * HS_NUM_JOINTS];
+      hs::handKeypoints(keypoints, prof.rig, hand.jointsOf(0));
+      for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+        const bool tip = j % 4 == 0 && j > 0;
+        const float* k = keypoints + j * 3;
+        const float* joint = hand.jointsOf(0) + j * 3;
+        if (!tip) {
+          for (int r = 0; r < 3; ++r) EXPECT_EQ(k[r], joint[r]) << name << " keypoint " << j;
+          continue;
+        }
+        const int c = j / 4 - 1;
+        double nearest = 1e30, from_joint = 0;
+        for (size_t v = 0; v < topo.vertex_count; ++v) {
+          double d2 = 0;
+          for (int r = 0; r < 3; ++r) d2 += std::pow(double(hand.positions[v * 3 + r]) - k[r], 2);
+          nearest = std::min(nearest, std::sqrt(d2));
+        }
+        for (int r = 0; r < 3; ++r) from_joint += std::pow(double(k[r]) - joint[r], 2);
+        EXPECT_LT(nearest, 1e-3) << name << " trial " << trial << " tip " << j;
+        EXPECT_NEAR(std::sqrt(from_joint), prof.rig.tip_cap[c], 1e-3) << name << " tip " << j;
+      }
+    }
+  }
+}
+
+// A camera whose centre is `centre` (hand space) with rows x_cam, y_cam, z_cam of its rotation.
+hs::Camera cameraAt(const double centre[3], const double rows[3][3]) {
+  hs::Camera cam;
+  cam.name = "probe";
+  cam.fx = cam.fy = 100;
+  cam.cx = 32;
+  cam.cy = 24;
+  cam.width = 64;
+  cam.height = 48;
+  for (int r = 0; r < 3; ++r) {
+    double t = 0;
+    for (int k = 0; k < 3; ++k) {
+      cam.camera_from_hand[size_t(r * 4 + k)] = rows[r][k];
+      t -= rows[r][k] * centre[k];
+    }
+    cam.camera_from_hand[size_t(r * 4 + 3)] = t;
+  }
+  cam.camera_from_hand[15] = 1;
+  return cam;
+}
+
+// Visibility margins from the model, in closed form on the paper profile at pose 0 (every
+// finger straight along -z, dorsal n = +y, e = +x, half-sizes L/3): a camera straight above the
+// index PIP sees its skin t (the two phalanges' mean half-height) above it, one from the side w,
+// one looking back along the finger the middle phalanx's length; the fingertip is on the skin.
+TEST(Keypoints, MarginsFromTheModelInClosedForm) {
+  const hs::HandProfile prof = hs::loadProfile("paper");
+  const hs::Topology topo = hs::buildTopology(4);
+  std::vector<float> pose(HS_NUM_DOFS, 0.0f);
+  const hs::PosedBatch hand = hs::posedMesh(prof, topo, pose.data());
+  float keypoints[3 * HS_NUM_JOINTS];
+  hs::handKeypoints(keypoints, prof.rig, hand.jointsOf(0));
+  const int pip = 6, chain = 1;
+  const double p[3] = {keypoints[pip * 3], keypoints[pip * 3 + 1], keypoints[pip * 3 + 2]};
+  const double t = 0.5 * (double(prof.rig.half_height[chain][1]) + prof.rig.half_height[chain][2]);
+  const double w = 0.5 * (double(prof.rig.half_width[chain][1]) + prof.rig.half_width[chain][2]);
+  const double length = prof.rig.length[chain][1]; // the middle phalanx, leaving the PIP
+  const double tol = hs::kKeypointSurfaceToleranceMm;
+  struct Probe {
+    double offset[3];
+    double rows[3][3];
+    double expected;
+  };
+  const Probe probes[] = {
+      {{0, 400, 0}, {{1, 0, 0}, {0, 0, 1}, {0, -1, 0}}, t + tol},      // above, looking down
+      {{400, 0, 0}, {{0, 0, 1}, {0, 1, 0}, {-1, 0, 0}}, w + tol},      // beside, looking along -x
+      {{0, 0, -400}, {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, length + tol}, // ahead, looking back
+  };
+  float dofs[HS_NUM_DOFS];
+  hs::poseToKernelUnits(dofs, pose.data());
+  for (const Probe& probe : probes) {
+    const double centre[3] = {p[0] + probe.offset[0], p[1] + probe.offset[1],
+                              p[2] + probe.offset[2]};
+    const hs::Camera cam = cameraAt(centre, probe.rows);
+    double margins[HS_NUM_JOINTS];
+    hs::keypointMargins(margins, prof.rig, dofs, cam, keypoints);
+    EXPECT_NEAR(margins[pip], probe.expected, 1e-4)
+        << "offset " << probe.offset[0] << " " << probe.offset[1] << " " << probe.offset[2];
+    EXPECT_NEAR(margins[8], tol, 1e-9); // the index fingertip, on the skin
+  }
+  // A surface 13.5 mm in front of the PIP (another finger over it, seen from above): hidden by
+  // the model's margin (t + tol, 11.9 mm for the paper's thick index), visible by the fixed
+  // 15 mm rule.
+  const double centre[3] = {p[0], p[1] + 400, p[2]};
+  const double down[3][3] = {{1, 0, 0}, {0, 0, 1}, {0, -1, 0}};
+  const hs::Camera cam = cameraAt(centre, down);
+  double margins[HS_NUM_JOINTS];
+  hs::keypointMargins(margins, prof.rig, dofs, cam, keypoints);
+  ASSERT_LT(margins[pip], 13.5);
+  const std::vector<float> occluder(size_t(cam.width) * size_t(cam.height), 400.0f - 13.5f);
+  EXPECT_FALSE(hs::projectKeypoints(cam, keypoints, occluder.data(), margins).visible[pip]);
+  EXPECT_TRUE(hs::projectKeypoints(cam, keypoints, occluder.data()).visible[pip]);
 }
 
 } // namespace

@@ -1,10 +1,28 @@
 #include "host/render/keypoints.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace hs {
 
-ViewKeypoints projectKeypoints(const Camera& cam, const float* joints_hand, const float* depth) {
+void handKeypoints(float* out, const HsRig& rig, const float* joints) {
+  for (int k = 0; k < 3 * HS_NUM_JOINTS; ++k) out[k] = joints[k];
+  for (int c = 0; c < HS_NUM_CHAINS; ++c) {
+    const int tip = hs_chain_root_joint(c) + HS_BONES_PER_CHAIN - 1, dip = tip - 1;
+    double d[3], len2 = 0;
+    for (int r = 0; r < 3; ++r) {
+      d[r] = double(joints[tip * 3 + r]) - double(joints[dip * 3 + r]);
+      len2 += d[r] * d[r];
+    }
+    const double scale = len2 > 0 ? double(rig.tip_cap[c]) / std::sqrt(len2) : 0.0;
+    for (int r = 0; r < 3; ++r)
+      out[tip * 3 + r] = float(double(joints[tip * 3 + r]) + d[r] * scale);
+  }
+}
+
+ViewKeypoints projectKeypoints(const Camera& cam, const float* joints_hand, const float* depth,
+                               const double* margins_mm) {
   ViewKeypoints k;
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     const double p_hand[3] = {joints_hand[j * 3], joints_hand[j * 3 + 1], joints_hand[j * 3 + 2]};
@@ -15,7 +33,8 @@ ViewKeypoints projectKeypoints(const Camera& cam, const float* joints_hand, cons
     bool vis = false;
     if (depth && front && px[0] >= 0 && px[1] >= 0 && px[0] < cam.width && px[1] < cam.height) {
       const float z = depth[size_t(int(px[1])) * size_t(cam.width) + size_t(int(px[0]))];
-      vis = !(double(z) < pc[2] - kKeypointVisibilityMarginMm);
+      const double margin = margins_mm ? margins_mm[j] : kKeypointVisibilityMarginMm;
+      vis = !(double(z) < pc[2] - margin);
     }
     k.camera[size_t(j)] = pc;
     k.pixel[size_t(j)] = px;
@@ -23,6 +42,50 @@ ViewKeypoints projectKeypoints(const Camera& cam, const float* joints_hand, cons
     k.visible[size_t(j)] = vis;
   }
   return k;
+}
+
+void keypointMargins(double* margins_mm, const HsRig& rig, const float* dofs_kernel,
+                     const Camera& cam, const float* keypoints) {
+  HsSkeleton sk;
+  hs_skeleton(&rig, dofs_kernel, &sk);
+  // Camera centre in hand space: c = -R^T t for camera_from_hand = [R t].
+  const std::array<double, 16>& m = cam.camera_from_hand;
+  double centre[3];
+  for (int r = 0; r < 3; ++r)
+    centre[r] = -(m[0 * 4 + r] * m[3] + m[1 * 4 + r] * m[7] + m[2 * 4 + r] * m[11]);
+  for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+    const double p[3] = {keypoints[j * 3], keypoints[j * 3 + 1], keypoints[j * 3 + 2]};
+    // Which section: joint j = root + k of chain c sits at the start of bone k + 1.
+    int c = 2, bone_in = 0, bone_out = 0;
+    bool tip = false;
+    if (j > 0) {
+      c = (j - 1) / HS_BONES_PER_CHAIN;
+      const int k = j - hs_chain_root_joint(c);
+      tip = k == HS_BONES_PER_CHAIN - 1;
+      bone_in = k, bone_out = k + 1;
+    }
+    double s = 0;
+    if (!tip) {
+      const HsBone& b = sk.bone[c * HS_BONES_PER_CHAIN + bone_out];
+      const double w = 0.5 * (double(rig.half_width[c][bone_in]) + rig.half_width[c][bone_out]);
+      const double t = 0.5 * (double(rig.half_height[c][bone_in]) + rig.half_height[c][bone_out]);
+      double v[3], len = 0;
+      for (int r = 0; r < 3; ++r) {
+        v[r] = centre[r] - p[r];
+        len += v[r] * v[r];
+      }
+      len = std::sqrt(len);
+      const double ve = (v[0] * b.e.x + v[1] * b.e.y + v[2] * b.e.z) / len;
+      const double vn = (v[0] * b.n.x + v[1] * b.n.y + v[2] * b.n.z) / len;
+      const double q = (ve / w) * (ve / w) + (vn / t) * (vn / t);
+      s = q > 0 ? std::min(1.0 / std::sqrt(q), double(b.length)) : double(b.length);
+    }
+    // Along the ray toward the camera centre, z_cam falls by s z / |p_cam|.
+    const std::array<double, 3> pc = cam.toCamera(p);
+    const double dist = std::sqrt(pc[0] * pc[0] + pc[1] * pc[1] + pc[2] * pc[2]);
+    const double along_z = dist > 0 && pc[2] > 0 ? s * pc[2] / dist : s;
+    margins_mm[j] = along_z + kKeypointSurfaceToleranceMm;
+  }
 }
 
 } // namespace hs

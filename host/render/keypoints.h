@@ -5,14 +5,23 @@
 #include "host/render/camera.h"
 #include "kernels/hand_model.h"
 
+#include <cstddef>
+
 #include <array>
 
 namespace hs {
 
-// A keypoint counts as visible when it projects inside the image and no surface lies more than
-// this far in front of it: joints sit on the bone axis, inside the skin, so the surface over a
+// Fixed margin of projectKeypoints without per-keypoint margins (the manifest uses
+// keypointMargins): joints sit on the bone axis, inside the skin, so the surface over a
 // visible joint is up to a finger's half-thickness (about 12 mm) closer to the camera.
 constexpr double kKeypointVisibilityMarginMm = 15.0;
+
+// The 21 annotation keypoints of a pose (MediaPipe order) from its skeleton joints: the joint
+// centres, except the five fingertips (4, 8, 12, 16, 20), which lie on the skin at the tip,
+// as hand data sets (MANO-based ones, MediaPipe, FreiHAND) put them: the apex of the tip cap,
+// the tip joint moved by the chain's tip_cap length along the distal bone.
+//   out, joints: kJointFloatsPerPose floats (21 x (x, y, z), mm)
+void handKeypoints(float* out, const HsRig& rig, const float* joints);
 
 struct ViewKeypoints {
   std::array<std::array<double, 3>, HS_NUM_JOINTS> camera; // camera space, mm
@@ -26,6 +35,27 @@ struct ViewKeypoints {
 // is visible. A keypoint is visible when it is in front of the camera, its pixel (u, v) lies in
 // [0, width) x [0, height), and the depth at pixel (floor u, floor v) is not more than
 // kKeypointVisibilityMarginMm in front of it.
-ViewKeypoints projectKeypoints(const Camera& camera, const float* joints_hand, const float* depth);
+// margins_mm: per keypoint, how far in front of it (along the optical axis) a surface may lie
+// and the keypoint still count as visible (keypointMargins), or null for
+// kKeypointVisibilityMarginMm for every keypoint.
+ViewKeypoints projectKeypoints(const Camera& camera, const float* joints_hand, const float* depth,
+                               const double* margins_mm = nullptr);
+
+// Tessellation and rasterization slack added to every model margin: the mesh is within the
+// chord sagitta (0.69 mm at T = 4) of the surface, and depth is interpolated per pixel.
+constexpr double kKeypointSurfaceToleranceMm = 1.5;
+
+// Per-keypoint visibility margins from the model, for one view: how deep keypoint k lies under
+// its own finger's skin along the ray toward the camera centre, converted to camera z, plus
+// kKeypointSurfaceToleranceMm. A joint's section is the model's ellipse about the bone axis
+// (half-width w along e, half-height t along n; the means of the two bones meeting there, in the
+// frame of the bone leaving the joint): along a ray of unit direction v the skin is
+//   s = 1 / sqrt((v.e / w)^2 + (v.n / t)^2)
+// away, at most the bone's length (a ray along the finger stays inside it). Fingertips
+// (handKeypoints puts them on the skin) have s = 0; the wrist uses the middle metacarpal's
+// section. dofs_kernel: the pose in kernel units (for the bone frames); keypoints as from
+// handKeypoints.
+void keypointMargins(double* margins_mm, const HsRig& rig, const float* dofs_kernel,
+                     const Camera& camera, const float* keypoints);
 
 } // namespace hs

@@ -6,6 +6,7 @@
 // included, its complete lines list exactly poses whose files are complete. A kill in the
 // middle of that write can leave a torn last line (no '\n'): not a record, readers drop it.
 #include "host/model/dofs.h"
+#include "host/model/layout.h"
 #include "host/render/keypoints.h"
 #include "host/sinks/sinks.h"
 #include "host/util/file_util.h"
@@ -40,7 +41,7 @@ void appendCamera(std::string& out, const Camera& cam) {
 }
 
 void appendView(std::string& out, const PoseView& view, const std::string& file,
-                const float* joints) {
+                const float* joints, const double* margins) {
   const Camera& cam = *view.camera;
   out += "{\"camera\":";
   appendCamera(out, cam);
@@ -48,7 +49,7 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
     out += ",\"file\":";
     appendJsonString(out, file);
   }
-  const ViewKeypoints k = projectKeypoints(cam, joints, view.maps->depth.data());
+  const ViewKeypoints k = projectKeypoints(cam, joints, view.maps->depth.data(), margins);
   out += ",\"keypoints_camera\":[";
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     if (j) out += ',';
@@ -83,6 +84,7 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
 class ManifestSink final : public OutputSink {
 public:
   void begin(const RunContext& run) override {
+    run_ = run;
     file_ = std::make_unique<AppendFile>(run.out_dir + "/manifest.jsonl");
     path_ = file_->path();
   }
@@ -104,10 +106,12 @@ public:
       appendKey(rec, files.files[f].key.c_str());
       appendJsonString(rec, files.files[f].path);
     }
+    float keypoints[kJointFloatsPerPose];
+    handKeypoints(keypoints, run_.profile->rig, pose.joints);
     rec += "},\"keypoints_hand\":[";
     for (int j = 0; j < HS_NUM_JOINTS; ++j) {
       if (j) rec += ',';
-      appendFloats(rec, pose.joints + j * 3, 3);
+      appendFloats(rec, keypoints + j * 3, 3);
     }
     rec += ']';
     if (!pose.views.empty()) {
@@ -115,7 +119,10 @@ public:
       for (size_t v = 0; v < pose.views.size(); ++v) {
         if (v) rec += ',';
         const std::string& file = v < files.view_files.size() ? files.view_files[v] : kNoFile;
-        appendView(rec, pose.views[v], file, pose.joints);
+        double margins[HS_NUM_JOINTS];
+        keypointMargins(margins, run_.profile->rig, pose.dofs_kernel, *pose.views[v].camera,
+                        keypoints);
+        appendView(rec, pose.views[v], file, keypoints, margins);
       }
       rec += ']';
     }
@@ -152,6 +159,7 @@ public:
 
 private:
   static inline const std::string kNoFile;
+  RunContext run_;
   std::unique_ptr<AppendFile> file_;
   std::string path_;
   std::mutex mutex_;
