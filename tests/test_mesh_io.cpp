@@ -85,22 +85,7 @@ std::vector<uint32_t> floatBits(const std::vector<float>& values) {
   return bits;
 }
 
-class MeshIo : public ::testing::Test {
-protected:
-  std::string path(const std::string& name) const { return tmp_.file(name); }
-
-  static std::string slurp(const std::string& file) { return hs_test::readBytes(file); }
-  static void spit(const std::string& file, const std::string& contents) {
-    hs_test::writeBytes(file, contents);
-  }
-  template <class Fn>
-  static void expectError(Fn fn, const std::string& file, const std::string& what = "") {
-    hs_test::expectErrorNaming(fn, file, what);
-  }
-
-  hs_test::TempDir tmp_;
-  const std::string& dir_ = tmp_.path();
-};
+class MeshIo : public hs_test::FileTest {};
 
 void expectSameMesh(const TestMesh& expected, const hs::MeshData& actual, bool with_parts) {
   EXPECT_EQ(floatBits(actual.positions), floatBits(expected.positions));

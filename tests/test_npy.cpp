@@ -13,22 +13,7 @@
 
 namespace {
 
-class Npy : public ::testing::Test {
-protected:
-  std::string path(const std::string& name) const { return tmp_.file(name); }
-
-  static std::string slurp(const std::string& file) { return hs_test::readBytes(file); }
-  static void spit(const std::string& file, const std::string& contents) {
-    hs_test::writeBytes(file, contents);
-  }
-  template <class Fn>
-  static void expectError(Fn fn, const std::string& file, const std::string& what = "") {
-    hs_test::expectErrorNaming(fn, file, what);
-  }
-
-  hs_test::TempDir tmp_;
-  const std::string& dir_ = tmp_.path();
-};
+class Npy : public hs_test::FileTest {};
 
 TEST_F(Npy, ReaderNamesMissingFiles) {
   std::string missing = path("missing.file");

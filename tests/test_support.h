@@ -225,4 +225,22 @@ void expectErrorNaming(Fn fn, const std::string& file, const std::string& what =
   }
 }
 
+// A fixture for file reader/writer tests: a fresh directory, byte I/O, error expectations.
+class FileTest : public ::testing::Test {
+protected:
+  std::string path(const std::string& name) const { return tmp_.file(name); }
+
+  static std::string slurp(const std::string& file) { return readBytes(file); }
+  static void spit(const std::string& file, const std::string& contents) {
+    writeBytes(file, contents);
+  }
+  template <class Fn>
+  static void expectError(Fn fn, const std::string& file, const std::string& what = "") {
+    expectErrorNaming(fn, file, what);
+  }
+
+  TempDir tmp_;
+  const std::string& dir_ = tmp_.path();
+};
+
 } // namespace hs_test
