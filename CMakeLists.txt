@@ -53,7 +53,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/poses/csv_pose_source.cpp
   host/poses/npy_pose_source.cpp
   host/poses/random_poses.cpp
-  host/eval/evaluator.cpp
+  host/eval/evaluator_factory.cpp
   host/eval/cpu_evaluators.cpp
   host/eval/posed_mesh.cpp
   host/render/camera.cpp
@@ -100,6 +100,8 @@ if(HANDSYNTH_WITH_OPENCL)
   target_compile_definitions(handsynth_core PUBLIC HANDSYNTH_WITH_OPENCL=1
     CL_TARGET_OPENCL_VERSION=120)
   target_link_libraries(handsynth_core PUBLIC OpenCL::OpenCL)
+else()
+  target_sources(handsynth_core PRIVATE host/eval/cl_evaluator_none.cpp)
 endif()
 
 add_executable(handsynth cli/main.cpp)

@@ -1,7 +1,7 @@
 // Stage benchmarks: control nets and surface evaluation, serial vs oneTBB, 1,000 poses/batch.
 // Report ratios from one run (absolute times drift on shared machines).
 #include "host/eval/cl_evaluator.h"
-#include "host/eval/evaluator.h"
+#include "host/eval/evaluator_factory.h"
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"

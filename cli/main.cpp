@@ -1,5 +1,6 @@
 // handsynth command line: dofs, info, generate.
 #include "host/eval/cl_evaluator.h"
+#include "host/eval/evaluator_factory.h"
 #include "host/io/exr_io.h"
 #include "host/job/generate.h"
 #include "host/job/process.h"

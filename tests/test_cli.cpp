@@ -1,6 +1,7 @@
 // End-to-end tests of the handsynth binary: file counts, manifest, control-net JSON, bad input
 // (clear message, non-zero exit, nothing written), determinism across thread counts.
 #include "host/eval/cl_evaluator.h"
+#include "host/eval/evaluator_factory.h"
 #include "host/eval/posed_mesh.h"
 #include "host/io/mesh_io.h"
 #include "host/model/dofs.h"

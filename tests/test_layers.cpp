@@ -138,31 +138,45 @@ std::vector<std::string> checkLayers(const IncludeGraph& graph) {
     }
   }
 
-  // (b) cycles: depth-first search over the resolved edges; every back edge is one cycle,
-  // reported as the path around it.
+  // (b) cycles, between modules: a header and its .cpp are one module (host/eval/evaluator.h
+  // and .cpp are "host/eval/evaluator"), so evaluator.cpp including cl_evaluator.h while
+  // cl_evaluator.h includes evaluator.h is a cycle, as a reader of the code sees it. A .cpp
+  // including its own header is not an edge; a file including itself is. Depth-first search;
+  // every back edge is one cycle, reported as the path around it.
+  auto module = [](const std::string& file) {
+    const size_t dot = file.rfind('.');
+    return dot == std::string::npos ? file : file.substr(0, dot);
+  };
+  std::map<std::string, std::set<std::string>> edges;
+  for (const auto& [file, includes] : graph) {
+    edges[module(file)];
+    for (const Include& inc : includes) {
+      if (!graph.count(inc.target)) continue; // unresolved: reported above
+      if (module(inc.target) == module(file) && inc.target != file) continue;
+      edges[module(file)].insert(module(inc.target));
+    }
+  }
   enum Color { kWhite, kGrey, kBlack };
   std::map<std::string, Color> color;
-  for (const auto& entry : graph) color[entry.first] = kWhite;
+  for (const auto& entry : edges) color[entry.first] = kWhite;
   std::vector<std::string> stack;
-  std::function<void(const std::string&)> visit = [&](const std::string& file) {
-    color[file] = kGrey;
-    stack.push_back(file);
-    for (const Include& inc : graph.at(file)) {
-      auto it = color.find(inc.target);
-      if (it == color.end()) continue; // unresolved: reported above
-      if (it->second == kGrey) {
+  std::function<void(const std::string&)> visit = [&](const std::string& node) {
+    color[node] = kGrey;
+    stack.push_back(node);
+    for (const std::string& next : edges.at(node)) {
+      if (color[next] == kGrey) {
         std::string cycle;
-        auto from = std::find(stack.begin(), stack.end(), inc.target);
+        auto from = std::find(stack.begin(), stack.end(), next);
         for (auto s = from; s != stack.end(); ++s) cycle += *s + " -> ";
-        problems.push_back("include cycle: " + cycle + inc.target);
-      } else if (it->second == kWhite) {
-        visit(inc.target);
+        problems.push_back("include cycle: " + cycle + next);
+      } else if (color[next] == kWhite) {
+        visit(next);
       }
     }
     stack.pop_back();
-    color[file] = kBlack;
+    color[node] = kBlack;
   };
-  for (const auto& entry : graph)
+  for (const auto& entry : edges)
     if (color[entry.first] == kWhite) visit(entry.first);
   return problems;
 }
@@ -257,12 +271,17 @@ TEST(Layers, CheckerReportsCyclesUpwardAndSideIncludes) {
   bad["host/io/missing.cpp"] = {{"host/io/nowhere.h", 9}};  // unresolved
   bad["host/eval/other.cpp"] = {{"kernel_sources.h", 5}};   // generated, wrong user
   bad["host/eval/self.h"] = {{"host/eval/self.h", 1}};      // self cycle
-  bad["stray/file.cpp"] = {};                               // no layer
+  bad["host/eval/fac.cpp"] = {{"host/eval/fac.h", 1}, {"host/eval/cl.h", 2}}; // module cycle:
+  bad["host/eval/fac.h"] = {};                                                // fac.cpp -> cl.h,
+  bad["host/eval/cl.h"] = {{"host/eval/fac.h", 3}};                           // cl.h -> fac.h
+  bad["stray/file.cpp"] = {};                                                 // no layer
   const std::vector<std::string> problems = checkLayers(bad);
   const std::string all = joinLines(problems);
-  EXPECT_TRUE(contains(problems, "include cycle: host/util/a.h -> host/util/b.h -> host/util/a.h"))
+  EXPECT_TRUE(contains(problems, "include cycle: host/util/a -> host/util/b -> host/util/a"))
       << all;
-  EXPECT_TRUE(contains(problems, "include cycle: host/eval/self.h -> host/eval/self.h")) << all;
+  EXPECT_TRUE(contains(problems, "include cycle: host/eval/self -> host/eval/self")) << all;
+  EXPECT_TRUE(contains(problems, "include cycle: host/eval/cl -> host/eval/fac -> host/eval/cl"))
+      << all;
   EXPECT_TRUE(contains(problems, "host/model/up.h:3 -> \"host/job/pipeline.h\"", "upward")) << all;
   EXPECT_TRUE(contains(problems, "host/poses/side.h:2 -> \"host/render/camera.h\"", "same rank"))
       << all;
@@ -271,7 +290,7 @@ TEST(Layers, CheckerReportsCyclesUpwardAndSideIncludes) {
       << all;
   EXPECT_TRUE(contains(problems, "host/eval/other.cpp:5 -> \"kernel_sources.h\"")) << all;
   EXPECT_TRUE(contains(problems, "stray/file.cpp", "not in a known layer")) << all;
-  EXPECT_EQ(problems.size(), 8u) << all; // and nothing from the clean part
+  EXPECT_EQ(problems.size(), 9u) << all; // and nothing from the clean part
 }
 
 } // namespace

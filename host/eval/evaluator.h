@@ -2,7 +2,8 @@
 // fixed grid. One interface, one contract, three siblings (in the manner of OpenSubdiv's
 // CpuEvaluator / TbbEvaluator / CLEvaluator): serial, oneTBB (host/eval/cpu_evaluators.cpp) and
 // OpenCL on PoCL (host/eval/cl_evaluator.cpp), all running kernels/hand_model.h. One factory
-// picks one from the back-end choice. Flat arrays in, flat arrays out (host/model/layout.h).
+// picks one from the back-end choice (host/eval/evaluator_factory.h). Flat arrays in, flat arrays
+// out (host/model/layout.h).
 #pragma once
 
 #include "host/model/layout.h"
@@ -52,22 +53,5 @@ std::unique_ptr<Evaluator> makeTbbEvaluator(const Topology& topo);
 //   positions, normals: (T+1)^2 x 3 floats; patch_ctrl: kCtrlFloatsPerPatch floats
 void evaluatePatch(float* positions, float* normals, const Topology& topo, const float* patch_ctrl,
                    int patch);
-
-enum class Backend { kAuto, kOpenCl, kTbb, kSerial };
-// "auto" | "opencl" | "tbb" | "serial"; throws hs::Error naming the value otherwise.
-Backend parseBackend(const std::string& name);
-// True when this build has the OpenCL evaluator (HANDSYNTH_WITH_OPENCL).
-bool openClBuiltIn();
-
-struct EvaluatorChoice {
-  std::unique_ptr<Evaluator> evaluator;
-  std::string notice; // for auto: which back end and why (one line, no newline), else ""
-};
-
-// The one place that picks the back end. kAuto: OpenCL when this build has it, a device is
-// found and the program builds, else oneTBB, with a notice saying which and why. kOpenCl: any
-// failure is an hs::Error saying why. kTbb / kSerial never touch OpenCL. cl_device: a device
-// index of listClDevices (host/eval/cl_evaluator.h), or -1 for defaultClDevice().
-EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_device = -1);
 
 } // namespace hs

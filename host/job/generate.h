@@ -3,7 +3,7 @@
 // pipeline (host/job/pipeline.h).
 #pragma once
 
-#include "host/eval/evaluator.h"
+#include "host/eval/evaluator_factory.h"
 #include "host/model/topology.h"
 #include "host/sinks/sinks.h"
 

@@ -1,5 +1,5 @@
 // The evaluator factory: the one place that picks the back end.
-#include "host/eval/evaluator.h"
+#include "host/eval/evaluator_factory.h"
 
 #include "host/eval/cl_evaluator.h"
 #include "host/util/error.h"
@@ -14,24 +14,13 @@ Backend parseBackend(const std::string& name) {
   throw Error("unknown back end '" + name + "' (auto, opencl, tbb, serial)");
 }
 
+bool openClBuiltIn() {
 #ifdef HANDSYNTH_WITH_OPENCL
-bool openClBuiltIn() {
   return true;
-}
 #else
-bool openClBuiltIn() {
   return false;
-}
-std::vector<ClDeviceInfo> listClDevices() {
-  return {};
-}
-int defaultClDevice() {
-  return 0;
-}
-std::unique_ptr<ClEvaluator> makeClEvaluator(int, const Topology&, const std::string&) {
-  throw Error("OpenCL: this handsynth was built without OpenCL (HANDSYNTH_WITH_OPENCL=OFF)");
-}
 #endif
+}
 
 EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_device) {
   EvaluatorChoice choice;
