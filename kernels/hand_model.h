@@ -481,6 +481,18 @@ HS_FN void hs_join_ball(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleto
                       chain + (2 * b) * HS_CTRL_PER_PATCH * 4, weight);
 }
 
+/* Centre of chain c's fingertip dome (the distal bone's end) and its apex, the tip of the
+ * skin: the tip cap below is built on these, and the fingertip keypoints are the apexes. */
+HS_FN HsVec3 hs_tip_centre(const HS_PRIVATE HsSkeleton* sk, int c) {
+  HsBone tip = sk->bone[c * HS_BONES_PER_CHAIN + HS_BONES_PER_CHAIN - 1];
+  return hs_add(tip.start, hs_scale(tip.d, tip.length));
+}
+HS_FN HsVec3 hs_tip_apex(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk, int c) {
+  return hs_add(
+      hs_tip_centre(sk, c),
+      hs_scale(sk->bone[c * HS_BONES_PER_CHAIN + HS_BONES_PER_CHAIN - 1].d, rig->tip_cap[c]));
+}
+
 /*
  * All control nets of one pose. out: HS_NUM_PATCHES * 16 * 4 floats.
  * Per chain: bone patches unjoined (MODEL section 4, and section 7 for the thumb, which is the
@@ -513,7 +525,7 @@ HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkele
     {
       HsBone tip = sk->bone[c * HS_BONES_PER_CHAIN + 3];
       HsBone fixed = sk->bone[c * HS_BONES_PER_CHAIN];
-      HsVec3 tip_point = hs_add(tip.start, hs_scale(tip.d, tip.length));
+      HsVec3 tip_point = hs_tip_centre(sk, c);
       HS_GLOBAL float* tip_cap = chain + HS_PATCH_TIP_CAP * HS_CTRL_PER_PATCH * 4;
       HS_GLOBAL float* wrist_cap = chain + HS_PATCH_WRIST_CAP * HS_CTRL_PER_PATCH * 4;
       hs_cap_upper(tip_cap, chain + 6 * HS_CTRL_PER_PATCH * 4, 3, 0, tip_point, tip.d,

@@ -69,6 +69,8 @@ TEST(Annotations, KeypointsProjectAndVisibilityFollowsDepthMap) {
     for (int d = 0; d < HS_NUM_DOFS; ++d)
       pose[d] = rec["dofs"][hs::dofTable()[d].name].get<float>();
     hs::poseToKernelUnits(dofs, pose);
+    HsSkeleton sk;
+    hs_skeleton(&prof.rig, dofs, &sk);
     for (const auto& view : rec["views"]) {
       const auto& json_cam = view["camera"];
       hs::Camera cam;
@@ -87,7 +89,7 @@ TEST(Annotations, KeypointsProjectAndVisibilityFollowsDepthMap) {
       ASSERT_EQ(w, cam.width);
       ASSERT_EQ(h, cam.height);
       double margins[21];
-      hs::keypointMargins(margins, prof.rig, dofs, cam, joints.data());
+      hs::keypointMargins(margins, prof.rig, sk, cam, joints.data());
       const hs::ViewKeypoints want = hs::projectKeypoints(cam, joints.data(), z.data(), margins);
       for (int j = 0; j < 21; ++j) {
         const size_t k = size_t(j);

@@ -215,7 +215,9 @@ TEST(Keypoints, FingertipsOnTheSkinJointsAtTheirCentres) {
       hs::randomPoses(pose.data(), prof, 404, size_t(trial), 1, range);
       const hs::PosedBatch hand = hs::posedMesh(prof, topo, pose.data());
       float keypoints[3 * HS_NUM_JOINTS];
-      hs::handKeypoints(keypoints, prof.rig, hand.jointsOf(0));
+      HsSkeleton sk;
+      hs_skeleton(&prof.rig, hand.dofsOf(0), &sk);
+      hs::handKeypoints(keypoints, prof.rig, sk);
       for (int j = 0; j < HS_NUM_JOINTS; ++j) {
         const bool tip = j % 4 == 0 && j > 0;
         const float* k = keypoints + j * 3;
@@ -270,7 +272,9 @@ TEST(Keypoints, MarginsFromTheModelInClosedForm) {
   std::vector<float> pose(HS_NUM_DOFS, 0.0f);
   const hs::PosedBatch hand = hs::posedMesh(prof, topo, pose.data());
   float keypoints[3 * HS_NUM_JOINTS];
-  hs::handKeypoints(keypoints, prof.rig, hand.jointsOf(0));
+  HsSkeleton sk;
+  hs_skeleton(&prof.rig, hand.dofsOf(0), &sk);
+  hs::handKeypoints(keypoints, prof.rig, sk);
   const int pip = 6, chain = 1;
   const double p[3] = {keypoints[pip * 3], keypoints[pip * 3 + 1], keypoints[pip * 3 + 2]};
   const double t = 0.5 * (double(prof.rig.half_height[chain][1]) + prof.rig.half_height[chain][2]);
@@ -287,14 +291,12 @@ TEST(Keypoints, MarginsFromTheModelInClosedForm) {
       {{400, 0, 0}, {{0, 0, 1}, {0, 1, 0}, {-1, 0, 0}}, w + tol},      // beside, looking along -x
       {{0, 0, -400}, {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, length + tol}, // ahead, looking back
   };
-  float dofs[HS_NUM_DOFS];
-  hs::poseToKernelUnits(dofs, pose.data());
   for (const Probe& probe : probes) {
     const double centre[3] = {p[0] + probe.offset[0], p[1] + probe.offset[1],
                               p[2] + probe.offset[2]};
     const hs::Camera cam = cameraAt(centre, probe.rows);
     double margins[HS_NUM_JOINTS];
-    hs::keypointMargins(margins, prof.rig, dofs, cam, keypoints);
+    hs::keypointMargins(margins, prof.rig, sk, cam, keypoints);
     EXPECT_NEAR(margins[pip], probe.expected, 1e-4)
         << "offset " << probe.offset[0] << " " << probe.offset[1] << " " << probe.offset[2];
     EXPECT_NEAR(margins[8], tol, 1e-9); // the index fingertip, on the skin
@@ -306,7 +308,7 @@ TEST(Keypoints, MarginsFromTheModelInClosedForm) {
   const double down[3][3] = {{1, 0, 0}, {0, 0, 1}, {0, -1, 0}};
   const hs::Camera cam = cameraAt(centre, down);
   double margins[HS_NUM_JOINTS];
-  hs::keypointMargins(margins, prof.rig, dofs, cam, keypoints);
+  hs::keypointMargins(margins, prof.rig, sk, cam, keypoints);
   ASSERT_LT(margins[pip], 13.5);
   const std::vector<float> occluder(size_t(cam.width) * size_t(cam.height), 400.0f - 13.5f);
   EXPECT_FALSE(hs::projectKeypoints(cam, keypoints, occluder.data(), margins).visible[pip]);

@@ -199,6 +199,14 @@ std::array<double, 3> Camera::toCamera(const double* p_hand) const {
   return out;
 }
 
+std::array<double, 3> Camera::centreInHand() const {
+  const std::array<double, 16>& m = camera_from_hand;
+  std::array<double, 3> c;
+  for (int k = 0; k < 3; ++k)
+    c[size_t(k)] = -(m[size_t(k)] * m[3] + m[size_t(4 + k)] * m[7] + m[size_t(8 + k)] * m[11]);
+  return c;
+}
+
 std::array<double, 2> Camera::project(const std::array<double, 3>& p_cam) const {
   return {fx * p_cam[0] / p_cam[2] + cx, fy * p_cam[1] / p_cam[2] + cy};
 }

@@ -22,6 +22,8 @@ struct Camera {
 
   // p_cam = camera_from_hand * (p_hand, 1).
   std::array<double, 3> toCamera(const double* p_hand) const;
+  // The camera's centre in hand space: -R^T t for camera_from_hand = [R t].
+  std::array<double, 3> centreInHand() const;
   // Pixel coordinates (u, v) of a camera-space point (z > 0).
   std::array<double, 2> project(const std::array<double, 3>& p_cam) const;
 };

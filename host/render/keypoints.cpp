@@ -6,18 +6,14 @@
 
 namespace hs {
 
-void handKeypoints(float* out, const HsRig& rig, const float* joints) {
-  for (int k = 0; k < 3 * HS_NUM_JOINTS; ++k) out[k] = joints[k];
-  for (int c = 0; c < HS_NUM_CHAINS; ++c) {
-    const int tip = hs_chain_root_joint(c) + HS_BONES_PER_CHAIN - 1, dip = tip - 1;
-    double d[3], len2 = 0;
-    for (int r = 0; r < 3; ++r) {
-      d[r] = double(joints[tip * 3 + r]) - double(joints[dip * 3 + r]);
-      len2 += d[r] * d[r];
-    }
-    const double scale = len2 > 0 ? double(rig.tip_cap[c]) / std::sqrt(len2) : 0.0;
-    for (int r = 0; r < 3; ++r)
-      out[tip * 3 + r] = float(double(joints[tip * 3 + r]) + d[r] * scale);
+void handKeypoints(float* out, const HsRig& rig, const HsSkeleton& sk) {
+  for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+    const int c = j == 0 ? 0 : (j - 1) / HS_BONES_PER_CHAIN;
+    const bool tip = j > 0 && j - hs_chain_root_joint(c) == HS_BONES_PER_CHAIN - 1;
+    const HsVec3 p = tip ? hs_tip_apex(&rig, &sk, c) : sk.joint[j];
+    out[j * 3] = p.x;
+    out[j * 3 + 1] = p.y;
+    out[j * 3 + 2] = p.z;
   }
 }
 
@@ -44,15 +40,9 @@ ViewKeypoints projectKeypoints(const Camera& cam, const float* joints_hand, cons
   return k;
 }
 
-void keypointMargins(double* margins_mm, const HsRig& rig, const float* dofs_kernel,
-                     const Camera& cam, const float* keypoints) {
-  HsSkeleton sk;
-  hs_skeleton(&rig, dofs_kernel, &sk);
-  // Camera centre in hand space: c = -R^T t for camera_from_hand = [R t].
-  const std::array<double, 16>& m = cam.camera_from_hand;
-  double centre[3];
-  for (int r = 0; r < 3; ++r)
-    centre[r] = -(m[0 * 4 + r] * m[3] + m[1 * 4 + r] * m[7] + m[2 * 4 + r] * m[11]);
+void keypointMargins(double* margins_mm, const HsRig& rig, const HsSkeleton& sk, const Camera& cam,
+                     const float* keypoints) {
+  const std::array<double, 3> centre = cam.centreInHand();
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     const double p[3] = {keypoints[j * 3], keypoints[j * 3 + 1], keypoints[j * 3 + 2]};
     // Which section: joint j = root + k of chain c sits at the start of bone k + 1.

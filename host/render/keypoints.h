@@ -16,12 +16,12 @@ namespace hs {
 // visible joint is up to a finger's half-thickness (about 12 mm) closer to the camera.
 constexpr double kKeypointVisibilityMarginMm = 15.0;
 
-// The 21 annotation keypoints of a pose (MediaPipe order) from its skeleton joints: the joint
-// centres, except the five fingertips (4, 8, 12, 16, 20), which lie on the skin at the tip,
-// as hand data sets (MANO-based ones, MediaPipe, FreiHAND) put them: the apex of the tip cap,
-// the tip joint moved by the chain's tip_cap length along the distal bone.
-//   out, joints: kJointFloatsPerPose floats (21 x (x, y, z), mm)
-void handKeypoints(float* out, const HsRig& rig, const float* joints);
+// The 21 annotation keypoints of a pose (MediaPipe order) from its skeleton (hs_skeleton): the
+// joint centres, except the five fingertips (4, 8, 12, 16, 20), which lie on the skin at the
+// tip, as hand data sets (MANO-based ones, MediaPipe, FreiHAND) put them: the apex of the tip
+// cap (hs_tip_apex, the same point the cap's control net is built on).
+//   out: kJointFloatsPerPose floats (21 x (x, y, z), mm)
+void handKeypoints(float* out, const HsRig& rig, const HsSkeleton& sk);
 
 struct ViewKeypoints {
   std::array<std::array<double, 3>, HS_NUM_JOINTS> camera; // camera space, mm
@@ -53,9 +53,8 @@ constexpr double kKeypointSurfaceToleranceMm = 1.5;
 //   s = 1 / sqrt((v.e / w)^2 + (v.n / t)^2)
 // away, at most the bone's length (a ray along the finger stays inside it). Fingertips
 // (handKeypoints puts them on the skin) have s = 0; the wrist uses the middle metacarpal's
-// section. dofs_kernel: the pose in kernel units (for the bone frames); keypoints as from
-// handKeypoints.
-void keypointMargins(double* margins_mm, const HsRig& rig, const float* dofs_kernel,
+// section. sk: the pose's skeleton (bone frames); keypoints as from handKeypoints.
+void keypointMargins(double* margins_mm, const HsRig& rig, const HsSkeleton& sk,
                      const Camera& camera, const float* keypoints);
 
 } // namespace hs

@@ -107,7 +107,9 @@ public:
       appendJsonString(rec, files.files[f].path);
     }
     float keypoints[kJointFloatsPerPose];
-    handKeypoints(keypoints, run_.profile->rig, pose.joints);
+    HsSkeleton sk; // once per pose: the keypoints and every view's margins
+    hs_skeleton(&run_.profile->rig, pose.dofs_kernel, &sk);
+    handKeypoints(keypoints, run_.profile->rig, sk);
     rec += "},\"keypoints_hand\":[";
     for (int j = 0; j < HS_NUM_JOINTS; ++j) {
       if (j) rec += ',';
@@ -120,8 +122,7 @@ public:
         if (v) rec += ',';
         const std::string& file = v < files.view_files.size() ? files.view_files[v] : kNoFile;
         double margins[HS_NUM_JOINTS];
-        keypointMargins(margins, run_.profile->rig, pose.dofs_kernel, *pose.views[v].camera,
-                        keypoints);
+        keypointMargins(margins, run_.profile->rig, sk, *pose.views[v].camera, keypoints);
         appendView(rec, pose.views[v], file, keypoints, margins);
       }
       rec += ']';
