@@ -151,7 +151,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1024));
   generate->add_option("--chunk", gen.chunk, "Poses per pipeline chunk (1..65536, default 64)")
       ->check(CLI::Range(1, 65536));
-  generate->add_flag("--clamp", gen.clamp, "Clamp values outside the joint limits (else: error)");
+  generate->add_flag("--clamp", gen.rows.clamp,
+                     "Clamp values outside the joint limits (else: error)");
   generate->add_flag("--controlnets", gen.outputs.controlnets,
                      "Also write controlnets/<index>.json");
   generate

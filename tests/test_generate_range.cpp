@@ -23,8 +23,8 @@ TEST(GenerateRange, GlobalIndicesBatchRowsAndContactSheet) {
   hs::GenerateOptions opt;
   opt.poses_path = hs_test::dataFile("poses.csv");
   opt.out_dir = tmp / "out";
-  opt.first = 14; // past the 16 poses a sheet shows: global indices would miss most
-  opt.count = 6;
+  opt.rows.first = 14; // past the 16 poses a sheet shows: global indices would miss most
+  opt.rows.count = 6;
   opt.tess = 3;
   opt.width = 32;
   opt.height = 24;

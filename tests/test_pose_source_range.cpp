@@ -74,28 +74,6 @@ hs::PoseFileOptions range(size_t first, size_t count, bool clamp = false) {
   return o;
 }
 
-// Reads the whole source in chunks of `chunk`, checking chunk sizes and nextIndex as it goes.
-hs::PoseBatch readRange(hs::PoseSource& source, size_t chunk, size_t first, size_t expected) {
-  hs::PoseBatch all, part;
-  EXPECT_EQ(source.nextIndex(), first);
-  for (;;) {
-    source.next(part, chunk);
-    EXPECT_EQ(part.count, std::min(chunk, expected - std::min(expected, all.count)));
-    EXPECT_EQ(part.values.size(), part.count * hs::kNumDofs);
-    EXPECT_EQ(part.ids.size(), part.count);
-    if (part.count == 0) break;
-    all.values.insert(all.values.end(), part.values.begin(), part.values.end());
-    all.ids.insert(all.ids.end(), part.ids.begin(), part.ids.end());
-    all.count += part.count;
-    EXPECT_EQ(source.nextIndex(), first + all.count);
-    if (all.count > kRows) break; // runaway guard
-  }
-  source.next(part, chunk); // the end stays the end
-  EXPECT_EQ(part.count, 0u);
-  EXPECT_EQ(source.nextIndex(), first + all.count);
-  return all;
-}
-
 // Rows [first, first + n) of `whole`.
 hs::PoseBatch rowsOf(const hs::PoseBatch& whole, size_t first, size_t n) {
   hs::PoseBatch out;
@@ -132,7 +110,7 @@ void checkRanges(const std::string& path, bool csv) {
     EXPECT_EQ(source->totalHint(), want);
     EXPECT_EQ(source->nextIndex(), c.first);
     EXPECT_EQ(source->name(), path);
-    const hs::PoseBatch got = readRange(*source, c.chunk, c.first, want);
+    const hs::PoseBatch got = hs_test::readAllChunks(*source, c.chunk, c.first, want);
     ASSERT_EQ(got.count, want);
     const hs::PoseBatch expect = rowsOf(whole, std::min(c.first, kRows), want);
     EXPECT_EQ(got.values, expect.values);
@@ -190,7 +168,7 @@ void noErrorInRange(const std::string& path, size_t first, size_t count, size_t 
   const size_t want = std::min(count, kRows - first);
   try {
     auto source = hs::openPoseFile(path, defaultProfile(), range(first, count));
-    const hs::PoseBatch got = readRange(*source, chunk, first, want);
+    const hs::PoseBatch got = hs_test::readAllChunks(*source, chunk, first, want);
     EXPECT_EQ(got.values, rowsOf(good, first, want).values);
   } catch (const hs::Error& e) {
     ADD_FAILURE() << "unexpected error: " << e.what();
@@ -250,7 +228,7 @@ TEST(PoseSourceRange, CsvErrorsOutsideTheRangeAreSkippedInsideNamedByAbsoluteRow
 
   // Clamping inside a range: only the range's value is counted.
   auto clamped = hs::openPoseFile(bad_path, defaultProfile(), range(25, 10, true));
-  const hs::PoseBatch got = readRange(*clamped, 4, 25, 10);
+  const hs::PoseBatch got = hs_test::readAllChunks(*clamped, 4, 25, 10);
   EXPECT_EQ(clamped->clampedCount(), 1u);
   EXPECT_EQ(got.pose(4)[pip], defaultProfile().limits[size_t(pip)].hi);
 }

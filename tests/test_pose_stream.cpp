@@ -81,23 +81,9 @@ std::string npyFile(const std::vector<T>& values, size_t rows, const std::string
          std::string(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
 }
 
-// Reads the whole stream in chunks of `chunk`, checking each chunk's size.
+// The whole stream in chunks of `chunk`: `total` poses from row 0 (checks as it reads).
 hs::PoseBatch readAll(hs::PoseSource& stream, size_t chunk, size_t total) {
-  hs::PoseBatch all, part;
-  for (;;) {
-    stream.next(part, chunk);
-    EXPECT_EQ(part.count, std::min(chunk, total - all.count));
-    EXPECT_EQ(part.values.size(), part.count * hs::kNumDofs);
-    EXPECT_EQ(part.ids.size(), part.count);
-    if (part.count == 0) break;
-    all.values.insert(all.values.end(), part.values.begin(), part.values.end());
-    all.ids.insert(all.ids.end(), part.ids.begin(), part.ids.end());
-    all.count += part.count;
-    EXPECT_EQ(stream.nextIndex(), all.count);
-  }
-  stream.next(part, chunk); // the end stays the end
-  EXPECT_EQ(part.count, 0u);
-  return all;
+  return hs_test::readAllChunks(stream, chunk, 0, total);
 }
 
 const size_t kChunks[] = {1, 7, 64, 100000};

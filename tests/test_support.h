@@ -2,6 +2,7 @@
 #pragma once
 
 #include "host/model/profile.h"
+#include "host/poses/pose_source.h"
 #include "host/util/error.h"
 
 #include <gtest/gtest.h>
@@ -242,5 +243,29 @@ protected:
   TempDir tmp_;
   const std::string& dir_ = tmp_.path();
 };
+
+// Reads a pose source to its end in chunks of `chunk`, checking each chunk's size (`expected`
+// poses in all) and nextIndex (from `first`) as it goes, and that the end stays the end.
+inline hs::PoseBatch readAllChunks(hs::PoseSource& source, size_t chunk, size_t first,
+                                   size_t expected) {
+  hs::PoseBatch all, part;
+  EXPECT_EQ(source.nextIndex(), first);
+  for (;;) {
+    source.next(part, chunk);
+    EXPECT_EQ(part.count, std::min(chunk, expected - std::min(expected, all.count)));
+    EXPECT_EQ(part.values.size(), part.count * hs::kNumDofs);
+    EXPECT_EQ(part.ids.size(), part.count);
+    if (part.count == 0) break;
+    all.values.insert(all.values.end(), part.values.begin(), part.values.end());
+    all.ids.insert(all.ids.end(), part.ids.begin(), part.ids.end());
+    all.count += part.count;
+    EXPECT_EQ(source.nextIndex(), first + all.count);
+    if (all.count > expected) break; // runaway guard
+  }
+  source.next(part, chunk); // the end stays the end
+  EXPECT_EQ(part.count, 0u);
+  EXPECT_EQ(source.nextIndex(), first + all.count);
+  return all;
+}
 
 } // namespace hs_test

@@ -152,6 +152,20 @@ private:
     check(clSetKernelArg(kernel.get(), index, sizeof(cl_mem), mem.address()), "clSetKernelArg");
   }
 
+  // Launches `kernel` over `items` work-items (the count as its last argument, `count_arg`) with
+  // a fixed work-group size and the global size padded (the kernels ignore the tail), so PoCL
+  // builds one work-group function per run whatever the batch size and its disk cache stays
+  // warm.
+  void launch(const ClKernel& kernel, cl_uint count_arg, size_t count, size_t items, size_t local,
+              const char* name) {
+    cl_int n = cl_int(count);
+    check(clSetKernelArg(kernel.get(), count_arg, sizeof(cl_int), &n), "clSetKernelArg");
+    size_t global = (items + local - 1) / local * local;
+    check(clEnqueueNDRangeKernel(queue_.get(), kernel.get(), 1, nullptr, &global, &local, 0,
+                                 nullptr, nullptr),
+          name);
+  }
+
   // Members release in reverse order: buffers and kernels before the program, queue, context.
   ClContext context_;
   ClQueue queue_;
@@ -244,18 +258,11 @@ void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, const HsRig& rig, 
   ClMem ctrl_mem = wrap(ctrl, ctrl_bytes, CL_MEM_WRITE_ONLY);
   ClMem joint_mem = wrap(joints, joint_bytes, CL_MEM_WRITE_ONLY);
   FinishOnUnwind finish_on_error{queue_.get()};
-  cl_int n = cl_int(count);
   setArg(k_nets_, 0, rig_);
   setArg(k_nets_, 1, dof_mem);
   setArg(k_nets_, 2, ctrl_mem);
   setArg(k_nets_, 3, joint_mem);
-  check(clSetKernelArg(k_nets_.get(), 4, sizeof(cl_int), &n), "clSetKernelArg");
-  // A fixed work-group size (global size padded, the kernel ignores the tail) so PoCL builds
-  // one work-group function per run whatever the batch size, and its disk cache stays warm.
-  size_t local = kNetsGroup, global = (count + local - 1) / local * local;
-  check(clEnqueueNDRangeKernel(queue_.get(), k_nets_.get(), 1, nullptr, &global, &local, 0, nullptr,
-                               nullptr),
-        "clEnqueueNDRangeKernel(hs_control_nets)");
+  launch(k_nets_, 4, count, count, kNetsGroup, "clEnqueueNDRangeKernel(hs_control_nets)");
   syncToHost(ctrl_mem, ctrl_bytes);
   syncToHost(joint_mem, joint_bytes);
   check(clFinish(queue_.get()), "clFinish");
@@ -270,18 +277,13 @@ void ClEvaluatorImpl::surfaces(float* positions, float* normals, const float* ct
   ClMem pos_mem = wrap(positions, out_bytes, CL_MEM_WRITE_ONLY);
   ClMem nrm_mem = wrap(normals, out_bytes, CL_MEM_WRITE_ONLY);
   FinishOnUnwind finish_on_error{queue_.get()};
-  cl_int n = cl_int(count);
   setArg(k_surfaces_, 0, ctrl_mem);
   setArg(k_surfaces_, 1, basis_);
   setArg(k_surfaces_, 2, dbasis_);
   setArg(k_surfaces_, 3, pos_mem);
   setArg(k_surfaces_, 4, nrm_mem);
-  check(clSetKernelArg(k_surfaces_.get(), 5, sizeof(cl_int), &n), "clSetKernelArg");
-  size_t local = kSurfacesGroup;
-  size_t global = (count * HS_NUM_PATCHES * size_t(topo.grid) + local - 1) / local * local;
-  check(clEnqueueNDRangeKernel(queue_.get(), k_surfaces_.get(), 1, nullptr, &global, &local, 0,
-                               nullptr, nullptr),
-        "clEnqueueNDRangeKernel(hs_surfaces)");
+  launch(k_surfaces_, 5, count, count * HS_NUM_PATCHES * size_t(topo.grid), kSurfacesGroup,
+         "clEnqueueNDRangeKernel(hs_surfaces)");
   syncToHost(pos_mem, out_bytes);
   syncToHost(nrm_mem, out_bytes);
   check(clFinish(queue_.get()), "clFinish");

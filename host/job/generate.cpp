@@ -39,8 +39,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   std::unique_ptr<CameraProvider> cameras;
   if (want_views)
     cameras = std::make_unique<FixedCameras>(loadCameras(opt.cameras, opt.width, opt.height));
-  std::unique_ptr<PoseSource> source =
-      openPoseFile(opt.poses_path, profile, {opt.clamp, opt.first, opt.count});
+  std::unique_ptr<PoseSource> source = openPoseFile(opt.poses_path, profile, opt.rows);
   EvaluatorChoice eval = makeEvaluator(opt.backend, topo, opt.cl_device);
   if (notes && !eval.notice.empty()) std::fprintf(notes, "handsynth: %s\n", eval.notice.c_str());
 
@@ -49,7 +48,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   source->next(input.first_chunk, opt.chunk); // a bad first chunk: nothing written yet
 
   makeDirectories(opt.out_dir);
-  RunContext run{opt.out_dir, opt.first, &topo, &profile};
+  RunContext run{opt.out_dir, opt.rows.first, &topo, &profile};
   for (const auto& sink : sinks) sink->begin(run);
 
   Progress progress(notes, source->totalHint());
@@ -89,7 +88,8 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   report.compute_s = stats.compute_s;
   report.write_s = stats.write_s;
   report.record_s = stats.record_s;
-  if (opt.clamp && notes) std::fprintf(notes, "handsynth: clamped %zu values\n", report.clamped);
+  if (opt.rows.clamp && notes)
+    std::fprintf(notes, "handsynth: clamped %zu values\n", report.clamped);
   if (!stats.input_error.empty())
     throw Error(stats.input_error + " (stopped; the " + std::to_string(stats.poses) +
                 " poses before it are complete and listed in " + opt.out_dir + "/manifest.jsonl)");

@@ -5,6 +5,7 @@
 
 #include "host/eval/evaluator_factory.h"
 #include "host/model/topology.h"
+#include "host/poses/pose_source.h"
 #include "host/sinks/sinks.h"
 
 #include <cstdio>
@@ -13,11 +14,9 @@
 namespace hs {
 
 struct GenerateOptions {
-  std::string poses_path;  // .csv or .npy
-  size_t first = 0;        // first data row of the pose file to read (0-based)
-  size_t count = SIZE_MAX; // rows to read from `first` on
-  bool clamp = false;      // clamp values outside the joint limits (else: error)
-  std::string out_dir;     // created if missing; must not be empty
+  std::string poses_path; // .csv or .npy
+  PoseFileOptions rows;   // clamping, and the row range (first, count) to read
+  std::string out_dir;    // created if missing; must not be empty
   std::string profile = "default";
   int tess = kDefaultTess; // kMinTess..kMaxTess
   Backend backend = Backend::kAuto;

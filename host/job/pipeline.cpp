@@ -3,6 +3,7 @@
 #include "host/eval/posed_mesh.h"
 #include "host/render/raster.h"
 #include "host/util/error.h"
+#include "host/util/file_util.h"
 
 #include <tbb/concurrent_queue.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -14,7 +15,6 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <stdexcept>
 
@@ -32,12 +32,6 @@ std::string indexName(size_t index) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%06zu", index);
   return buf;
-}
-
-unsigned long long fileBytes(const std::string& path) {
-  std::error_code ec;
-  auto n = std::filesystem::file_size(path, ec);
-  return ec ? 0 : n;
 }
 
 // Chunks in flight: read, evaluate and write overlap.
@@ -121,9 +115,9 @@ PipelineStats runPipeline(PipelineInput& in) {
     size_t count = 0;
     const std::string dir = in.out_dir + "/";
     for (const PoseFiles::File& f : files.files)
-      if (f.per_pose) bytes += fileBytes(dir + f.path), ++count;
+      if (f.per_pose) bytes += fileSizeOrZero(dir + f.path), ++count;
     for (const std::string& f : files.view_files)
-      if (!f.empty()) bytes += fileBytes(dir + f), ++count;
+      if (!f.empty()) bytes += fileSizeOrZero(dir + f), ++count;
     ch.bytes[i] = bytes;
     ch.file_counts[i] = count;
   };

@@ -1,8 +1,7 @@
 #include "host/sinks/sinks.h"
 
 #include "host/util/error.h"
-
-#include <filesystem>
+#include "host/util/file_util.h"
 
 namespace hs {
 
@@ -15,9 +14,7 @@ MeshFormat parseMeshFormat(const std::string& name) {
 }
 
 void SinkTotals::addFile(const std::string& path) {
-  std::error_code ec;
-  auto n = std::filesystem::file_size(path, ec);
-  bytes += ec ? 0 : n;
+  bytes += fileSizeOrZero(path);
   ++files;
 }
 

@@ -151,6 +151,11 @@ void writeFileAtomic(const std::string& path, const std::string& contents) {
   file.commit();
 }
 
+unsigned long long fileSizeOrZero(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0 ? static_cast<unsigned long long>(st.st_size) : 0;
+}
+
 std::string readFile(const std::string& path) {
   auto cannotRead = [&](int err) {
     return Error(path + ": cannot read: " + std::strerror(err ? err : EIO));

@@ -75,6 +75,9 @@ private:
 // Write a whole file atomically.
 void writeFileAtomic(const std::string& path, const std::string& contents);
 
+// Size of a file in bytes, 0 when it cannot be stat'ed (for summaries, never for checks).
+unsigned long long fileSizeOrZero(const std::string& path);
+
 // Read a whole file; throws hs::Error naming the file when it cannot be read.
 std::string readFile(const std::string& path);
 
