@@ -120,7 +120,7 @@ BENCHMARK_TEMPLATE(BM_RasterPosesPresets, true)
     ->UseRealTime();
 
 // The interpenetration measure (host/render/penetration.h) per pose next to evaluating the same
-// poses' meshes, per profile (the tube palm of `default`, the palm sheet of `anatomical`), at
+// poses' meshes, per profile (the palm sheet of `default`, the tube palm of `tubes`), at
 // T = 8 on one thread: the first 64 poses of data/poses.csv (the typical poses of a run).
 // Report the ratios Penetration / Surfaces (surface samples from ready control nets) and
 // Penetration / Evaluate (control nets + surfaces) of their per-pose times.
@@ -199,14 +199,14 @@ BENCHMARK_CAPTURE(BM_SurfacesPerPose, default, std::string("default"))
 BENCHMARK_CAPTURE(BM_EvaluatePerPose, default, std::string("default"))
     ->Name("PerPose/evaluate/default")
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_PenetrationPerPose, anatomical, std::string("anatomical"))
-    ->Name("PerPose/penetration/anatomical")
+BENCHMARK_CAPTURE(BM_PenetrationPerPose, tubes, std::string("tubes"))
+    ->Name("PerPose/penetration/tubes")
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_SurfacesPerPose, anatomical, std::string("anatomical"))
-    ->Name("PerPose/surfaces/anatomical")
+BENCHMARK_CAPTURE(BM_SurfacesPerPose, tubes, std::string("tubes"))
+    ->Name("PerPose/surfaces/tubes")
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_EvaluatePerPose, anatomical, std::string("anatomical"))
-    ->Name("PerPose/evaluate/anatomical")
+BENCHMARK_CAPTURE(BM_EvaluatePerPose, tubes, std::string("tubes"))
+    ->Name("PerPose/evaluate/tubes")
     ->Unit(benchmark::kMicrosecond);
 
 } // namespace

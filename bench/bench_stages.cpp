@@ -23,7 +23,7 @@ namespace {
 constexpr size_t kBatch = 1000;
 
 const hs::HandProfile& profile() {
-  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. anatomical, for its palm sheet).
+  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before issue 9).
   static const hs::HandProfile prof = hs::loadProfile(hs::benchProfileName());
   return prof;
 }

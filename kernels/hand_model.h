@@ -152,6 +152,7 @@ typedef struct HsRig {
   float half_height[HS_NUM_CHAINS][HS_BONES_PER_CHAIN]; /* t along n, mm */
   float section_weight[HS_NUM_CHAINS][4]; /* NURBS weight of control column i (all rows) */
   float tip_cap[HS_NUM_CHAINS];           /* axial length of the fingertip dome, mm */
+  float tip_pad[HS_NUM_CHAINS];           /* fingertip pad depth (control offset), mm; 0 none */
   float wrist_cap[HS_NUM_CHAINS];         /* axial length of the wrist-end dome, mm */
   float joint_rule; /* HS_JOINT_PAPER (MODEL section 6) or HS_JOINT_BALL (ours, see below) */
   /* The palm (ours, the paper has none): HS_PALM_TUBES, each chain's fixed bone wrapped like a
@@ -398,6 +399,21 @@ HS_FN void hs_reflect_bottom(HS_GLOBAL float* bottom, HS_GLOBAL const float* upp
 /* Quarter-circle Bezier constant: 4/3 (sqrt(2) - 1). */
 #define HS_KAPPA 0.5522847498f
 
+/* Fingertip pad (ours; HsRig.tip_pad, the paper's fingers have none): the distal bone's row 2
+ * side points move pad / 2 toward the palm, so eq. (10)'s reflection through them puts the two
+ * palm points of that row pad deeper and leaves the back as it was. Row 2 only: rows 0-1 carry
+ * the DIP join (C1), and the tip dome's row 1 is tilted to match (G1 across the tip ring, in
+ * hs_control_net). The pad's surface depth at its centre (u = 1/2, v = 2/3) is
+ * (4/9)(3/4 + 1/8) pad = 0.39 pad with weights 1; the bottom patch is rebuilt here. */
+HS_FN void hs_tip_pad(HS_GLOBAL float* distal, HsBone tip, float pad,
+                      HS_CONSTANT const float* weight) {
+  int i;
+  for (i = 0; i < 4; i += 3)
+    hs_store_point(distal, i, 2, hs_sub(hs_fetch_point(distal, i, 2), hs_scale(tip.n, 0.5f * pad)),
+                   weight[i]);
+  hs_reflect_bottom(distal + HS_CTRL_PER_PATCH * 4, distal, weight);
+}
+
 /* Dome cap on the ring row `ring` of an upper patch (our addition, the paper has no caps):
  * row 0 is the ring itself (shared bit for bit), rows 1-2 follow a quarter circle of axial
  * length `len` along `axis`, row 3 collapses to the apex. `flip` reverses i so that the normal
@@ -477,55 +493,106 @@ HS_FN void hs_join_paper(const HS_PRIVATE HsSkeleton* sk, int c, HS_GLOBAL float
  * cuts the corner of a bent joint: from about 60 deg the joint centre leaves the skin and the
  * finger loses volume (a fifth of it in a fist). Here every joint is a ring around the joint
  * centre J instead, in the bisecting frame of the two bones (d_b = the mean direction, n_b,
- * e_b = d_b x n_b), with the two bones' mean half-sizes w, t:
- *   R[i] = J + s_i w e_b + h_i t_r n_b,   t_r = t / cos(bend/2)^(3/4)
- * (the MODEL section 4 section turned by half the bend). t_r lies between the circle about J
- * (t: keeps the knuckle round but loses about 12% of a finger bent to its limits) and the miter
- * of the two tubes (t / cos(bend/2): exactly the straight volume, but a sharp corner); with the
- * 3/4 power a finger bent to its limits keeps its volume within about 1% (tests/test_knuckles.cpp).
- * The rows next to the ring are R[i] -+ a d_b on the two bones: the three are collinear and
- * equally spaced, so the join is C1 (tangent and speed), as the paper's back side is. The
- * handle length a is L/3 (the unjoined spacing, L the shorter bone) when straight and shrinks
- * with the bend so that the control polygon, and with it the surface (convex hull), rises at
- * most HS_BALL_BULGE t above the section's extent:
- *   a = min(L/3, (t (1 + HS_BALL_BULGE) - t_r cos(bend/2)) / sin(bend/2)).
+ * e_b = d_b x n_b), with the two bones' mean half-sizes w, t and c = cos(bend/2),
+ * s = sin(bend/2):
+ *   back points (i = 1, 2):  R[i] = J + s_i w e_b + t_r n_b,
+ *                            t_r = t (m / c + (1 - m) / c^(3/4)),  m = HS_BALL_MITER
+ *   palm points (reflected): P[i] = J + s_i w e_b - t_p n_b,
+ *                            t_p = max(t, min(t / c^(3/4), f / s))
+ *   side points (i = 0, 3):  R[i] = J + s_i w e_b + (t_r - t_p) / 2 n_b
+ * The back (the outer side of a flexed joint) is pushed out toward the miter of the two tubes
+ * (t / c), which keeps the finger's volume. On the palm side (the inner side) the ring point
+ * lies t_p s along each bone from the joint: t / c^(3/4) keeps the joint centre deep, but on a
+ * short phalanx bent at both ends (a little finger's middle phalanx at PIP 110 and DIP 90) the
+ * two joints would eat its whole palm side; so the shift is held to f = HS_BALL_PALM_SHARE of
+ * the bone's share (half its length between two joints, 2L/3 next to an unjoined end), never
+ * below the circle about J (t: skin folds there). The side points sit halfway, so eq. (10)'s
+ * reflection through them gives exactly P.
+ * The rows next to the ring are R[i] -+ a_i d_b on the two bones: the three are collinear and
+ * equally spaced, so the join is C1 (tangent and speed) across the ring, the paper's back-side
+ * continuity. Handle lengths:
+ *   back a_b = min(L/3, (t (1 + HS_BALL_BULGE) - t_r c) / s): L/3 (the unjoined spacing, L the
+ *     shorter bone) when straight, shrinking with the bend so that the control polygon, and with
+ *     it the surface (convex hull), rises at most HS_BALL_BULGE t above the section's extent;
+ *   palm a_p = min(a_b, HS_BALL_PALM_FILL F / (k c)) for both bones, F the palm side's free
+ *     length on the bone (its length less the palm points' shifts at joined ends, or its
+ *     unjoined rows at L/3, 2L/3) shared by its k joined ends: the palm polygon never folds
+ *     back over itself, whatever the neighbouring joint does;
+ *   side a_s = (a_b + a_p) / 2, so that the reflection's palm handle is a_p.
+ * Measured on the default profile (tests/test_knuckles.cpp): a finger bent to all its limits
+ * keeps its volume within about 2%, joint centres stay at least 0.83 of the local half-thickness
+ * under the skin.
  * Every control point of a bone lies on its own side of the bisecting plane, so the two bones'
- * surfaces cannot cross at the joint (palm side included). The palm side is the reflection of
- * the back (eq. (10)) and stays smooth: no crease rule. Unjoined ends (the wrist end of bone 0,
- * the tip end of bone 3) keep MODEL section 4's rows.
+ * surfaces cannot cross at the joint (palm side included). Unjoined ends (the wrist end of
+ * bone 0, the tip end of bone 3) keep MODEL section 4's rows. Straight, this is MODEL section
+ * 4's unjoined section (t_r = t, a = L/3).
  */
-#define HS_BALL_BULGE 0.25f
+#define HS_BALL_BULGE 0.45f
+#define HS_BALL_MITER 0.6f
+#define HS_BALL_PALM_FILL 0.8f
+#define HS_BALL_PALM_SHARE 0.7f
 HS_FN void hs_join_ball(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk, int c,
                         HS_GLOBAL float* chain, HS_CONSTANT const float* weight) {
-  int b, i;
+  int b, i, k;
+  HsVec3 db[HS_BONES_PER_CHAIN - 1], eb[HS_BONES_PER_CHAIN - 1], nb[HS_BONES_PER_CHAIN - 1];
+  float w[HS_BONES_PER_CHAIN - 1], t[HS_BONES_PER_CHAIN - 1], tr[HS_BONES_PER_CHAIN - 1];
+  float tp[HS_BONES_PER_CHAIN - 1];
+  float ab[HS_BONES_PER_CHAIN - 1], cos_half[HS_BONES_PER_CHAIN - 1];
+  float shift[HS_BONES_PER_CHAIN - 1]; /* the palm points' shift t_p s along either bone */
   for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
     HsBone b1 = sk->bone[c * HS_BONES_PER_CHAIN + b];
     HsBone b2 = sk->bone[c * HS_BONES_PER_CHAIN + b + 1];
-    HS_GLOBAL float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
-    HS_GLOBAL float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
-    HsVec3 joint = b2.start;
-    HsVec3 db = hs_normalize(hs_add(b1.d, b2.d));
-    HsVec3 eb = hs_normalize(hs_cross(db, hs_add(b1.n, b2.n)));
-    HsVec3 nb = hs_cross(eb, db);
-    float w = 0.5f * (rig->half_width[c][b] + rig->half_width[c][b + 1]);
-    float t = 0.5f * (rig->half_height[c][b] + rig->half_height[c][b + 1]);
+    db[b] = hs_normalize(hs_add(b1.d, b2.d));
+    eb[b] = hs_normalize(hs_cross(db[b], hs_add(b1.n, b2.n)));
+    nb[b] = hs_cross(eb[b], db[b]);
+    w[b] = 0.5f * (rig->half_width[c][b] + rig->half_width[c][b + 1]);
+    t[b] = 0.5f * (rig->half_height[c][b] + rig->half_height[c][b + 1]);
     /* Half-angle of the bend from its cosine (no inverse trigonometry: both back ends round
      * sqrt alike). */
     float cos_bend = hs_dot(b1.d, b2.d);
     cos_bend = cos_bend > 1.0f ? 1.0f : (cos_bend < -1.0f ? -1.0f : cos_bend);
-    float cos_half = sqrt(0.5f * (1.0f + cos_bend)), sin_half = sqrt(0.5f * (1.0f - cos_bend));
+    float ch = sqrt(0.5f * (1.0f + cos_bend)), sh = sqrt(0.5f * (1.0f - cos_bend));
     float spacing = (b1.length < b2.length ? b1.length : b2.length) / 3.0f;
-    float root_half = sqrt(cos_half);
-    float tr = t / (root_half * sqrt(root_half));
-    float rise = t * (1.0f + HS_BALL_BULGE) - tr * cos_half;
-    float a = sin_half * spacing > rise ? rise / sin_half : spacing;
+    float root_half = sqrt(ch);
+    float tr34 = t[b] / (root_half * sqrt(root_half));
+    tr[b] = HS_BALL_MITER * (t[b] / ch) + (1.0f - HS_BALL_MITER) * tr34;
+    tp[b] = tr34;
+    for (k = b; k <= b + 1; ++k) {
+      float len = sk->bone[c * HS_BONES_PER_CHAIN + k].length;
+      int both = k > 0 && k + 1 < HS_BONES_PER_CHAIN;
+      float share = HS_BALL_PALM_SHARE * (both ? 0.5f * len : 2.0f * len / 3.0f);
+      if (tp[b] * sh > share) tp[b] = share / sh;
+    }
+    tp[b] = tp[b] > t[b] ? tp[b] : t[b];
+    float rise = t[b] * (1.0f + HS_BALL_BULGE) - tr[b] * ch;
+    ab[b] = sh * spacing > rise ? rise / sh : spacing;
+    cos_half[b] = ch;
+    shift[b] = tp[b] * sh;
+  }
+  for (b = 0; b + 1 < HS_BONES_PER_CHAIN; ++b) {
+    HsBone b2 = sk->bone[c * HS_BONES_PER_CHAIN + b + 1];
+    HS_GLOBAL float* h1 = chain + (2 * b) * HS_CTRL_PER_PATCH * 4;
+    HS_GLOBAL float* h2 = chain + (2 * b + 2) * HS_CTRL_PER_PATCH * 4;
+    float ap = ab[b];
+    for (k = b; k <= b + 1; ++k) { /* the two bones at joint b */
+      float len = sk->bone[c * HS_BONES_PER_CHAIN + k].length;
+      float lo = k > 0 ? shift[k - 1] : len / 3.0f;
+      float hi = k + 1 < HS_BONES_PER_CHAIN ? len - shift[k] : 2.0f * len / 3.0f;
+      float joined = (k > 0 ? 1.0f : 0.0f) + (k + 1 < HS_BONES_PER_CHAIN ? 1.0f : 0.0f);
+      float share = HS_BALL_PALM_FILL * (hi - lo) / (joined * cos_half[b]);
+      share = share > 0.0f ? share : 0.0f;
+      ap = ap < share ? ap : share;
+    }
     for (i = 0; i < 4; ++i) {
-      HsVec3 ring = hs_add(
-          joint, hs_add(hs_scale(eb, hs_section_s(i) * w), hs_scale(nb, hs_section_h(i) * tr)));
+      int side = i == 0 || i == 3;
+      float h = side ? 0.5f * (tr[b] - tp[b]) : tr[b];
+      float a = side ? 0.5f * (ab[b] + ap) : ab[b];
+      HsVec3 ring =
+          hs_add(b2.start, hs_add(hs_scale(eb[b], hs_section_s(i) * w[b]), hs_scale(nb[b], h)));
       hs_store_point(h1, i, 3, ring, weight[i]);
       hs_store_point(h2, i, 0, ring, weight[i]);
-      hs_store_point(h1, i, 2, hs_sub(ring, hs_scale(db, a)), weight[i]);
-      hs_store_point(h2, i, 1, hs_add(ring, hs_scale(db, a)), weight[i]);
+      hs_store_point(h1, i, 2, hs_sub(ring, hs_scale(db[b], a)), weight[i]);
+      hs_store_point(h2, i, 1, hs_add(ring, hs_scale(db[b], a)), weight[i]);
     }
   }
   for (b = 0; b < HS_BONES_PER_CHAIN; ++b)
@@ -597,7 +664,7 @@ HS_FN HsVec3 hs_palm_row2(HS_GLOBAL const float* h, HS_GLOBAL const float* hb, i
 }
 
 /*
- * The palm sheet (ours; HsRig.palm_rule = HS_PALM_SHEET, the `anatomical` profile). It replaces
+ * The palm sheet (ours; HsRig.palm_rule = HS_PALM_SHEET, the default profile). It replaces
  * the fixed bones' tubes and wrist domes with one closed surface from the knuckles to the
  * forearm:
  *   - Two rows of 4 dorsal and 4 palmar columns (k = 0 index .. 3 little). Neighbouring columns
@@ -624,6 +691,15 @@ HS_FN HsVec3 hs_palm_row2(HS_GLOBAL const float* h, HS_GLOBAL const float* hb, i
  * Collar shape constants: HS_COLLAR_SIDE_HANDLE shortens the ring's handle at its two side
  * points (the collar turns toward the lens corners there), HS_COLLAR_LEAN tilts row 1 out of the
  * palm across the lens (so the collar never leaves the lens inward, wherever the thumb is).
+ * The profile's bulge of row 1 (HsRig.collar_handle) is fixed in the hand frame, but the ring
+ * moves: at strong CMC flexion the thumb's MCP ring swings palmar and ulnar of the dorsal lens,
+ * and the dorsal bulge (back and radially out) then points away from row 2, so each v-curve left
+ * the lens away from the ring and turned back within its first few samples (a hook at the lens:
+ * inward normals and flipped triangles there at T = 4). So the bulge never points back along the
+ * chord from the lens to row 2: a backward part along the chord is mirrored forward (the bulge
+ * keeps its length and its part across the chord). In the rest pose and wherever the bulge
+ * already points toward the ring (so far the palmar sheet in every pose probed) nothing
+ * changes; the reflection is continuous in the pose.
  */
 #define HS_COLLAR_SIDE_HANDLE 0.35f
 #define HS_COLLAR_LEAN 0.8f
@@ -727,10 +803,17 @@ HS_FN void hs_palm_sheet(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkelet
          * (the same at the corners both halves share). */
         HsVec3 lens = hs_fetch_point(back0, 0, i);
         HsVec3 lens_b = hs_fetch_point(front0, 0, 3 - i);
-        HsVec3 row1 = hs_add(hs_add(lens, hs_scale(hs_sub(row27[col], lens), 1.0f / 3.0f)),
-                             hs_hand_vector(sk, rig->collar_handle[0][col]));
-        HsVec3 row1_b = hs_add(hs_add(lens_b, hs_scale(hs_sub(row27_b[col], lens_b), 1.0f / 3.0f)),
-                               hs_hand_vector(sk, rig->collar_handle[1][col]));
+        HsVec3 chord = hs_sub(row27[col], lens), chord_b = hs_sub(row27_b[col], lens_b);
+        HsVec3 bulge = hs_hand_vector(sk, rig->collar_handle[0][col]);
+        HsVec3 bulge_b = hs_hand_vector(sk, rig->collar_handle[1][col]);
+        /* The bulge's backward part along the chord, mirrored forward (see above): the same at
+         * the corners both halves or both sheets share (same inputs). */
+        float back = hs_dot(bulge, chord) / hs_dot(chord, chord);
+        float back_b = hs_dot(bulge_b, chord_b) / hs_dot(chord_b, chord_b);
+        if (back < 0.0f) bulge = hs_sub(bulge, hs_scale(chord, 2.0f * back));
+        if (back_b < 0.0f) bulge_b = hs_sub(bulge_b, hs_scale(chord_b, 2.0f * back_b));
+        HsVec3 row1 = hs_add(hs_add(lens, hs_scale(chord, 1.0f / 3.0f)), bulge);
+        HsVec3 row1_b = hs_add(hs_add(lens_b, hs_scale(chord_b, 1.0f / 3.0f)), bulge_b);
         if (i == 1 || i == 2) {
           /* Lean out of the sheet across the lens (toward G1 with it), so that the collar never
            * leaves the lens into the palm, wherever the thumb is. */
@@ -792,8 +875,17 @@ HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkele
       HsVec3 tip_point = hs_tip_centre(sk, c);
       HS_GLOBAL float* tip_cap = chain + HS_PATCH_TIP_CAP * HS_CTRL_PER_PATCH * 4;
       HS_GLOBAL float* wrist_cap = chain + HS_PATCH_WRIST_CAP * HS_CTRL_PER_PATCH * 4;
-      hs_cap_upper(tip_cap, chain + 6 * HS_CTRL_PER_PATCH * 4, 3, 0, tip_point, tip.d,
-                   rig->tip_cap[c], weight);
+      HS_GLOBAL float* distal = chain + 6 * HS_CTRL_PER_PATCH * 4;
+      float pad = rig->tip_pad[c];
+      if (pad > 0.0f) hs_tip_pad(distal, tip, pad, weight);
+      hs_cap_upper(tip_cap, distal, 3, 0, tip_point, tip.d, rig->tip_cap[c], weight);
+      if (pad > 0.0f) /* row 1 of the dome continues the pad's slope (G1 across the tip ring) */
+        for (i = 0; i < 4; i += 3)
+          hs_store_point(
+              tip_cap, i, 1,
+              hs_add(hs_fetch_point(tip_cap, i, 1),
+                     hs_scale(tip.n, 0.5f * pad * 3.0f * HS_KAPPA * rig->tip_cap[c] / tip.length)),
+              weight[i]);
       hs_reflect_bottom(tip_cap + HS_CTRL_PER_PATCH * 4, tip_cap, weight);
       hs_cap_upper(wrist_cap, chain, 0, 1, fixed.start, hs_scale(fixed.d, -1.0f), rig->wrist_cap[c],
                    weight);

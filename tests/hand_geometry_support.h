@@ -60,6 +60,47 @@ inline double solidAngle(D3 p, D3 a, D3 b, D3 c) {
   return 2.0 * std::atan2(num, den);
 }
 
+struct JointReport {
+  double depth = 0;   // distance from the joint centre to the surface, mm
+  double winding = 0; // generalized winding number of the surface about the joint (1: inside)
+};
+
+// A joint centre against the whole hand's mesh (one closed surface with the palm sheet), or
+// against the triangles for which `keep(t)` holds.
+template <class Keep>
+JointReport jointInMesh(const hs::Topology& topo, const hs::PosedBatch& hand, int joint,
+                        Keep&& keep) {
+  const D3 j = loadD3(hand.jointsOf(0) + joint * 3);
+  JointReport r;
+  r.depth = 1e30;
+  double omega = 0;
+  for (size_t t = 0; t < topo.triangle_count; ++t) {
+    if (!keep(t)) continue;
+    const uint32_t* v = &topo.indices[t * 3];
+    D3 a = loadD3(&hand.positions[v[0] * 3]), b = loadD3(&hand.positions[v[1] * 3]),
+       c = loadD3(&hand.positions[v[2] * 3]);
+    r.depth = std::min(r.depth, pointTriangleDistance(j, a, b, c));
+    omega += solidAngle(j, a, b, c);
+  }
+  r.winding = omega / (4 * 3.14159265358979323846);
+  return r;
+}
+inline JointReport jointInHand(const hs::Topology& topo, const hs::PosedBatch& hand, int joint) {
+  return jointInMesh(topo, hand, joint, [](size_t) { return true; });
+}
+
+// Enclosed volume of the whole (closed) mesh, divergence theorem, mm^3.
+inline double meshVolume(const hs::Topology& topo, const hs::PosedBatch& hand) {
+  double volume = 0;
+  for (size_t t = 0; t < topo.triangle_count; ++t) {
+    const uint32_t* v = &topo.indices[t * 3];
+    volume += dot(loadD3(&hand.positions[v[0] * 3]),
+                  cross(loadD3(&hand.positions[v[1] * 3]), loadD3(&hand.positions[v[2] * 3]))) /
+              6.0;
+  }
+  return volume;
+}
+
 struct NormalReport {
   size_t inward_vertices = 0;   // analytic normal against the area-weighted face normals
   size_t flipped_triangles = 0; // winding normal against the mean of its vertices' normals

@@ -107,7 +107,7 @@ TEST_P(BackendAgreement, ControlPointsVerticesNormalsAgree) {
 }
 
 INSTANTIATE_TEST_SUITE_P(ProfilesAndTess, BackendAgreement,
-                         ::testing::Combine(::testing::Values("default", "paper", "anatomical"),
+                         ::testing::Combine(::testing::Values("default", "paper", "tubes"),
                                             ::testing::Values(4, 8, 16)),
                          [](const auto& info) {
                            return std::string(std::get<0>(info.param)) + "_T" +

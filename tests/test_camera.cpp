@@ -49,6 +49,10 @@ struct Hand {
   std::vector<float> pos, nrm, joints;
 };
 
+bool isForearm(const hs::Topology& topo, size_t v) {
+  return hs::partNames()[topo.part_ids[v]] == std::string("forearm");
+}
+
 Hand handMesh(const hs::HandProfile& prof, const hs::Topology& topo, const float* pose_file) {
   hs::PosedBatch hand = hs::posedMesh(prof, topo, pose_file);
   Hand h;
@@ -120,7 +124,7 @@ TEST(Camera, PresetsAreRigidLookAtTheHandAndScaleWithTheImage) {
       EXPECT_EQ(m[15], 1);
       for (int c = 0; c < 3; ++c) EXPECT_EQ(m[8 + c], axes[k][c]);
       // The rest box centre is on the optical axis, in front.
-      const double target[3] = {-34.10, -2.54, -81.71};
+      const double target[3] = {-30.16, -15.23, -81.55};
       const auto t = cam.toCamera(target);
       EXPECT_NEAR(t[0], 0, 1e-9);
       EXPECT_NEAR(t[1], 0, 1e-9);
@@ -150,13 +154,15 @@ TEST(Camera, PresetsAreRigidLookAtTheHandAndScaleWithTheImage) {
 }
 
 TEST(Camera, PresetTargetIsRestBoxCentre) {
-  // The presets hard-code the rest box centre of the default profile: recompute it.
+  // The presets hard-code the rest box centre of the default profile's hand (its forearm stub
+  // aside): recompute it.
   const hs::HandProfile prof = hs::loadProfile("default");
   const hs::Topology topo = hs::buildTopology(hs::kDefaultTess, prof.rig);
   const Hand h = handMesh(prof, topo, restPose(prof).data());
   double lo[3] = {1e9, 1e9, 1e9}, hi[3] = {-1e9, -1e9, -1e9};
   for (size_t v = 0; v < topo.vertex_count; ++v)
     for (int k = 0; k < 3; ++k) {
+      if (isForearm(topo, v)) continue;
       lo[k] = std::min(lo[k], double(h.pos[v * 3 + k]));
       hi[k] = std::max(hi[k], double(h.pos[v * 3 + k]));
     }
@@ -167,10 +173,12 @@ TEST(Camera, PresetTargetIsRestBoxCentre) {
   }
 }
 
-// Smallest distance of any vertex's projection from the image border, over the min image side.
-double frameMargin(const hs::Camera& cam, const std::vector<float>& pos) {
+// Smallest distance of any hand vertex's projection from the image border, over the min image
+// side (the presets frame the hand to the wrist: the forearm stub may leave the image).
+double frameMargin(const hs::Camera& cam, const hs::Topology& topo, const std::vector<float>& pos) {
   double margin = 1e9;
   for (size_t v = 0; v < pos.size() / 3; ++v) {
+    if (isForearm(topo, v)) continue;
     const double p[3] = {pos[v * 3], pos[v * 3 + 1], pos[v * 3 + 2]};
     const auto c = cam.toCamera(p);
     EXPECT_GT(c[2], 100);
@@ -204,14 +212,14 @@ TEST(Camera, PresetsFrameRotatedGestures) {
     for (auto size : {std::array<int, 2>{256, 256}, std::array<int, 2>{320, 240}}) {
       const hs::Camera cam = hs::presetCamera(name, size[0], size[1]);
       double worst = 1e9;
-      for (const auto& m : meshes) worst = std::min(worst, frameMargin(cam, m));
+      for (const auto& m : meshes) worst = std::min(worst, frameMargin(cam, topo, m));
       EXPECT_GE(worst, 0.10) << name;
       // Square images: not framed wider than needed (non-square ones have room to spare along
       // the long side, and the worst direction may be that one).
       if (size[0] == size[1]) {
         EXPECT_LE(worst, 0.15) << name;
       }
-      EXPECT_GE(frameMargin(cam, rest), 0.2) << name;
+      EXPECT_GE(frameMargin(cam, topo, rest), 0.2) << name;
     }
 }
 

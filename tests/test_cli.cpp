@@ -459,7 +459,7 @@ namespace {
 TEST(Cli, SectionWritesAPngAndReportsGrooves) {
   TempDir tmp;
   const std::string png = tmp / "section.png";
-  RunResult r = run("section --out " + png + " --profile anatomical --compare paper --z -20,-40");
+  RunResult r = run("section --out " + png + " --profile default --compare paper --z -20,-40");
   ASSERT_EQ(r.status, 0) << r.output;
   const hs::Rgb8Image img = hs::readPng(png);
   EXPECT_EQ(img.width, 600);

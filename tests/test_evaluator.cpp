@@ -292,7 +292,7 @@ double bendDeg(const HsBone& a, const HsBone& b) {
 // poses whose joint angles stay within +-max_joint_deg. The failure report separates vertices
 // on a joined knuckle row (the MODEL section 6 join) from the rest and gives the knuckle's bend.
 void checkTubeNormals(double max_joint_deg, int trials, unsigned seed,
-                      std::vector<const char*> profiles = {"default", "paper", "anatomical"}) {
+                      std::vector<const char*> profiles = {"default", "paper", "tubes"}) {
   const int tess = 8;
   for (const char* name : profiles) {
     hs::HandProfile prof = hs::loadProfile(name);
@@ -366,7 +366,7 @@ TEST(Evaluator, TubeNormalsPointAwayFromBoneAxis) {
 // The whole range of the default profile's joint limits: its ball joints (kernels/hand_model.h
 // hs_join_ball) keep every knuckle round at any bend.
 TEST(Evaluator, TubeNormalsPointAwayFromBoneAxisFullLimits) {
-  checkTubeNormals(1e9, 40, 31, {"default", "anatomical"});
+  checkTubeNormals(1e9, 40, 31, {"default", "tubes"});
 }
 
 // The paper profile over its whole range: strongly bent knuckles (from about 74 deg) are where
@@ -379,7 +379,7 @@ TEST(Evaluator, DISABLED_PaperTubeNormalsPointAwayFromBoneAxisFullLimits) {
 
 TEST(Evaluator, CapApexIsTheControlPointWithAxialNormal) {
   const int tess = 8;
-  for (const char* name : {"default", "paper", "anatomical"}) {
+  for (const char* name : {"default", "paper", "tubes"}) {
     hs::HandProfile prof = hs::loadProfile(name);
     hs::Topology topo = hs::buildTopology(tess, prof.rig);
     const int g = topo.grid;

@@ -79,7 +79,7 @@ Evaluated evaluate(hs::Evaluator& ev, const hs::HandProfile& prof, const std::ve
 
 TEST(Evaluators, SerialAndTbbAreBitIdentical) {
   const size_t count = 50;
-  for (const char* profile_name : {"default", "paper", "anatomical"}) {
+  for (const char* profile_name : {"default", "paper", "tubes"}) {
     const hs::HandProfile prof = hs::loadProfile(profile_name);
     const std::vector<float> dofs = kernelPoses(prof, 2024, count);
     for (int tess : {4, 9}) {
@@ -278,7 +278,7 @@ TEST(PosedBatch, EvaluatePosesEqualsPosedMeshPerPose) {
 // ---- (g) randomPoses -------------------------------------------------------------------------
 
 TEST(RandomPoses, CounterBasedWithinLimitsAndUniform) {
-  for (const char* profile_name : {"default", "paper", "anatomical"}) {
+  for (const char* profile_name : {"default", "paper", "tubes"}) {
     SCOPED_TRACE(profile_name);
     const hs::HandProfile prof = hs::loadProfile(profile_name);
     hs::RandomPoseRange bounded;

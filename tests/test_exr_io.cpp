@@ -311,76 +311,81 @@ TEST_F(Exr, UnwritablePathsThrowNamingTheFile) {
 }
 
 TEST_F(Exr, GeometryImageReproducesTheMesh) {
-  const hs::HandProfile prof = hs::loadProfile("default");
-  const hs::Topology topo = hs::buildTopology(4, prof.rig);
-  const hs::PosedBatch hand = hs::posedMesh(prof, topo, prof.rest.data());
-  const std::vector<float>&pos = hand.positions, &nrm = hand.normals;
+  for (bool forearm : {true, false}) {
+    SCOPED_TRACE(forearm ? "default" : "default without forearm");
+    hs::HandProfile prof = hs::loadProfile("default");
+    if (!forearm) prof.rig.forearm_length = 0.0f;
+    const hs::Topology topo = hs::buildTopology(4, prof.rig);
+    const hs::PosedBatch hand = hs::posedMesh(prof, topo, prof.rest.data());
+    const std::vector<float>&pos = hand.positions, &nrm = hand.normals;
 
-  hs::ExrPoseInfo info = testInfo();
-  info.view = "";
-  for (int k = 0; k < 5; ++k) {
-    SCOPED_TRACE(kCodecNames[k]);
-    const std::string file = path(std::string("geo_") + kCodecNames[k] + ".exr");
-    hs::writeGeometryImageExr(file, topo, pos.data(), nrm.data(), info, kAllCodecs[k]);
+    hs::ExrPoseInfo info = testInfo();
+    info.view = "";
+    for (int k = 0; k < 5; ++k) {
+      SCOPED_TRACE(kCodecNames[k]);
+      const std::string file = path(std::string("geo_") + kCodecNames[k] + ".exr");
+      hs::writeGeometryImageExr(file, topo, pos.data(), nrm.data(), info, kAllCodecs[k]);
 
-    Imf::InputFile in(file.c_str());
-    const Imf::Header& header = in.header();
-    const std::map<std::string, Imf::PixelType> expected = {
-        {"P.X", Imf::FLOAT}, {"P.Y", Imf::FLOAT}, {"P.Z", Imf::FLOAT}, {"N.X", Imf::FLOAT},
-        {"N.Y", Imf::FLOAT}, {"N.Z", Imf::FLOAT}, {"part", Imf::UINT}};
-    EXPECT_EQ(channelTypes(header), expected);
-    EXPECT_EQ(header.compression(), kCompressions[k]);
-    const int g = topo.grid;
-    const Imath::Box2i dw = header.dataWindow();
-    ASSERT_EQ(dw.min.x, 0);
-    ASSERT_EQ(dw.min.y, 0);
-    // The default profile's 60 patches: 6 full block rows; a palm sheet's 64 (anatomical) would
-    // leave the last row 4 patches long and the rest of it NaN with part 0 (the next test).
-    const int patches = int(topo.patches.size()), rows = (patches + 9) / 10;
-    ASSERT_EQ(patches, 60);
-    ASSERT_EQ(dw.max.x + 1, 10 * g);
-    ASSERT_EQ(dw.max.y + 1, rows * g);
-    const size_t w = size_t(10 * g), pixels = w * size_t(rows * g);
+      Imf::InputFile in(file.c_str());
+      const Imf::Header& header = in.header();
+      const std::map<std::string, Imf::PixelType> expected = {
+          {"P.X", Imf::FLOAT}, {"P.Y", Imf::FLOAT}, {"P.Z", Imf::FLOAT}, {"N.X", Imf::FLOAT},
+          {"N.Y", Imf::FLOAT}, {"N.Z", Imf::FLOAT}, {"part", Imf::UINT}};
+      EXPECT_EQ(channelTypes(header), expected);
+      EXPECT_EQ(header.compression(), kCompressions[k]);
+      const int g = topo.grid;
+      const Imath::Box2i dw = header.dataWindow();
+      ASSERT_EQ(dw.min.x, 0);
+      ASSERT_EQ(dw.min.y, 0);
+      // The default profile's 80 patches: 8 full block rows; without its forearm, 72: the last row
+      // is 2 patches long and the rest of it NaN with part 0.
+      const int patches = int(topo.patches.size()), rows = (patches + 9) / 10;
+      ASSERT_EQ(patches, forearm ? 80 : 72);
+      ASSERT_EQ(dw.max.x + 1, 10 * g);
+      ASSERT_EQ(dw.max.y + 1, rows * g);
+      const size_t w = size_t(10 * g), pixels = w * size_t(rows * g);
 
-    std::vector<float> ch[6];
-    std::vector<uint32_t> part(pixels);
-    const char* names[6] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z"};
-    Imf::FrameBuffer fb;
-    for (int c = 0; c < 6; ++c) {
-      ch[c].resize(pixels);
-      fb.insert(names[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(ch[c].data()), 4, 4 * w));
+      std::vector<float> ch[6];
+      std::vector<uint32_t> part(pixels);
+      const char* names[6] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z"};
+      Imf::FrameBuffer fb;
+      for (int c = 0; c < 6; ++c) {
+        ch[c].resize(pixels);
+        fb.insert(names[c],
+                  Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(ch[c].data()), 4, 4 * w));
+      }
+      fb.insert("part", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(part.data()), 4, 4 * w));
+      in.setFrameBuffer(fb);
+      in.readPixels(dw.min.y, dw.max.y);
+
+      // Inverse of the documented atlas: vertex (p, a, b) at pixel (p%10*g + b, p/10*g + a).
+      size_t bad = 0;
+      for (int p = 0; p < rows * 10; ++p)
+        for (int a = 0; a < g; ++a)
+          for (int b = 0; b < g; ++b) {
+            const size_t px = size_t(p / 10 * g + a) * w + size_t(p % 10 * g + b);
+            if (p >= patches) { // past the last patch
+              for (int c = 0; c < 6; ++c) bad += !std::isnan(ch[c][px]);
+              bad += part[px] != 0;
+              continue;
+            }
+            const size_t v = size_t(p) * size_t(g * g) + size_t(a * g + b);
+            for (int c = 0; c < 3; ++c) {
+              bad += bits(ch[c][px]) != bits(pos[3 * v + size_t(c)]);
+              bad += bits(ch[3 + c][px]) != bits(nrm[3 * v + size_t(c)]);
+            }
+            bad += part[px] != topo.part_ids[v];
+          }
+      EXPECT_EQ(bad, 0u);
+
+      EXPECT_EQ(attr<int>(header, "handsynth:tess"), 4);
+      EXPECT_FALSE(attr<std::string>(header, "handsynth:atlas").empty());
+      EXPECT_EQ(attr<int>(header, "handsynth:pose_index"), int(info.pose_index));
+      EXPECT_EQ(attr<std::string>(header, "handsynth:pose_id"), info.pose_id);
+      EXPECT_EQ(attr<std::string>(header, "handsynth:profile"), info.profile);
+      EXPECT_EQ(attr<std::string>(header, "handsynth:view"), info.view);
+      EXPECT_EQ(attr<std::string>(header, "handsynth:units"), "mm");
     }
-    fb.insert("part", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(part.data()), 4, 4 * w));
-    in.setFrameBuffer(fb);
-    in.readPixels(dw.min.y, dw.max.y);
-
-    // Inverse of the documented atlas: vertex (p, a, b) at pixel (p%10*g + b, p/10*g + a).
-    size_t bad = 0;
-    for (int p = 0; p < rows * 10; ++p)
-      for (int a = 0; a < g; ++a)
-        for (int b = 0; b < g; ++b) {
-          const size_t px = size_t(p / 10 * g + a) * w + size_t(p % 10 * g + b);
-          if (p >= patches) { // past the last patch
-            for (int c = 0; c < 6; ++c) bad += !std::isnan(ch[c][px]);
-            bad += part[px] != 0;
-            continue;
-          }
-          const size_t v = size_t(p) * size_t(g * g) + size_t(a * g + b);
-          for (int c = 0; c < 3; ++c) {
-            bad += bits(ch[c][px]) != bits(pos[3 * v + size_t(c)]);
-            bad += bits(ch[3 + c][px]) != bits(nrm[3 * v + size_t(c)]);
-          }
-          bad += part[px] != topo.part_ids[v];
-        }
-    EXPECT_EQ(bad, 0u);
-
-    EXPECT_EQ(attr<int>(header, "handsynth:tess"), 4);
-    EXPECT_FALSE(attr<std::string>(header, "handsynth:atlas").empty());
-    EXPECT_EQ(attr<int>(header, "handsynth:pose_index"), int(info.pose_index));
-    EXPECT_EQ(attr<std::string>(header, "handsynth:pose_id"), info.pose_id);
-    EXPECT_EQ(attr<std::string>(header, "handsynth:profile"), info.profile);
-    EXPECT_EQ(attr<std::string>(header, "handsynth:view"), info.view);
-    EXPECT_EQ(attr<std::string>(header, "handsynth:units"), "mm");
   }
   EXPECT_EQ(listing(dir_).size(), 5u);
 }

@@ -110,7 +110,7 @@ TEST_P(MeshClosure, ClosedManifoldOutwardPositiveVolume) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Profiles, MeshClosure,
-                         ::testing::Combine(::testing::Values("default", "paper", "anatomical"),
+                         ::testing::Combine(::testing::Values("default", "paper", "tubes"),
                                             ::testing::Values(2, 4, 8, 16)),
                          [](const auto& info) {
                            return std::string(std::get<0>(info.param)) + "_T" +
@@ -144,20 +144,20 @@ TEST(MeshNormals, AgreeWithTriangleWinding) {
 
 TEST(Topology, CountsAndPartIds) {
   // Counted by hand from the layouts (kernels/hand_model.h, host/model/topology.h):
-  //   tubes (paper, default): 5 chains x (4 bones + tip cap + wrist cap) x 2 = 60 patches, 20 apex
-  //   rows; sheet (anatomical): 4 fingers x (3 bones + tip) x 2 + thumb (2 bones + tip) x 2 x 2
+  //   tubes (paper, tubes): 5 chains x (4 bones + tip cap + wrist cap) x 2 = 60 patches, 20 apex
+  //   rows; sheet (default): 4 fingers x (3 bones + tip) x 2 + thumb (2 bones + tip) x 2 x 2
   //   halves + 2 palm rows x 8 columns + 4 collar + 8 forearm + 8 dome = 80 patches, 8 finger
   //   tip-cap + 4 thumb tip-cap + 8 dome apex rows = 20; sheet without a forearm: 72 patches.
   // A quad gives 2 triangles, less the degenerate one on an apex row.
-  hs::HandProfile no_forearm = hs::loadProfile("anatomical");
+  hs::HandProfile no_forearm = hs::loadProfile("default");
   no_forearm.rig.forearm_length = 0.0f;
-  const hs::HandProfile paper = hs::loadProfile("paper"), def = hs::loadProfile("default"),
-                        sheet = hs::loadProfile("anatomical");
+  const hs::HandProfile paper = hs::loadProfile("paper"), tubes = hs::loadProfile("tubes"),
+                        sheet = hs::loadProfile("default");
   const struct {
     const HsRig* rig;
     size_t patches, apex_rows;
   } cases[] = {
-      {&paper.rig, 60, 20}, {&def.rig, 60, 20}, {&sheet.rig, 80, 20}, {&no_forearm.rig, 72, 20}};
+      {&paper.rig, 60, 20}, {&tubes.rig, 60, 20}, {&sheet.rig, 80, 20}, {&no_forearm.rig, 72, 20}};
   for (const auto& c : cases)
     for (int tess : {2, 3, 8, 16}) {
       hs::Topology topo = hs::buildTopology(tess, *c.rig);

@@ -1,16 +1,27 @@
 // Golden outputs: every file `generate` writes for a few small batches with all outputs on,
-// against SHA-256 hashes taken with `sha256sum` before the host redesign (issue 8). A change
-// that must not alter outputs keeps these; a change that alters them on purpose (the surface)
-// regenerates tests/golden/*.sha256 with tests/golden/make_golden.sh and says so.
+// against SHA-256 hashes taken with `sha256sum` (first before the host redesign, issue 8). A
+// change that must not alter outputs keeps these; a change that alters them on purpose (the
+// surface) regenerates tests/golden/ with tests/golden/make_golden.sh and says so.
+// The manifest is the exception: it is kept whole (tests/golden/<case>.manifest.jsonl) and its
+// numbers are compared to a tolerance, the rest of its text exactly. Its keypoints differ in
+// their last float bits between builds for different CPUs (-march=native; seen between an
+// AVX-512 and an AVX2 machine, and between -march=native and -march=x86-64 on one machine)
+// while every mesh, map and image stays bit for bit the same.
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -49,7 +60,68 @@ std::string posesHead(const TempDir& dir, size_t rows) {
   return dir / "head.csv";
 }
 
-// Runs one case and compares every written file with tests/golden/<name>.sha256.
+// The numbers of a manifest line and the text between them.
+struct Tokens {
+  std::vector<std::string> text; // text.size() == numbers.size() + 1
+  std::vector<double> numbers;
+};
+Tokens tokenize(const std::string& line) {
+  Tokens t;
+  std::string cur;
+  for (size_t i = 0; i < line.size();) {
+    const char c = line[i];
+    const bool starts_number =
+        (c == '-' || (c >= '0' && c <= '9')) && (i == 0 || std::strchr("[:,", line[i - 1]));
+    if (starts_number) {
+      char* end = nullptr;
+      const double v = std::strtod(line.c_str() + i, &end);
+      t.text.push_back(cur);
+      cur.clear();
+      t.numbers.push_back(v);
+      i = size_t(end - line.c_str());
+    } else {
+      cur += c;
+      ++i;
+    }
+  }
+  t.text.push_back(cur);
+  return t;
+}
+
+// Two manifests: the same lines, the same text, numbers within 1e-4 (absolute, for values up
+// to about 1) or 1e-6 relative: keypoints in mm and pixels, 2 to 3 orders above float's last
+// bits, far below anything a change of the model or the pipeline would move.
+void expectSameManifest(const std::string& name, const std::string& expected_text,
+                        const std::string& actual_text) {
+  std::istringstream e(expected_text), a(actual_text);
+  std::string le, la;
+  size_t line = 0, worse = 0;
+  double worst = 0;
+  while (true) {
+    const bool ge = bool(std::getline(e, le)), ga = bool(std::getline(a, la));
+    if (!ge || !ga) {
+      EXPECT_EQ(ge, ga) << name << ": manifest line counts differ at line " << line;
+      break;
+    }
+    ++line;
+    const Tokens te = tokenize(le), ta = tokenize(la);
+    if (te.text != ta.text) {
+      ADD_FAILURE() << name << ": manifest line " << line << " differs beyond its numbers";
+      continue;
+    }
+    for (size_t k = 0; k < te.numbers.size(); ++k) {
+      const double d = std::fabs(te.numbers[k] - ta.numbers[k]);
+      worst = std::max(worst, d);
+      if (d > std::max(1e-4, 1e-6 * std::fabs(te.numbers[k])) && worse++ < 5)
+        ADD_FAILURE() << name << ": manifest line " << line << " number " << k << ": "
+                      << te.numbers[k] << " expected, " << ta.numbers[k] << " written";
+    }
+  }
+  std::printf("  %s: manifest numbers within %.3g of the golden ones\n", name.c_str(), worst);
+}
+
+// Runs one case and compares every written file with tests/golden/<name>.sha256, and the
+// manifest with tests/golden/<name>.manifest.jsonl.
 void checkCase(const std::string& name, const std::string& args) {
   TempDir dir;
   const std::string head = posesHead(dir, 30);
@@ -71,7 +143,13 @@ void checkCase(const std::string& name, const std::string& args) {
       EXPECT_EQ(it->second, hash) << name << ": " << rel << " differs";
   }
   for (const auto& [rel, hash] : actual)
-    EXPECT_TRUE(expected.count(rel)) << name << ": unexpected file " << rel;
+    EXPECT_TRUE(expected.count(rel) || rel == "manifest.jsonl")
+        << name << ": unexpected file " << rel;
+  const std::string golden_manifest =
+      std::string(HANDSYNTH_SOURCE_DIR) + "/tests/golden/" + name + ".manifest.jsonl";
+  ASSERT_TRUE(actual.count("manifest.jsonl")) << name << ": no manifest";
+  expectSameManifest(name, hs_test::readBytes(golden_manifest),
+                     hs_test::readBytes(dir.file("out/manifest.jsonl")));
 }
 
 } // namespace

@@ -343,7 +343,7 @@ TEST(PaperTables, UnjoinedThumbBoneAllRowsAndEq10) {
 // ---- Eq. (10) on the bottom patches of the full net ---------------------------------------
 
 TEST(PaperTables, BottomPatchesOfFullNetFollowEq10) {
-  for (const char* name : {"paper", "default", "anatomical"}) {
+  for (const char* name : {"paper", "default", "tubes"}) {
     hs::HandProfile prof = hs::loadProfile(name);
     for (size_t k = 0; k < 4; ++k) {
       Pose pose = paperPose(k * 3);
@@ -405,7 +405,7 @@ TEST(PaperTables, GlobalRotationTranslationMovesEveryPointRigidly) {
   const Mat3 Ry{{{cy, 0, sy}, {0, 1, 0}, {-sy, 0, cy}}};
   const Mat3 Rz{{{cz, -sz, 0}, {sz, cz, 0}, {0, 0, 1}}};
   const Mat3 R = mul(Rz, mul(Ry, Rx)); // x applied first
-  for (const char* name : {"paper", "default", "anatomical"}) {
+  for (const char* name : {"paper", "default", "tubes"}) {
     hs::HandProfile prof = hs::loadProfile(name);
     Pose rest = paperPose(5);
     if (std::string(name) == "default") { // abduction too where the profile has it
@@ -451,7 +451,7 @@ Pose randomPose(const hs::HandProfile& prof, uint64_t seed, int trial) {
 }
 
 TEST(Joins, ControlPointsOfConsecutiveBones) {
-  for (const char* name : {"paper", "default", "anatomical"}) {
+  for (const char* name : {"paper", "default", "tubes"}) {
     hs::HandProfile prof = hs::loadProfile(name);
     const hs::Topology topo = hs::buildTopology(hs::kMinTess, prof.rig);
     for (int trial = 0; trial < 20; ++trial) {
@@ -514,7 +514,7 @@ double angleDeg(D3 a, D3 b) {
 // Back side (upper patches): tangent plane continuous across every knuckle, any pose.
 TEST(Joins, UpperSurfaceNormalsContinuousAcrossKnuckles) {
   const int tess = 8;
-  for (const char* name : {"paper", "default", "anatomical"}) {
+  for (const char* name : {"paper", "default", "tubes"}) {
     hs::HandProfile prof = hs::loadProfile(name);
     hs::Topology topo = hs::buildTopology(tess, prof.rig);
     for (int trial = 0; trial < 10; ++trial) {

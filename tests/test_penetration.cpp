@@ -1,8 +1,8 @@
 // Interpenetration (host/render/penetration.h): the fast measure against a brute-force
 // reference of the same definition written here (every vertex against every triangle, its own
-// welding, loops and fans), closed-form cases on synthetic boxes, and the hand (the tube palm of
-// `default` and the palm sheet of `anatomical`): with the sheet nothing is inside anything at
-// rest, and a fingertip pushed into the palm is as deep as the palm's surface says.
+// welding, loops and fans), closed-form cases on synthetic boxes, and the hand (the palm sheet
+// of `default` and the tube palm of `tubes`): with the sheet nothing is inside anything at rest,
+// and a fingertip pushed into the palm is as deep as the palm's surface says.
 #include "host/eval/posed_mesh.h"
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
@@ -370,8 +370,8 @@ void expectSame(const hs::Penetration& fast, const hs::Penetration& ref, const s
   }
 }
 
-// The profiles of the hand tests: the tube palm (`default`) and the palm sheet (`anatomical`).
-const char* const kHandProfiles[] = {"default", "anatomical"};
+// The profiles of the hand tests: the palm sheet (`default`) and the tube palm (`tubes`).
+const char* const kHandProfiles[] = {"default", "tubes"};
 
 TEST(Penetration, HandBodiesAreClosedByTheirLoops) {
   for (const char* profile : kHandProfiles) {
@@ -414,7 +414,7 @@ TEST(Penetration, FastEqualsBruteForceOnGesturesAndRandomPoses) {
 }
 
 TEST(Penetration, ConcurrentCallsGiveTheSameAnswer) {
-  const HandCase hand(hs::kDefaultTess, "anatomical");
+  const HandCase hand(hs::kDefaultTess, "default");
   const std::vector<float> poses = hs::randomPoses(hand.prof, 99, 8);
   std::vector<std::vector<float>> meshes;
   for (size_t i = 0; i < 8; ++i)
@@ -432,15 +432,15 @@ TEST(Penetration, ConcurrentCallsGiveTheSameAnswer) {
   }
 }
 
-// The palm sheet (`anatomical`): at rest and in the open gestures no body reaches into another
-// (the tube palm of `default` does not have this property: there the index metacarpal tube lies
+// The palm sheet (`default`): at rest and in the open gestures no body reaches into another
+// (the tube palm of `tubes` does not have this property: there the index metacarpal tube lies
 // 9.9 mm inside the thumb's movable part at rest). The brute force says the same.
 TEST(Penetration, RestAndOpenHandsDoNotPenetrate) {
-  const HandCase hand(hs::kDefaultTess, "anatomical");
+  const HandCase hand(hs::kDefaultTess, "default");
   const hs::Penetration rest = hand.fast(hand.prof.rest.data());
   EXPECT_LT(rest.depth_mm, 0.5) << describe(rest);
   EXPECT_LT(hand.reference(hand.prof.rest.data()).depth_mm, 0.5);
-  const hs::PoseBatch& g = gestures("anatomical");
+  const hs::PoseBatch& g = gestures("default");
   int seen = 0;
   for (size_t i = 0; i < g.count; ++i)
     if (g.ids[i] == "open" || g.ids[i] == "spread") {
@@ -451,14 +451,14 @@ TEST(Penetration, RestAndOpenHandsDoNotPenetrate) {
   EXPECT_EQ(seen, 2);
 }
 
-// The palm sheet (`anatomical`): the thumb fully flexed and abducted buries its tip in the palm.
+// The palm sheet (`default`): the thumb fully flexed and abducted buries its tip in the palm.
 TEST(Penetration, ThumbTipPushedIntoThePalmIsAsDeepAsThePalmSurfaceSays) {
   // Pose from the DOFs: the rest pose with the thumb's four DOFs at their upper limits.
   // Independent estimate: the thumb tip keypoint (the apex of the tip cap, on the skin) checked
   // inside the palm's surface by the brute-force winding number, its depth the distance to the
   // palm's triangles. The measure, a maximum over every vertex, is at least that, of the same
   // order, found on the thumb near its tip, and equal to the brute force.
-  const HandCase hand(hs::kDefaultTess, "anatomical");
+  const HandCase hand(hs::kDefaultTess, "default");
   std::vector<float> pose(hand.prof.rest.begin(), hand.prof.rest.end());
   for (const char* dof : {"thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp_flex", "thumb_ip_flex"})
     pose[size_t(hs::findDof(dof))] = hand.prof.limits[size_t(hs::findDof(dof))].hi;
@@ -499,13 +499,12 @@ TEST(Penetration, ThumbTipPushedIntoThePalmIsAsDeepAsThePalmSurfaceSays) {
 
 namespace {
 
-// The gestures retuned for the palm sheet (data/gestures_anatomical.csv, issue 9: the bundled
-// gestures under 1 mm): no finger inside another finger or the palm, by the fast measure and
-// by the brute-force reference.
-TEST(Penetration, AnatomicalGesturesStayUnderOneMillimetre) {
-  const HandCase hand(hs::kDefaultTess, "anatomical");
-  const hs::PoseBatch g =
-      hs::readPoses(hs_test::dataFile("gestures_anatomical.csv"), profileNamed("anatomical"));
+// The bundled gestures (data/gestures.csv, retuned for the palm sheet; issue 9: under 1 mm):
+// no finger inside another finger or the palm, by the fast measure and by the brute-force
+// reference.
+TEST(Penetration, BundledGesturesStayUnderOneMillimetre) {
+  const HandCase hand(hs::kDefaultTess, "default");
+  const hs::PoseBatch& g = gestures("default");
   ASSERT_EQ(g.count, 13u);
   for (size_t i = 0; i < g.count; ++i) {
     const hs::Penetration fast = hand.fast(g.pose(i)), ref = hand.reference(g.pose(i));

@@ -152,7 +152,7 @@ namespace {
 // The palm sheet's keys are checked like the rest: a bad rule, a missing section, a hollow out
 // of range, and rational section weights (the sheet is polynomial) name the key.
 TEST(Profile, MalformedPalmSheetNamesTheKey) {
-  const nlohmann::json good = nlohmann::json::parse(bundledText("anatomical"));
+  const nlohmann::json good = nlohmann::json::parse(bundledText("default"));
   EXPECT_EQ(errorOf(good.dump()), "");
   auto withChange = [&](auto change) {
     nlohmann::json j = good;

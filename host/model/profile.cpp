@@ -164,6 +164,16 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
     for (int i = 0; i < 4; ++i) rig.section_weight[c][i] = float(v[i]);
     rig.tip_cap[c] = float(rd.positive(rd.member(ch, "tip_cap", path), path + "tip_cap"));
     rig.wrist_cap[c] = float(rd.positive(rd.member(ch, "wrist_cap", path), path + "wrist_cap"));
+    // Fingertip pad (ours, kernels/hand_model.h hs_tip_pad): absent = none; a pad deeper than
+    // the distal bone's half-height is not a pad.
+    rig.tip_pad[c] = 0.0f;
+    if (ch.contains("tip_pad")) {
+      double pad = rd.number(ch["tip_pad"], path + "tip_pad");
+      if (!(pad >= 0.0 && pad <= double(rig.half_height[c][3])))
+        rd.fail(path + "tip_pad", "must be in [0, half_height[3]] (" +
+                                      std::to_string(rig.half_height[c][3]) + " mm)");
+      rig.tip_pad[c] = float(pad);
+    }
   }
 
   // The palm: absent = HS_PALM_TUBES (each fixed bone a tube with a wrist dome); an object
@@ -250,7 +260,7 @@ HandProfile loadProfile(const std::string& name_or_path) {
     struct stat st;
     if (stat(path.c_str(), &st) != 0)
       throw Error("unknown profile '" + name_or_path + "' (no " + path +
-                  "); bundled: default, paper, anatomical; or give a path to a .json file");
+                  "); bundled: default, paper, tubes; or give a path to a .json file");
   }
   HandProfile prof = parseProfile(readFile(path), path);
   if (prof.name.empty()) {

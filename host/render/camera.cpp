@@ -22,10 +22,11 @@ constexpr int kMaxImageSize = 8192;
 constexpr double kRigidTolerance = 1e-4;
 
 // Look-at point of every preset: the centre of the axis-aligned bounding box of the default
-// profile's rest mesh at T = 8 (box x -113.244..45.044, y -17.826..12.750, z -175.100..11.685),
-// measured with controlNetsSerial + surfacesSerial; test Camera.PresetTargetIsRestBoxCentre
+// profile's rest mesh at T = 8 without its forearm stub (part id 17: the presets frame the hand
+// to the wrist, as hand data sets crop; the forearm may leave the image): box x
+// -110.558..50.241, y -47.464..17.000, z -175.100..12.000. Test Camera.PresetTargetIsRestBoxCentre
 // recomputes it from the library and fails if the profile drifts by more than 1 mm.
-constexpr double kTarget[3] = {-34.10, -2.54, -81.71};
+constexpr double kTarget[3] = {-30.16, -15.23, -81.55};
 // Camera centre to target along the optical axis: far enough that perspective stays mild and the
 // nearest point of any +-30 deg pose is still ~290 mm away.
 constexpr double kDistanceMm = 450.0;
@@ -33,11 +34,12 @@ constexpr double kDistanceMm = 450.0;
 struct Preset {
   const char* name;
   double rows[9]; // camera x (right), y (down), z (forward) axes in hand space
-  // fx = fy = focal_scale * min(width, height). Measured: max over vertices of max(|x/z|, |y/z|)
-  // in camera space, over the 13 gestures of data/gestures.csv x rot_x, rot_y, rot_z in
-  // {-30, 0, 30} deg (351 poses) and the 1,000 poses of data/poses.csv at T = 8, is M = 0.3926
-  // (back), 0.3915 (palm), 0.3499 (thumb), 0.3461 (little), 0.3804 (tips); focal_scale =
-  // 0.38 / M, rounded down, leaves >= 12% of the image on every side for the worst of them.
+  // fx = fy = focal_scale * min(width, height). Measured: max over the hand's vertices (the
+  // forearm's aside) of max(|x/z|, |y/z|) in camera space, over the 13 gestures of
+  // data/gestures.csv x rot_x, rot_y, rot_z in {-30, 0, 30} deg (351 poses) and the 1,000 poses
+  // of data/poses.csv at T = 8, is M = 0.3994 (back), 0.3839 (palm), 0.3871 (thumb), 0.3818
+  // (little), 0.3754 (tips); focal_scale = 0.38 / M, rounded down, leaves >= 12% of the image on
+  // every side for the worst of them.
   // Test Camera.PresetsFrameRotatedGestures checks 10..15% on that set.
   double focal_scale;
 };
@@ -45,11 +47,11 @@ struct Preset {
 // Image "up" is toward the fingertips in the back/palm views and toward the back of the hand
 // in the side and tips views; each row triple is right-handed (x = y cross z).
 constexpr Preset kPresets[] = {
-    {"back", {1, 0, 0, 0, 0, 1, 0, -1, 0}, 0.96},     // above the back, looking down -y
-    {"palm", {-1, 0, 0, 0, 0, 1, 0, 1, 0}, 0.97},     // below the palm, looking up +y
-    {"thumb", {0, 0, 1, 0, -1, 0, 1, 0, 0}, 1.08},    // on the -x side, looking along +x
-    {"little", {0, 0, -1, 0, -1, 0, -1, 0, 0}, 1.09}, // on the +x side, looking along -x
-    {"tips", {-1, 0, 0, 0, -1, 0, 0, 0, 1}, 0.99},    // beyond the fingertips, looking along +z
+    {"back", {1, 0, 0, 0, 0, 1, 0, -1, 0}, 0.95},     // above the back, looking down -y
+    {"palm", {-1, 0, 0, 0, 0, 1, 0, 1, 0}, 0.98},     // below the palm, looking up +y
+    {"thumb", {0, 0, 1, 0, -1, 0, 1, 0, 0}, 0.98},    // on the -x side, looking along +x
+    {"little", {0, 0, -1, 0, -1, 0, -1, 0, 0}, 0.99}, // on the +x side, looking along -x
+    {"tips", {-1, 0, 0, 0, -1, 0, 0, 0, 1}, 1.01},    // beyond the fingertips, looking along +z
 };
 
 std::string presetList() {

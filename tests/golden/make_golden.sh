@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Regenerates tests/golden/*.sha256 (the expected outputs of tests/test_golden.cpp) with the
-# given handsynth binary. Run it only when outputs change on purpose, and say so in the commit.
+# Regenerates tests/golden/*.sha256 and *.manifest.jsonl (the expected outputs of
+# tests/test_golden.cpp) with the given handsynth binary. Run it only when outputs change on purpose, and say so in the commit.
 #   tests/golden/make_golden.sh ./build/handsynth
 set -euo pipefail
 bin=$(realpath "$1")
@@ -15,8 +15,11 @@ run() { # name, args
   rm -rf "$tmp/out"
   # shellcheck disable=SC2086
   "$bin" $args --out "$tmp/out" --quiet
-  (cd "$tmp/out" && find . -type f | sed 's|^\./||' | LC_ALL=C sort | xargs sha256sum) \
-    > "$src/tests/golden/$name.sha256"
+  # Every file's hash but the manifest's, which is kept whole: its numbers are compared to a
+  # tolerance (tests/test_golden.cpp).
+  (cd "$tmp/out" && find . -type f ! -name manifest.jsonl | sed 's|^\./||' | LC_ALL=C sort |
+    xargs sha256sum) > "$src/tests/golden/$name.sha256"
+  cp "$tmp/out/manifest.jsonl" "$src/tests/golden/$name.manifest.jsonl"
 }
 run ply_all generate --backend tbb --poses @DATA/gestures.csv --tess 4 --size 64x48 \
   --camera all --preview --controlnets --geometry-image --mesh ply
