@@ -81,6 +81,7 @@ void BM_EndToEnd(benchmark::State& state) {
   hs::GenerateOptions opt;
   opt.poses_path = posesNpy();
   opt.out_dir = scratchDir("e2e");
+  opt.profile = hs::benchProfileName(); // the profile the poses were drawn for
   opt.tess = int(state.range(0));
   opt.width = opt.height = int(state.range(1));
   opt.backend = state.range(2) ? hs::Backend::kOpenCl : hs::Backend::kTbb;
