@@ -476,9 +476,15 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
       break;
     }
   }
+  bool finished = false; // the one write done and the run ended between the check and the kill
   if (!exited) {
     ::kill(pid, SIGKILL);
-    EXPECT_EQ(waitFor(pid).signal, SIGKILL) << readBytes(log);
+    const Exit e = waitFor(pid);
+    if (e.signal != SIGKILL) {
+      // A loaded machine (ctest -j) can let the run finish first: then it ended normally.
+      EXPECT_TRUE(e.exited && e.status == 0) << readBytes(log);
+      finished = true;
+    }
   }
   ASSERT_FALSE(exited) << "the run ended before the kill: " << readBytes(log);
   ASSERT_TRUE(writing) << "the manifest stayed empty for 8 s";
@@ -492,6 +498,10 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
   EXPECT_LE(records.size(), total) << bytes << " bytes after the kill";
   if (records.size() < total && torn.empty()) {
     EXPECT_EQ(records.size(), 0u) << "a partial chunk without a torn tail";
+  }
+  if (finished) {
+    EXPECT_EQ(records.size(), total) << "a run that ended normally lists every pose";
+    EXPECT_TRUE(torn.empty());
   }
   expectRecordsComplete(records, out, 0);
 }
