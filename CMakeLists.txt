@@ -54,6 +54,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/poses/csv_pose_source.cpp
   host/poses/npy_pose_source.cpp
   host/poses/random_poses.cpp
+  host/poses/sampler.cpp
   host/eval/evaluator_factory.cpp
   host/eval/cpu_evaluators.cpp
   host/eval/posed_mesh.cpp
@@ -78,13 +79,14 @@ set(HANDSYNTH_HOST_SOURCES
   host/job/progress.cpp
   host/job/pipeline.cpp
   host/job/generate.cpp
+  host/job/sample.cpp
 )
 add_library(handsynth_core STATIC ${HANDSYNTH_HOST_SOURCES} ${HANDSYNTH_KERNEL_FILES})
 target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handsynth_core PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
   OpenEXR::OpenEXR PNG::PNG)
 target_compile_definitions(handsynth_core PUBLIC
-  HANDSYNTH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  HANDSYNTH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data" HANDSYNTH_VERSION="${PROJECT_VERSION}")
 
 if(HANDSYNTH_WITH_OPENCL)
   set(HANDSYNTH_KERNEL_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.h)

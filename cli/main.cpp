@@ -1,4 +1,4 @@
-// handsynth command line: dofs, info, devices, generate, section.
+// handsynth command line: dofs, info, devices, generate, sample, section.
 #include "host/eval/cl_evaluator.h"
 #include "host/eval/evaluator_factory.h"
 #include "host/eval/posed_mesh.h"
@@ -6,6 +6,7 @@
 #include "host/io/png.h"
 #include "host/job/generate.h"
 #include "host/job/process.h"
+#include "host/job/sample.h"
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
@@ -134,6 +135,65 @@ CLI::Validator oneOf(std::vector<std::string> names) {
   return CLI::IsMember(std::move(names));
 }
 
+// The sampler's flags (handsynth sample, and generate --sample). Weights "fist:2,open:1".
+struct SamplerFlags {
+  hs::SamplerOptions opt;
+  std::string weights;
+};
+
+void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
+  app->add_option("--count", f.opt.count, "Number of samples (default 1000)")
+      ->check(CLI::Range(size_t(1), size_t(1) << 40));
+  app->add_option("--seed", f.opt.seed, "Random seed (default 0)");
+  app->add_option("--rotation", f.opt.rotation_deg,
+                  "Global rotation range: rot_x, rot_y, rot_z uniform in +-DEG (default 30)")
+      ->check(CLI::Range(0.0, 180.0));
+  app->add_option("--translation", f.opt.translation_mm,
+                  "Global translation range: tx, ty, tz uniform in +-MM (default 0)")
+      ->check(CLI::Range(0.0, 2000.0));
+  app->add_option("--dip-ratio", f.opt.dip_pip_ratio, "prior: DIP = ratio x PIP (default 2/3)")
+      ->check(CLI::Range(0.0, 2.0));
+  app->add_option("--dip-noise", f.opt.dip_noise_deg, "prior: DIP noise +-DEG (default 5)")
+      ->check(CLI::Range(0.0, 90.0));
+  app->add_option("--mcp-correlation", f.opt.mcp_correlation,
+                  "prior: correlation of neighbouring MCP flexions, [0, 1) (default 0.6)")
+      ->check(CLI::Range(0.0, 0.999));
+  app->add_option("--gestures", f.opt.gestures_path,
+                  "gestures/sequence: gesture file (default data/gestures.csv)");
+  app->add_option("--weights", f.weights, "gestures/sequence: weights, e.g. fist:2,open:1");
+  app->add_option("--noise", f.opt.noise_deg, "gestures/sequence: per-DOF noise +-DEG (default 5)")
+      ->check(CLI::Range(0.0, 90.0));
+  app->add_option("--frames", f.opt.frames, "sequence: frames per sequence (default 30)")
+      ->check(CLI::Range(size_t(1), size_t(100000)));
+  app->add_option("--fps", f.opt.fps, "sequence: frames per second (default 30)")
+      ->check(CLI::Range(0.001, 10000.0));
+  app->add_option("--max-penetration", f.opt.max_penetration_mm,
+                  "Redraw poses with a finger deeper than MM in another finger or the palm "
+                  "(default 1; 0 = no check)")
+      ->check(CLI::Range(0.0, 1000.0));
+  app->add_option("--attempts", f.opt.max_attempts, "Draws per sample at most (default 32)")
+      ->check(CLI::Range(1, 4096));
+}
+
+// "fist:2,open:1" -> [(fist, 2), (open, 1)].
+std::vector<std::pair<std::string, double>> parseWeights(const std::string& text) {
+  std::vector<std::pair<std::string, double>> out;
+  size_t start = 0;
+  while (start < text.size()) {
+    size_t comma = text.find(',', start);
+    if (comma == std::string::npos) comma = text.size();
+    const std::string item = text.substr(start, comma - start);
+    const size_t colon = item.rfind(':');
+    char* end = nullptr;
+    const double w = colon == std::string::npos ? 0 : std::strtod(item.c_str() + colon + 1, &end);
+    if (colon == std::string::npos || colon == 0 || end == item.c_str() + colon + 1 || *end)
+      throw hs::Error("--weights: '" + item + "': expected NAME:WEIGHT");
+    out.emplace_back(item.substr(0, colon), w);
+    start = comma + 1;
+  }
+  return out;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -170,7 +230,19 @@ int main(int argc, char** argv) {
   std::string codec = hs::exrCodecName(hs::kDefaultExrCodec);
   CLI::App* generate =
       app.add_subcommand("generate", "Poses -> meshes, maps, control nets, manifest");
-  generate->add_option("--poses", gen.poses_path, "Pose file (.csv or .npy)")->required();
+  std::string gen_sample;
+  SamplerFlags gen_sampler;
+  CLI::Option* gen_poses =
+      generate->add_option("--poses", gen.poses_path, "Pose file (.csv or .npy)");
+  CLI::Option* gen_sample_opt =
+      generate
+          ->add_option("--sample", gen_sample,
+                       "Draw the poses instead: uniform, prior, gestures or sequence (the "
+                       "sampler's flags as for 'sample')")
+          ->check(oneOf({"uniform", "prior", "gestures", "sequence"}));
+  gen_poses->excludes(gen_sample_opt);
+  generate->require_option(1, 0);
+  addSamplerFlags(generate, gen_sampler);
   generate->add_option("--out", gen.out_dir, "Output directory (created if missing)")
       ->required()
       ->check([](const std::string& dir) {
@@ -222,6 +294,20 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   generate->add_flag("--quiet", gen.quiet, "No progress and no summary on stderr");
 
+  hs::SampleJobOptions samp;
+  std::string samp_mode = "prior";
+  SamplerFlags samp_flags;
+  CLI::App* sample = app.add_subcommand("sample", "Draw poses (uniform, prior, gestures, "
+                                                  "sequence) into a .csv or .npy pose file");
+  sample->add_option("--out", samp.out, "Pose file to write (.csv or .npy)")->required();
+  sample->add_option("--mode", samp_mode, "uniform, prior (default), gestures or sequence")
+      ->check(oneOf({"uniform", "prior", "gestures", "sequence"}));
+  sample->add_option("--profile", samp.profile, "Hand profile name or .json path");
+  sample->add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")
+      ->check(CLI::Range(0, 1024));
+  sample->add_flag("--quiet", samp.quiet, "No summary on stderr");
+  addSamplerFlags(sample, samp_flags);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -235,7 +321,20 @@ int main(int argc, char** argv) {
     if (*info) return printInfo(info_tess, info_profile);
     if (app.got_subcommand("devices")) return printDevices();
     if (*section) return writeSections(sec);
+    if (*sample) {
+      samp.sampler = samp_flags.opt;
+      samp.sampler.mode = hs::parseSampleMode(samp_mode);
+      samp.sampler.weights = parseWeights(samp_flags.weights);
+      hs::ProcessSettings process(threads);
+      hs::runSample(samp, stderr);
+      return 0;
+    }
     if (*generate) {
+      if (!gen_sample.empty()) {
+        gen.sample = gen_sampler.opt;
+        gen.sample->mode = hs::parseSampleMode(gen_sample);
+        gen.sample->weights = parseWeights(gen_sampler.weights);
+      }
       gen.outputs.mesh = hs::parseMeshFormat(mesh_format);
       gen.backend = hs::parseBackend(backend);
       gen.outputs.maps = maps == "exr";
@@ -247,6 +346,13 @@ int main(int argc, char** argv) {
       hs::ProcessSettings process(threads);
       hs::GenerateReport r = hs::runGenerate(gen, stderr);
       if (!gen.quiet) printSummary(r, gen.out_dir);
+      if (!gen.quiet && gen.sample)
+        std::fprintf(stderr,
+                     "handsynth: sampled (%s, seed %llu): %zu draws rejected over %.2f mm "
+                     "penetration, %zu unresolved; record %s/dataset.json\n",
+                     gen_sample.c_str(), static_cast<unsigned long long>(gen.sample->seed),
+                     r.rejected_draws, gen.sample->max_penetration_mm, r.unresolved,
+                     gen.out_dir.c_str());
       return 0;
     }
   } catch (const hs::Error& e) {

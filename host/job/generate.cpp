@@ -2,11 +2,13 @@
 
 #include "host/job/pipeline.h"
 #include "host/job/progress.h"
+#include "host/job/sample.h"
 #include "host/poses/pose_source.h"
 #include "host/render/camera_provider.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 
@@ -21,6 +23,9 @@ void checkOptions(const GenerateOptions& opt) {
                 std::to_string(kMinTess) + ".." + std::to_string(kMaxTess));
   if (opt.out_dir.empty()) throw Error("output directory: empty path");
   if (opt.chunk == 0) throw Error("chunk size must be >= 1");
+  if (opt.sample && !opt.poses_path.empty())
+    throw Error("--poses and --sample: give one pose source, not both");
+  if (!opt.sample && opt.poses_path.empty()) throw Error("no poses: give --poses or --sample");
 }
 
 } // namespace
@@ -39,7 +44,19 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   std::unique_ptr<CameraProvider> cameras;
   if (want_views)
     cameras = std::make_unique<FixedCameras>(loadCameras(opt.cameras, opt.width, opt.height));
-  std::unique_ptr<PoseSource> source = openPoseFile(opt.poses_path, profile, opt.rows);
+  std::unique_ptr<PoseSampler> sampler;
+  SamplerTotals sampled;
+  std::unique_ptr<PoseSource> source;
+  if (opt.sample) {
+    sampler = std::make_unique<PoseSampler>(
+        profile, *opt.sample,
+        opt.sample->max_penetration_mm > 0 ? makePenetrationCheck(profile) : PenetrationCheck());
+    const size_t total = opt.sample->count;
+    const size_t first = std::min(opt.rows.first, total);
+    source = makeSamplerSource(*sampler, first, std::min(opt.rows.count, total - first), &sampled);
+  } else {
+    source = openPoseFile(opt.poses_path, profile, opt.rows);
+  }
   EvaluatorChoice eval = makeEvaluator(opt.backend, topo, opt.cl_device);
   if (notes && !eval.notice.empty()) std::fprintf(notes, "handsynth: %s\n", eval.notice.c_str());
 
@@ -76,12 +93,21 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   }
   for (const auto& sink : sinks) sink->finish(totals);
   progress.update(stats.poses, true);
+  if (sampler) {
+    // The run record: what made these poses (dataset.json beside the manifest).
+    AtomicFile record(opt.out_dir + "/dataset.json");
+    record.write(
+        samplerRecordJson(*sampler, sampled, ",\"first\":" + std::to_string(opt.rows.first)));
+    record.commit();
+  }
 
   GenerateReport report;
   report.poses = stats.poses;
   report.files = stats.files + totals.files;
   report.bytes = stats.bytes + totals.bytes;
   report.clamped = source->clampedCount();
+  report.rejected_draws = sampled.rejected_draws;
+  report.unresolved = sampled.unresolved;
   report.backend = eval.evaluator->name();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.read_s = stats.read_s;

@@ -6,17 +6,23 @@
 #include "host/eval/evaluator_factory.h"
 #include "host/model/topology.h"
 #include "host/poses/pose_source.h"
+#include "host/poses/sampler.h"
 #include "host/sinks/sinks.h"
 
 #include <cstdio>
+#include <optional>
 #include <string>
 
 namespace hs {
 
 struct GenerateOptions {
-  std::string poses_path; // .csv or .npy
-  PoseFileOptions rows;   // clamping, and the row range (first, count) to read
-  std::string out_dir;    // created if missing; must not be empty
+  std::string poses_path; // .csv or .npy (or `sample` instead)
+  // Poses drawn by the sampler instead of read from a file (issue 10; `rows` then selects the
+  // sample indices first .. first + count - 1 of sample.count). The run record, with the
+  // sampler's settings and totals, is written to <out_dir>/dataset.json.
+  std::optional<SamplerOptions> sample;
+  PoseFileOptions rows; // clamping, and the row range (first, count) to read
+  std::string out_dir;  // created if missing; must not be empty
   std::string profile = "default";
   int tess = kDefaultTess; // kMinTess..kMaxTess
   Backend backend = Backend::kAuto;
@@ -30,6 +36,7 @@ struct GenerateOptions {
 
 struct GenerateReport {
   size_t poses = 0, files = 0, clamped = 0;
+  size_t rejected_draws = 0, unresolved = 0; // sampling: draws over the penetration threshold
   unsigned long long bytes = 0;
   double seconds = 0;
   std::string backend; // the evaluator's name: "opencl (<device>)", "tbb", "serial"

@@ -20,6 +20,9 @@ namespace hs {
 namespace {
 
 constexpr std::string_view kIdColumn = "id";
+// A sequence frame's timestamp (handsynth sample --mode sequence): checked, then not used.
+constexpr std::string_view kTimeColumn = "time_s";
+constexpr int kTimeDof = -2;
 constexpr size_t kReadBufferBytes = size_t(1) << 16;
 
 bool isBlankChar(char c) {
@@ -218,7 +221,7 @@ private:
     column_dof_.resize(num_fields_);
     column_name_.resize(num_fields_);
     std::array<bool, kNumDofs> seen{};
-    int id_column = -1;
+    int id_column = -1, time_column = -1;
     for (size_t k = 0; k < num_fields_; ++k) {
       std::string_view name = fields_[k];
       column_name_[k] = std::string(name);
@@ -228,6 +231,12 @@ private:
         if (id_column >= 0) throw Error(where + "duplicate column");
         id_column = int(k);
         column_dof_[k] = -1;
+        continue;
+      }
+      if (name == kTimeColumn) {
+        if (time_column >= 0) throw Error(where + "duplicate column");
+        time_column = int(k);
+        column_dof_[k] = kTimeDof;
         continue;
       }
       int dof = findDof(name);
@@ -287,7 +296,10 @@ private:
     std::string id;
     for (size_t k = 0; k < num_fields_; ++k) {
       const char* problem = nullptr;
-      if (column_dof_[k] < 0) {
+      float time = 0;
+      if (column_dof_[k] == kTimeDof) {
+        problem = parseNumber(fields_[k], time);
+      } else if (column_dof_[k] < 0) {
         if (fields_[k].find('"') != std::string_view::npos)
           problem = "quoted fields are not supported";
         else

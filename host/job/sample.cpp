@@ -1,0 +1,187 @@
+#include "host/job/sample.h"
+
+#include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/model/topology.h"
+#include "host/render/penetration.h"
+#include "host/util/error.h"
+#include "host/util/file_util.h"
+#include "host/util/json_text.h"
+#include "host/util/npy.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cinttypes>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#ifndef HANDSYNTH_VERSION
+#define HANDSYNTH_VERSION "unknown"
+#endif
+
+namespace hs {
+
+namespace {
+
+uint64_t fnv1a64(const std::string& bytes) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ull;
+  return h;
+}
+
+bool endsWith(const std::string& s, const char* suffix) {
+  const size_t n = std::strlen(suffix);
+  return s.size() >= n && s.compare(s.size() - n, n, suffix) == 0;
+}
+
+constexpr size_t kChunk = 4096;
+
+} // namespace
+
+PenetrationCheck makePenetrationCheck(const HandProfile& profile, int tess) {
+  struct Shared {
+    HandProfile prof;
+    Topology topo;
+    PenetrationModel model;
+  };
+  auto shared = std::make_shared<Shared>();
+  shared->prof = profile;
+  shared->topo = buildTopology(tess, profile.rig);
+  const PosedBatch rest = posedMesh(profile, shared->topo, profile.rest.data());
+  shared->model = makePenetrationModel(shared->topo, rest.positions.data());
+  return [shared](const float* pose) {
+    const PosedBatch hand = posedMesh(shared->prof, shared->topo, pose);
+    return measurePenetration(shared->model, hand.positions.data()).depth_mm;
+  };
+}
+
+std::string samplerRecordJson(const PoseSampler& sampler, const SamplerTotals& totals,
+                              const std::string& extra_fields) {
+  const HandProfile& prof = sampler.profile();
+  char hash[32];
+  std::snprintf(hash, sizeof hash, "%016" PRIx64, fnv1a64(readFile(prof.origin)));
+  std::string s = "{";
+  appendKey(s, "program");
+  appendJsonString(s, "handsynth");
+  s += ',';
+  appendKey(s, "version");
+  appendJsonString(s, HANDSYNTH_VERSION);
+  s += ',';
+  appendKey(s, "profile");
+  appendJsonString(s, prof.name);
+  s += ',';
+  appendKey(s, "profile_file");
+  appendJsonString(s, prof.origin);
+  s += ',';
+  appendKey(s, "profile_fnv1a64");
+  appendJsonString(s, hash);
+  s += ',';
+  appendKey(s, "sampler");
+  s += sampler.settingsJson();
+  s += ',';
+  appendKey(s, "samples");
+  s += std::to_string(totals.samples.load());
+  s += ',';
+  appendKey(s, "rejected_draws");
+  s += std::to_string(totals.rejected_draws.load());
+  s += ',';
+  appendKey(s, "unresolved");
+  s += std::to_string(totals.unresolved.load());
+  s += extra_fields;
+  s += "}\n";
+  return s;
+}
+
+SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool csv = endsWith(opt.out, ".csv"), npy = endsWith(opt.out, ".npy");
+  if (!csv && !npy) throw Error("--out: '" + opt.out + "': expected a .csv or .npy file name");
+  const HandProfile profile = loadProfile(opt.profile);
+  const PoseSampler sampler(profile, opt.sampler,
+                            opt.sampler.max_penetration_mm > 0 ? makePenetrationCheck(profile)
+                                                               : PenetrationCheck());
+  const size_t count = opt.sampler.count;
+  const bool sequence = opt.sampler.mode == SampleMode::kSequence;
+  const bool named = opt.sampler.mode == SampleMode::kGestures || sequence;
+
+  AtomicFile out(opt.out);
+  if (csv) {
+    std::string header = "id";
+    if (sequence) header += ",time_s";
+    for (int d = 0; d < kNumDofs; ++d) header += std::string(",") + dofTable()[size_t(d)].name;
+    out.write(header + "\n");
+  } else {
+    out.write(npyHeader(NpyType::kFloat32, {count, size_t(kNumDofs)}));
+  }
+  SamplerTotals totals;
+  std::string rows; // NPY: ids (and times) of named samples, for the record
+  std::vector<float> values;
+  std::vector<SampleInfo> info;
+  for (size_t first = 0; first < count; first += kChunk) {
+    const size_t n = std::min(kChunk, count - first);
+    values.assign(n * size_t(kNumDofs), 0.0f);
+    info.assign(n, SampleInfo());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i < r.end(); ++i)
+        info[i] = sampler.draw(first + i, &values[i * size_t(kNumDofs)]);
+    });
+    std::string text;
+    for (size_t i = 0; i < n; ++i) {
+      totals.samples++;
+      totals.rejected_draws += size_t(info[i].attempts - (info[i].unresolved ? 0 : 1));
+      totals.unresolved += info[i].unresolved;
+      if (csv) {
+        text += info[i].id;
+        if (sequence) {
+          text += ',';
+          appendDouble(text, info[i].time_s);
+        }
+        for (int d = 0; d < kNumDofs; ++d) {
+          text += ',';
+          appendFloat(text, values[i * size_t(kNumDofs) + size_t(d)]);
+        }
+        text += '\n';
+      } else if (named) {
+        if (!rows.empty()) rows += ',';
+        rows += '[';
+        appendJsonString(rows, info[i].id);
+        if (sequence) {
+          rows += ',';
+          appendDouble(rows, info[i].time_s);
+        }
+        rows += ']';
+      }
+    }
+    if (csv)
+      out.write(text);
+    else
+      out.write(values.data(), values.size() * sizeof(float));
+  }
+  std::string extra;
+  if (npy && named) extra = ",\"rows\":[" + rows + "]";
+  AtomicFile record(opt.out + ".json");
+  record.write(samplerRecordJson(sampler, totals, extra));
+  out.commit();
+  record.commit();
+
+  SampleReport report;
+  report.samples = totals.samples;
+  report.rejected_draws = totals.rejected_draws;
+  report.unresolved = totals.unresolved;
+  report.record = opt.out + ".json";
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (log && !opt.quiet)
+    std::fprintf(log,
+                 "handsynth: %zu samples (%s, seed %llu) in %s, %zu draws rejected over %.2f mm "
+                 "penetration, %zu unresolved, %.2f s; record %s\n",
+                 report.samples, sampleModeName(opt.sampler.mode),
+                 static_cast<unsigned long long>(opt.sampler.seed), opt.out.c_str(),
+                 report.rejected_draws, opt.sampler.max_penetration_mm, report.unresolved,
+                 report.seconds, report.record.c_str());
+  return report;
+}
+
+} // namespace hs

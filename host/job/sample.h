@@ -1,0 +1,41 @@
+// handsynth: the `sample` job (issue 10): draws poses with hs::PoseSampler and writes them as a
+// pose file (.csv or .npy) with a run record beside it, and the plausibility test the sampler
+// is given (the interpenetration measure on the posed mesh).
+#pragma once
+
+#include "host/model/profile.h"
+#include "host/poses/sampler.h"
+
+#include <cstdio>
+#include <string>
+
+namespace hs {
+
+// Penetration (mm, hs::measurePenetration) of a pose's mesh at tessellation `tess`; safe to
+// call from several threads.
+PenetrationCheck makePenetrationCheck(const HandProfile& profile, int tess = 8);
+
+// The run record of a sampler: program and version, the profile's name, file and FNV-1a 64
+// hash of its bytes, the sampler's settings, and the totals so far. One JSON object.
+std::string samplerRecordJson(const PoseSampler& sampler, const SamplerTotals& totals,
+                              const std::string& extra_fields = "");
+
+struct SampleJobOptions {
+  SamplerOptions sampler;
+  std::string profile = "default";
+  std::string out; // .csv or .npy
+  bool quiet = false;
+};
+
+struct SampleReport {
+  size_t samples = 0, rejected_draws = 0, unresolved = 0;
+  double seconds = 0;
+  std::string record; // path of the run record (<out>.json)
+};
+
+// Writes `out` (CSV: id, time_s for sequences, the 26 DOFs; NPY: float32 (count, 26), ids and
+// times in the record) and `<out>.json`, each under its final name only when complete. Throws
+// hs::Error naming the option or file.
+SampleReport runSample(const SampleJobOptions& options, std::FILE* log);
+
+} // namespace hs

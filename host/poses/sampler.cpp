@@ -1,0 +1,397 @@
+#include "host/poses/sampler.h"
+
+#include "host/poses/pose_io.h"
+#include "host/poses/random_poses.h"
+#include "host/util/error.h"
+#include "host/util/json_text.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace hs {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Stream numbers of one draw: (attempt, purpose). Purposes below 4096.
+constexpr uint64_t kUniformDof = 0;      // + dof
+constexpr uint64_t kNoiseDof = 64;       // + dof (+ 32 for a sequence's second key pose)
+constexpr uint64_t kMcpNormal = 160;     // + 2 finger, + 1: Box-Muller pairs
+constexpr uint64_t kDipNoise = 176;      // + finger
+constexpr uint64_t kGestureChoice = 192; // + key pose (0, 1); + 2 + retry
+constexpr uint64_t kGlobal = 300;        // + 0..5: rot x y z, t x y z
+
+uint64_t stream(uint64_t attempt, uint64_t purpose) {
+  return (attempt << 12) | purpose;
+}
+
+int dofIndex(const char* name) {
+  const int d = findDof(name);
+  if (d < 0) throw Error(std::string("sampler: no DOF '") + name + "'");
+  return d;
+}
+
+const char* const kFingers[4] = {"index", "middle", "ring", "little"};
+
+// Standard normal from two uniforms (Box-Muller), and its CDF.
+double normal(double u1, double u2) {
+  return std::sqrt(-2.0 * std::log(std::max(u1, 1e-300))) * std::cos(2.0 * kPi * u2);
+}
+double normalCdf(double z) {
+  return 0.5 * std::erfc(-z / std::sqrt(2.0));
+}
+
+double lerpLimit(const DofLimit& lim, double t) {
+  return std::clamp(double(lim.lo) + (double(lim.hi) - double(lim.lo)) * t, double(lim.lo),
+                    double(lim.hi));
+}
+
+double clampLimit(const DofLimit& lim, double v) {
+  return std::clamp(v, double(lim.lo), double(lim.hi));
+}
+
+bool isArticulation(int dof) {
+  return dof < HS_DOF_ROT_X;
+}
+
+} // namespace
+
+const char* sampleModeName(SampleMode mode) {
+  switch (mode) {
+  case SampleMode::kUniform:
+    return "uniform";
+  case SampleMode::kPrior:
+    return "prior";
+  case SampleMode::kGestures:
+    return "gestures";
+  case SampleMode::kSequence:
+    return "sequence";
+  }
+  return "?";
+}
+
+SampleMode parseSampleMode(const std::string& name) {
+  for (SampleMode m :
+       {SampleMode::kUniform, SampleMode::kPrior, SampleMode::kGestures, SampleMode::kSequence})
+    if (name == sampleModeName(m)) return m;
+  throw Error("--mode: unknown sampling mode '" + name + "' (uniform, prior, gestures, sequence)");
+}
+
+PoseSampler::PoseSampler(const HandProfile& profile, SamplerOptions options, PenetrationCheck check)
+    : profile_(profile), options_(std::move(options)), check_(std::move(check)) {
+  const SamplerOptions& o = options_;
+  auto need = [](bool ok, const std::string& what) {
+    if (!ok) throw Error("sampler: " + what);
+  };
+  need(o.count >= 1, "--count must be at least 1");
+  need(std::isfinite(o.rotation_deg) && o.rotation_deg >= 0 && o.rotation_deg <= 180,
+       "--rotation must be in [0, 180] deg");
+  need(std::isfinite(o.translation_mm) && o.translation_mm >= 0 && o.translation_mm <= 2000,
+       "--translation must be in [0, 2000] mm");
+  need(std::isfinite(o.dip_pip_ratio) && o.dip_pip_ratio >= 0 && o.dip_pip_ratio <= 2,
+       "--dip-ratio must be in [0, 2]");
+  need(std::isfinite(o.dip_noise_deg) && o.dip_noise_deg >= 0 && o.dip_noise_deg <= 90,
+       "--dip-noise must be in [0, 90] deg");
+  need(std::isfinite(o.mcp_correlation) && o.mcp_correlation >= 0 && o.mcp_correlation < 1,
+       "--mcp-correlation must be in [0, 1)");
+  need(std::isfinite(o.noise_deg) && o.noise_deg >= 0 && o.noise_deg <= 90,
+       "--noise must be in [0, 90] deg");
+  need(o.frames >= 1 && o.frames <= 100000, "--frames must be in [1, 100000]");
+  need(std::isfinite(o.fps) && o.fps > 0 && o.fps <= 10000, "--fps must be in (0, 10000]");
+  need(std::isfinite(o.max_penetration_mm), "--max-penetration must be finite");
+  need(o.max_attempts >= 1 && o.max_attempts <= 4096, "--attempts must be in [1, 4096]");
+
+  if (o.mode == SampleMode::kGestures || o.mode == SampleMode::kSequence) {
+    std::string path = o.gestures_path;
+    if (path.empty()) path = profileDir() + "/../gestures.csv";
+    gestures_ = readPoses(path, profile_);
+    if (gestures_.count == 0) throw Error(path + ": no gestures");
+    std::vector<double> w(gestures_.count, o.weights.empty() ? 1.0 : 0.0);
+    for (const auto& [name, weight] : o.weights) {
+      if (!(std::isfinite(weight) && weight >= 0))
+        throw Error("--weights: gesture '" + name + "': weight must be finite and >= 0");
+      size_t found = 0;
+      for (size_t i = 0; i < gestures_.count; ++i)
+        if (gestures_.ids[i] == name) w[i] = weight, ++found;
+      if (!found) throw Error("--weights: no gesture '" + name + "' in " + path);
+    }
+    double total = 0;
+    for (double x : w) total += x;
+    if (!(total > 0)) throw Error("--weights: every weight is 0");
+    double acc = 0;
+    for (double x : w) {
+      weight_.push_back(x / total);
+      cumulative_.push_back(acc += x / total);
+      distinct_gestures_ += x > 0;
+    }
+    cumulative_.back() = 1.0;
+  }
+}
+
+void PoseSampler::globalMotion(uint64_t index, uint64_t attempt, float* pose) const {
+  for (int axis = 0; axis < 6; ++axis) {
+    const int dof = HS_DOF_ROT_X + axis;
+    const double bound = axis < 3 ? options_.rotation_deg : options_.translation_mm;
+    const DofLimit& lim = profile_.limits[size_t(dof)];
+    const double lo = std::max(double(lim.lo), -bound), hi = std::min(double(lim.hi), bound);
+    const double u = uniform01(options_.seed, index, stream(attempt, kGlobal + uint64_t(axis)));
+    pose[dof] = float(lo <= hi ? std::clamp(lo + (hi - lo) * u, lo, hi) : 0.0);
+  }
+}
+
+// A gesture (chosen by weight) plus uniform noise on every articulation DOF. salt tells a
+// sequence's two key poses apart.
+void PoseSampler::keyPose(uint64_t index, uint64_t attempt, uint64_t salt, float* pose,
+                          std::string& name) const {
+  auto choose = [&](uint64_t purpose) {
+    const double u = uniform01(options_.seed, index, stream(attempt, purpose));
+    const size_t g =
+        size_t(std::lower_bound(cumulative_.begin(), cumulative_.end(), u) - cumulative_.begin());
+    return std::min(g, gestures_.count - 1);
+  };
+  size_t pick = choose(kGestureChoice + salt);
+  // A sequence's second key pose is another gesture (when the weights allow one): further
+  // streams until it differs.
+  if (salt == 1 && distinct_gestures_ > 1) {
+    const size_t first = choose(kGestureChoice);
+    for (uint64_t retry = 1; pick == first && retry < 64; ++retry)
+      pick = choose(kGestureChoice + 2 + retry);
+  }
+  name = gestures_.ids[pick];
+  const float* src = gestures_.pose(pick);
+  for (int d = 0; d < kNumDofs; ++d) {
+    double v = src[d];
+    if (isArticulation(d)) {
+      const double n =
+          uniform01(options_.seed, index, stream(attempt, kNoiseDof + 32 * salt + uint64_t(d)));
+      v = clampLimit(profile_.limits[size_t(d)], v + options_.noise_deg * (2 * n - 1));
+    }
+    pose[d] = float(v);
+  }
+}
+
+void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& info) const {
+  const SamplerOptions& o = options_;
+  const uint64_t seed = o.seed;
+  char id[64];
+  switch (o.mode) {
+  case SampleMode::kUniform:
+    for (int d = 0; d < HS_DOF_ROT_X; ++d)
+      pose[d] = float(lerpLimit(profile_.limits[size_t(d)],
+                                uniform01(seed, k, stream(attempt, kUniformDof + uint64_t(d)))));
+    globalMotion(k, attempt, pose);
+    std::snprintf(id, sizeof id, "s%06zu", k);
+    info.id = id;
+    break;
+  case SampleMode::kPrior: {
+    // Thumb and abductions uniform.
+    for (int d = 0; d < HS_DOF_ROT_X; ++d)
+      pose[d] = float(lerpLimit(profile_.limits[size_t(d)],
+                                uniform01(seed, k, stream(attempt, kUniformDof + uint64_t(d)))));
+    // MCP flexions: z_f = rho z_{f-1} + sqrt(1 - rho^2) e_f, each z_f standard normal, mapped
+    // to its limits by the normal CDF (uniform marginals).
+    const double rho = o.mcp_correlation;
+    double z = 0;
+    for (int f = 0; f < 4; ++f) {
+      const double e =
+          normal(uniform01(seed, k, stream(attempt, kMcpNormal + 2 * uint64_t(f))),
+                 uniform01(seed, k, stream(attempt, kMcpNormal + 2 * uint64_t(f) + 1)));
+      z = f == 0 ? e : rho * z + std::sqrt(1 - rho * rho) * e;
+      const int mcp = dofIndex((std::string(kFingers[f]) + "_mcp_flex").c_str());
+      pose[mcp] = float(lerpLimit(profile_.limits[size_t(mcp)], normalCdf(z)));
+      // DIP follows PIP.
+      const int pip = dofIndex((std::string(kFingers[f]) + "_pip_flex").c_str());
+      const int dip = dofIndex((std::string(kFingers[f]) + "_dip_flex").c_str());
+      const double n = uniform01(seed, k, stream(attempt, kDipNoise + uint64_t(f)));
+      pose[dip] = float(clampLimit(profile_.limits[size_t(dip)],
+                                   o.dip_pip_ratio * pose[pip] + o.dip_noise_deg * (2 * n - 1)));
+    }
+    globalMotion(k, attempt, pose);
+    std::snprintf(id, sizeof id, "s%06zu", k);
+    info.id = id;
+    break;
+  }
+  case SampleMode::kGestures: {
+    std::string name;
+    keyPose(k, attempt, 0, pose, name);
+    globalMotion(k, attempt, pose);
+    std::snprintf(id, sizeof id, "s%06zu-", k);
+    info.id = id + name;
+    break;
+  }
+  case SampleMode::kSequence: {
+    const uint64_t seq = k / o.frames, frame = k % o.frames;
+    float a[kNumDofs], b[kNumDofs];
+    std::string na, nb;
+    keyPose(seq, attempt, 0, a, na);
+    keyPose(seq, attempt, 1, b, nb);
+    const double t = o.frames > 1 ? double(frame) / double(o.frames - 1) : 0.0;
+    const double s = t * t * (3 - 2 * t); // smoothstep: at rest at both ends
+    for (int d = 0; d < kNumDofs; ++d) pose[d] = float(double(a[d]) + (double(b[d]) - a[d]) * s);
+    globalMotion(seq, attempt, pose);
+    std::snprintf(id, sizeof id, "q%06llu-f%03llu-", static_cast<unsigned long long>(seq),
+                  static_cast<unsigned long long>(frame));
+    info.id = id + na + "-" + nb;
+    info.time_s = double(frame) / o.fps;
+    break;
+  }
+  }
+}
+
+SampleInfo PoseSampler::draw(size_t k, float* pose) const {
+  SampleInfo info;
+  const bool checked = check_ && options_.max_penetration_mm > 0;
+  if (!checked) {
+    drawOnce(k, 0, pose, info);
+    return info;
+  }
+  float best[kNumDofs];
+  SampleInfo best_info;
+  double best_pen = std::numeric_limits<double>::infinity();
+  for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
+    SampleInfo cur;
+    drawOnce(k, uint64_t(attempt), pose, cur);
+    double pen;
+    if (options_.mode == SampleMode::kSequence) {
+      // Judged on the sequence's key poses (the same for every frame of the sequence).
+      float a[kNumDofs], b[kNumDofs];
+      std::string na, nb;
+      const uint64_t seq = k / options_.frames;
+      keyPose(seq, uint64_t(attempt), 0, a, na);
+      keyPose(seq, uint64_t(attempt), 1, b, nb);
+      pen = std::max(check_(a), check_(b));
+    } else {
+      pen = check_(pose);
+    }
+    cur.attempts = attempt + 1;
+    cur.penetration = pen;
+    if (pen <= options_.max_penetration_mm) return cur;
+    if (pen < best_pen) {
+      best_pen = pen;
+      best_info = cur;
+      std::copy(pose, pose + kNumDofs, best);
+    }
+  }
+  std::copy(best, best + kNumDofs, pose);
+  best_info.attempts = options_.max_attempts;
+  best_info.unresolved = true;
+  return best_info;
+}
+
+std::string PoseSampler::settingsJson() const {
+  const SamplerOptions& o = options_;
+  std::string s = "{";
+  appendKey(s, "mode");
+  appendJsonString(s, sampleModeName(o.mode));
+  s += ',';
+  appendKey(s, "seed");
+  s += std::to_string(o.seed);
+  s += ',';
+  appendKey(s, "count");
+  s += std::to_string(o.count);
+  s += ',';
+  appendKey(s, "rotation_deg");
+  appendDouble(s, o.rotation_deg);
+  s += ',';
+  appendKey(s, "translation_mm");
+  appendDouble(s, o.translation_mm);
+  if (o.mode == SampleMode::kPrior) {
+    s += ',';
+    appendKey(s, "dip_pip_ratio");
+    appendDouble(s, o.dip_pip_ratio);
+    s += ',';
+    appendKey(s, "dip_noise_deg");
+    appendDouble(s, o.dip_noise_deg);
+    s += ',';
+    appendKey(s, "mcp_correlation");
+    appendDouble(s, o.mcp_correlation);
+  }
+  if (o.mode == SampleMode::kGestures || o.mode == SampleMode::kSequence) {
+    s += ',';
+    appendKey(s, "gestures");
+    appendJsonString(s, o.gestures_path.empty() ? "data/gestures.csv (bundled)" : o.gestures_path);
+    s += ',';
+    appendKey(s, "weights");
+    s += '{';
+    for (size_t i = 0; i < gestures_.count; ++i) {
+      if (i) s += ',';
+      appendJsonString(s, gestures_.ids[i]);
+      s += ':';
+      appendDouble(s, weight_[i]);
+    }
+    s += "},";
+    appendKey(s, "noise_deg");
+    appendDouble(s, o.noise_deg);
+  }
+  if (o.mode == SampleMode::kSequence) {
+    s += ',';
+    appendKey(s, "frames");
+    s += std::to_string(o.frames);
+    s += ',';
+    appendKey(s, "fps");
+    appendDouble(s, o.fps);
+  }
+  s += ',';
+  appendKey(s, "max_penetration_mm");
+  appendDouble(s, check_ ? o.max_penetration_mm : 0.0);
+  s += ',';
+  appendKey(s, "max_attempts");
+  s += std::to_string(o.max_attempts);
+  s += '}';
+  return s;
+}
+
+namespace {
+
+class SamplerPoseSource final : public PoseSource {
+public:
+  SamplerPoseSource(const PoseSampler& sampler, size_t first, size_t count, SamplerTotals* totals)
+      : sampler_(sampler), next_(first), end_(first + count), totals_(totals),
+        name_(std::string("sampler (") + sampleModeName(sampler.options().mode) + ", seed " +
+              std::to_string(sampler.options().seed) + ")") {}
+
+  void next(PoseBatch& out, size_t max_poses) override {
+    const size_t n = std::min(max_poses, end_ - next_);
+    out.count = n;
+    out.values.assign(n * size_t(kNumDofs), 0.0f);
+    out.ids.assign(n, std::string());
+    std::vector<SampleInfo> info(n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i < r.end(); ++i) {
+        info[i] = sampler_.draw(next_ + i, out.pose(i));
+        out.ids[i] = info[i].id;
+      }
+    });
+    if (totals_)
+      for (const SampleInfo& s : info) {
+        totals_->samples++;
+        totals_->rejected_draws += size_t(s.attempts - (s.unresolved ? 0 : 1));
+        totals_->unresolved += s.unresolved;
+      }
+    next_ += n;
+  }
+  size_t nextIndex() const override { return next_; }
+  size_t totalHint() const override { return end_ - next_; }
+  const std::string& name() const override { return name_; }
+
+private:
+  const PoseSampler& sampler_;
+  size_t next_, end_;
+  SamplerTotals* totals_;
+  std::string name_;
+};
+
+} // namespace
+
+std::unique_ptr<PoseSource> makeSamplerSource(const PoseSampler& sampler, size_t first,
+                                              size_t count, SamplerTotals* totals) {
+  return std::make_unique<SamplerPoseSource>(sampler, first, count, totals);
+}
+
+} // namespace hs
