@@ -74,6 +74,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/sinks/controlnet_sink.cpp
   host/sinks/exr_sinks.cpp
   host/sinks/preview_sink.cpp
+  host/sinks/png16_sink.cpp
   host/sinks/manifest_sink.cpp
   host/job/process.cpp
   host/job/progress.cpp

@@ -253,8 +253,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(hs::kMinTess, hs::kMaxTess));
   generate->add_option("--mesh", mesh_format, "Mesh output: ply, obj, npy or none")
       ->check(oneOf({"ply", "obj", "npy", "none"}));
-  generate->add_option("--maps", maps, "Depth/normal/part maps: exr (default) or none")
-      ->check(oneOf({"exr", "none"}));
+  generate
+      ->add_option("--maps", maps,
+                   "Maps: exr (default: depth, normals, parts), png16 (16-bit depth in mm), "
+                   "exr,png16, or none")
+      ->check(oneOf({"exr", "png16", "exr,png16", "png16,exr", "none"}));
   generate->add_option("--camera", gen.cameras,
                        "Camera preset (back, palm, thumb, little, tips), 'all', a comma list, or "
                        "a camera JSON file");
@@ -337,7 +340,8 @@ int main(int argc, char** argv) {
       }
       gen.outputs.mesh = hs::parseMeshFormat(mesh_format);
       gen.backend = hs::parseBackend(backend);
-      gen.outputs.maps = maps == "exr";
+      gen.outputs.maps = maps.find("exr") != std::string::npos;
+      gen.outputs.depth_png16 = maps.find("png16") != std::string::npos;
       std::array<int, 2> wh = hs::parseSize(size);
       gen.width = wh[0];
       gen.height = wh[1];

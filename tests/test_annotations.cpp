@@ -7,14 +7,10 @@
 #include "host/model/profile.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
+#include "tests/exr_test_support.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-
-#include <ImfChannelList.h>
-#include <ImfFrameBuffer.h>
-#include <ImfHeader.h>
-#include <ImfInputFile.h>
 
 #include <algorithm>
 #include <cmath>
@@ -30,19 +26,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<float> readZ(const std::string& path, int& width, int& height) {
-  Imf::InputFile file(path.c_str());
-  Imath::Box2i dw = file.header().dataWindow();
-  width = dw.max.x - dw.min.x + 1;
-  height = dw.max.y - dw.min.y + 1;
-  std::vector<float> z(size_t(width) * size_t(height));
-  Imf::FrameBuffer fb;
-  fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float),
-                            sizeof(float) * size_t(width)));
-  file.setFrameBuffer(fb);
-  file.readPixels(dw.min.y, dw.max.y);
-  return z;
-}
+using hs_test::readZ;
 
 TEST(Annotations, KeypointsProjectAndVisibilityFollowsDepthMap) {
   char tmpl[] = "/tmp/handsynth_annot_XXXXXX";

@@ -111,11 +111,13 @@ TEST(Cli, MainCommandPoseFileGivesBatchedNpy) {
   hs::NpyArray f = hs::readNpy(tmp / "faces.npy");
   EXPECT_EQ(f.type, hs::NpyType::kInt32);
   EXPECT_EQ(f.shape, (std::vector<size_t>{topo.triangle_count, 3}));
-  // 4 npy files + the manifest + maps/ with one EXR per pose (default camera "back").
+  // 4 npy files + the manifest + the run record (dataset.json) + maps/ with one EXR per pose
+  // (default camera "back").
   size_t entries = 0;
   for (auto it = fs::directory_iterator(tmp.path()); it != fs::directory_iterator(); ++it)
     ++entries;
-  EXPECT_EQ(entries, 6u);
+  EXPECT_EQ(entries, 7u);
+  EXPECT_TRUE(fs::exists(tmp / "dataset.json"));
   EXPECT_EQ(countFiles(tmp / "maps", ".exr"), rows);
 }
 

@@ -3,8 +3,9 @@
 // change that must not alter outputs keeps these; a change that alters them on purpose (the
 // surface) regenerates tests/golden/ with tests/golden/make_golden.sh and says so.
 // The manifest is the exception: it is kept whole (tests/golden/<case>.manifest.jsonl) and its
-// numbers are compared to a tolerance, the rest of its text exactly. Its keypoints differ in
-// their last float bits between builds for different CPUs (-march=native; seen between an
+// numbers are compared to a tolerance, the rest of its text exactly. dataset.json (the run
+// record, which names the pose file by its path) is only required to be there. Its keypoints differ
+// in their last float bits between builds for different CPUs (-march=native; seen between an
 // AVX-512 and an AVX2 machine, and between -march=native and -march=x86-64 on one machine)
 // while every mesh, map and image stays bit for bit the same.
 #include "tests/test_support.h"
@@ -143,11 +144,12 @@ void checkCase(const std::string& name, const std::string& args) {
       EXPECT_EQ(it->second, hash) << name << ": " << rel << " differs";
   }
   for (const auto& [rel, hash] : actual)
-    EXPECT_TRUE(expected.count(rel) || rel == "manifest.jsonl")
+    EXPECT_TRUE(expected.count(rel) || rel == "manifest.jsonl" || rel == "dataset.json")
         << name << ": unexpected file " << rel;
   const std::string golden_manifest =
       std::string(HANDSYNTH_SOURCE_DIR) + "/tests/golden/" + name + ".manifest.jsonl";
   ASSERT_TRUE(actual.count("manifest.jsonl")) << name << ": no manifest";
+  EXPECT_TRUE(actual.count("dataset.json")) << name << ": no run record";
   expectSameManifest(name, hs_test::readBytes(golden_manifest),
                      hs_test::readBytes(dir.file("out/manifest.jsonl")));
 }

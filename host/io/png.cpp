@@ -1,4 +1,5 @@
-// PNG coding with libpng (8-bit RGB), through memory so the file goes through AtomicFile.
+// PNG coding with libpng (8-bit RGB, 16-bit grey), through memory so the file goes through
+// AtomicFile.
 #include "host/io/png.h"
 
 #include "host/util/error.h"
@@ -41,6 +42,32 @@ void pngWrite(png_structp png, png_bytep data, png_size_t size) {
 }
 
 void pngFlush(png_structp) {}
+
+// Returns false with err.message set on failure. rows: height rows of row_bytes each.
+bool encodeRows(int width, int height, int bit_depth, int colour, const unsigned char* rows,
+                size_t row_bytes, std::string& out, PngError& err) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, onPngError, onPngWarning);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!info) {
+    png_destroy_write_struct(&png, nullptr);
+    std::snprintf(err.message, sizeof err.message, "out of memory");
+    return false;
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  png_set_write_fn(png, &out, pngWrite, pngFlush);
+  png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), bit_depth, colour,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  if (bit_depth == 16) png_set_swap(png); // our samples are little-endian, PNG's big-endian
+  for (int y = 0; y < height; ++y)
+    png_write_row(png, const_cast<png_bytep>(rows + size_t(y) * row_bytes));
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return true;
+}
 
 // Returns false with err.message set on failure.
 bool encodePng(const Rgb8Image& image, std::string& out, PngError& err) {
@@ -126,6 +153,45 @@ bool decodePng(const std::string& data, Rgb8Image& image, PngError& err) {
   return true;
 }
 
+// Decodes a 16-bit greyscale PNG (anything else is an error).
+bool decodeGray16(const std::string& data, Gray16Image& image, PngError& err) {
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, onPngError, onPngWarning);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!info) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    std::snprintf(err.message, sizeof err.message, "out of memory");
+    return false;
+  }
+  PngSource src{&data, 0};
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    return false;
+  }
+  png_set_read_fn(png, &src, pngRead);
+  png_read_info(png, info);
+  if (png_get_color_type(png, info) != PNG_COLOR_TYPE_GRAY || png_get_bit_depth(png, info) != 16 ||
+      png_get_interlace_type(png, info) != PNG_INTERLACE_NONE)
+    png_error(png, "not a 16-bit greyscale PNG");
+  png_set_swap(png);
+  png_read_update_info(png, info);
+  const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
+  if (w > 65536 || h > 65536) png_error(png, "image too large");
+  image.width = int(w);
+  image.height = int(h);
+  bool allocated = true;
+  try {
+    image.pixels.resize(size_t(w) * size_t(h));
+  } catch (const std::bad_alloc&) {
+    allocated = false;
+  }
+  if (!allocated) png_error(png, "out of memory");
+  for (png_uint_32 y = 0; y < h; ++y)
+    png_read_row(png, reinterpret_cast<png_bytep>(image.pixels.data() + size_t(y) * w), nullptr);
+  png_read_end(png, nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return true;
+}
+
 } // namespace
 
 void writePng(const std::string& path, const Rgb8Image& image) {
@@ -144,6 +210,25 @@ Rgb8Image readPng(const std::string& path) {
   Rgb8Image image;
   PngError err;
   if (!decodePng(data, image, err)) throw Error(path + ": bad PNG: " + err.message);
+  return image;
+}
+
+void writePng16(const std::string& path, const Gray16Image& image) {
+  assert(image.pixels.size() == size_t(image.width) * size_t(image.height));
+  std::string data;
+  PngError err;
+  if (!encodeRows(image.width, image.height, 16, PNG_COLOR_TYPE_GRAY,
+                  reinterpret_cast<const unsigned char*>(image.pixels.data()),
+                  size_t(image.width) * 2, data, err))
+    throw Error(path + ": cannot write PNG: " + err.message);
+  writeFileAtomic(path, data);
+}
+
+Gray16Image readPng16(const std::string& path) {
+  const std::string data = readFile(path);
+  Gray16Image image;
+  PngError err;
+  if (!decodeGray16(data, image, err)) throw Error(path + ": cannot read PNG: " + err.message);
   return image;
 }
 

@@ -1,9 +1,11 @@
-// handsynth: PNG files (8-bit RGB) for the previews.
+// handsynth: PNG files: 8-bit RGB for the previews, 16-bit grey for depth in millimetres.
 #pragma once
 
 #include "host/render/preview.h"
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace hs {
 
@@ -12,5 +14,13 @@ void writePng(const std::string& path, const Rgb8Image& image);
 
 // Read back (for tests): throws hs::Error on a bad file.
 Rgb8Image readPng(const std::string& path);
+
+struct Gray16Image {
+  int width = 0, height = 0;
+  std::vector<uint16_t> pixels; // row-major, width * height
+};
+// 16-bit greyscale PNG, atomically; readPng16 reads only 16-bit greyscale files.
+void writePng16(const std::string& path, const Gray16Image& image);
+Gray16Image readPng16(const std::string& path);
 
 } // namespace hs

@@ -5,8 +5,10 @@
 #include "host/job/sample.h"
 #include "host/poses/pose_source.h"
 #include "host/render/camera_provider.h"
+#include "host/render/keypoints.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
+#include "host/util/json_text.h"
 
 #include <algorithm>
 #include <chrono>
@@ -26,6 +28,48 @@ void checkOptions(const GenerateOptions& opt) {
   if (opt.sample && !opt.poses_path.empty())
     throw Error("--poses and --sample: give one pose source, not both");
   if (!opt.sample && opt.poses_path.empty()) throw Error("no poses: give --poses or --sample");
+}
+
+// The annotation contract (README "Outputs"), stated in every run's dataset.json.
+std::string conventionsJson(const OutputOptions& outputs) {
+  std::string s = "\"conventions\":{";
+  auto text = [&](const char* key, const char* value) {
+    appendKey(s, key);
+    appendJsonString(s, value);
+    s += ',';
+  };
+  text("units", "millimetres; angles in degrees (dofs)");
+  text("hand", "right");
+  text("hand_frame", "wrist point 0 at the origin, fingers toward -z, the back of the hand "
+                     "toward +y, the thumb on the -x side");
+  text("camera", "OpenCV: x right, y down, z forward along the optical axis; pixel (i, j) "
+                 "covers [i, i+1) x [j, j+1), (0, 0) the top-left corner; u = fx x / z + cx");
+  text("camera_from_hand", "row-major 4x4 rigid transform taking hand-space points (mm) to "
+                           "camera space: p_camera = camera_from_hand * p_hand");
+  text("depth", "z-depth along the optical axis in mm (not the distance to the camera centre)");
+  text("depth_background", "EXR Z: +infinity; 16-bit PNG: 0");
+  appendKey(s, "depth_png16_scale_mm");
+  appendDouble(s, outputs.depth_png16 ? kPng16DepthScaleMm : 0.0);
+  s += ',';
+  text("normals", "unit, camera space (EXR N.X N.Y N.Z); background 0, 0, 0");
+  text("joint_order", "mediapipe21");
+  appendKey(s, "joints");
+  s += '[';
+  for (size_t j = 0; j < keypointNames().size(); ++j) {
+    if (j) s += ',';
+    appendJsonString(s, keypointNames()[j]);
+  }
+  s += "],";
+  text("keypoints", "joint centres; the five tips on the skin (the tip caps' apexes); 2-D "
+                    "keypoints in pixels, visible = not occluded in the view's depth map");
+  appendKey(s, "part_ids");
+  s += '[';
+  for (size_t p = 0; p < partNames().size(); ++p) {
+    if (p) s += ',';
+    appendJsonString(s, partNames()[p]);
+  }
+  s += "]}";
+  return s;
 }
 
 } // namespace
@@ -93,11 +137,19 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   }
   for (const auto& sink : sinks) sink->finish(totals);
   progress.update(stats.poses, true);
-  if (sampler) {
-    // The run record: what made these poses (dataset.json beside the manifest).
+  {
+    // The run record beside the manifest: the annotation contract, and what made the poses.
+    std::string extra = ",\"tess\":" + std::to_string(opt.tess) +
+                        ",\"first\":" + std::to_string(opt.rows.first) + "," +
+                        conventionsJson(opt.outputs);
     AtomicFile record(opt.out_dir + "/dataset.json");
-    record.write(
-        samplerRecordJson(*sampler, sampled, ",\"first\":" + std::to_string(opt.rows.first)));
+    if (sampler) {
+      record.write(samplerRecordJson(*sampler, sampled, extra));
+    } else {
+      std::string poses;
+      appendJsonString(poses, opt.poses_path);
+      record.write("{" + recordHeaderFields(profile) + ",\"poses\":" + poses + extra + "}\n");
+    }
     record.commit();
   }
 

@@ -118,6 +118,8 @@ PipelineStats runPipeline(PipelineInput& in) {
       if (f.per_pose) bytes += fileSizeOrZero(dir + f.path), ++count;
     for (const std::string& f : files.view_files)
       if (!f.empty()) bytes += fileSizeOrZero(dir + f), ++count;
+    for (const auto& view : files.view_extra)
+      for (const auto& kf : view) bytes += fileSizeOrZero(dir + kf.second), ++count;
     ch.bytes[i] = bytes;
     ch.file_counts[i] = count;
   };

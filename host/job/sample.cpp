@@ -58,12 +58,10 @@ PenetrationCheck makePenetrationCheck(const HandProfile& profile, int tess) {
   };
 }
 
-std::string samplerRecordJson(const PoseSampler& sampler, const SamplerTotals& totals,
-                              const std::string& extra_fields) {
-  const HandProfile& prof = sampler.profile();
+std::string recordHeaderFields(const HandProfile& prof) {
   char hash[32];
   std::snprintf(hash, sizeof hash, "%016" PRIx64, fnv1a64(readFile(prof.origin)));
-  std::string s = "{";
+  std::string s;
   appendKey(s, "program");
   appendJsonString(s, "handsynth");
   s += ',';
@@ -73,11 +71,14 @@ std::string samplerRecordJson(const PoseSampler& sampler, const SamplerTotals& t
   appendKey(s, "profile");
   appendJsonString(s, prof.name);
   s += ',';
-  appendKey(s, "profile_file");
-  appendJsonString(s, prof.origin);
-  s += ',';
   appendKey(s, "profile_fnv1a64");
   appendJsonString(s, hash);
+  return s;
+}
+
+std::string samplerRecordJson(const PoseSampler& sampler, const SamplerTotals& totals,
+                              const std::string& extra_fields) {
+  std::string s = "{" + recordHeaderFields(sampler.profile());
   s += ',';
   appendKey(s, "sampler");
   s += sampler.settingsJson();

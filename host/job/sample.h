@@ -15,8 +15,12 @@ namespace hs {
 // call from several threads.
 PenetrationCheck makePenetrationCheck(const HandProfile& profile, int tess = 8);
 
-// The run record of a sampler: program and version, the profile's name, file and FNV-1a 64
-// hash of its bytes, the sampler's settings, and the totals so far. One JSON object.
+// The fields every run record starts with (no braces): program, version, the profile's name and
+// the FNV-1a 64 hash of its file's bytes (no paths: a record is the same on any machine).
+std::string recordHeaderFields(const HandProfile& profile);
+
+// The run record of a sampler: recordHeaderFields, the sampler's settings, and the totals so
+// far. One JSON object.
 std::string samplerRecordJson(const PoseSampler& sampler, const SamplerTotals& totals,
                               const std::string& extra_fields = "");
 

@@ -6,6 +6,15 @@
 
 namespace hs {
 
+const std::array<const char*, HS_NUM_JOINTS>& keypointNames() {
+  static const std::array<const char*, HS_NUM_JOINTS> names = {
+      "wrist",      "thumb_cmc",  "thumb_mcp", "thumb_ip",   "thumb_tip",  "index_mcp",
+      "index_pip",  "index_dip",  "index_tip", "middle_mcp", "middle_pip", "middle_dip",
+      "middle_tip", "ring_mcp",   "ring_pip",  "ring_dip",   "ring_tip",   "little_mcp",
+      "little_pip", "little_dip", "little_tip"};
+  return names;
+}
+
 void handKeypoints(float* out, const HsRig& rig, const HsSkeleton& sk) {
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     const int c = j == 0 ? 0 : (j - 1) / HS_BONES_PER_CHAIN;

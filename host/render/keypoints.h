@@ -23,6 +23,10 @@ constexpr double kKeypointVisibilityMarginMm = 15.0;
 //   out: kJointFloatsPerPose floats (21 x (x, y, z), mm)
 void handKeypoints(float* out, const HsRig& rig, const HsSkeleton& sk);
 
+// The keypoints' names in that order ("mediapipe21": wrist, thumb_cmc .. thumb_tip, index_mcp
+// .. index_tip, middle_*, ring_*, little_*; MediaPipe calls the little finger "pinky").
+const std::array<const char*, HS_NUM_JOINTS>& keypointNames();
+
 struct ViewKeypoints {
   std::array<std::array<double, 3>, HS_NUM_JOINTS> camera; // camera space, mm
   std::array<std::array<double, 2>, HS_NUM_JOINTS> pixel;  // (u, v); NaN when not in front

@@ -45,13 +45,19 @@ void appendCamera(std::string& out, const Camera& cam) {
 }
 
 void appendView(std::string& out, const PoseView& view, const std::string& file,
-                const float* joints, const double* margins) {
+                const std::vector<std::pair<std::string, std::string>>& extra, const float* joints,
+                const double* margins) {
   const Camera& cam = *view.camera;
   out += "{\"camera\":";
   appendCamera(out, cam);
   if (!file.empty()) {
     out += ",\"file\":";
     appendJsonString(out, file);
+  }
+  for (const auto& [key, path] : extra) {
+    out += ',';
+    appendKey(out, key.c_str());
+    appendJsonString(out, path);
   }
   const ViewKeypoints k = projectKeypoints(cam, joints, view.maps->depth.data(), margins);
   out += ",\"keypoints_camera\":[";
@@ -146,7 +152,9 @@ public:
         const std::string& file = v < files.view_files.size() ? files.view_files[v] : kNoFile;
         double margins[HS_NUM_JOINTS];
         keypointMargins(margins, run_.profile->rig, sk, *pose.views[v].camera, keypoints);
-        appendView(rec, pose.views[v], file, keypoints, margins);
+        appendView(rec, pose.views[v], file,
+                   v < files.view_extra.size() ? files.view_extra[v] : kNoExtra, keypoints,
+                   margins);
       }
       rec += ']';
     }
@@ -183,6 +191,7 @@ public:
 
 private:
   static inline const std::string kNoFile;
+  static inline const std::vector<std::pair<std::string, std::string>> kNoExtra;
   RunContext run_;
   PenetrationModel penetration_;
   std::unique_ptr<AppendFile> file_;

@@ -56,6 +56,8 @@ struct PoseFiles {
   };
   std::vector<File> files;
   std::vector<std::string> view_files; // per rasterized view: its map file, or ""
+  // Per rasterized view, further files under their own keys (e.g. "depth_png16").
+  std::vector<std::vector<std::pair<std::string, std::string>>> view_extra;
   std::vector<std::pair<std::string, std::string>> fields; // extra record fields: key, JSON
 
   void add(std::string key, std::string path, bool per_pose = true) {
@@ -64,6 +66,10 @@ struct PoseFiles {
   void addViewFile(size_t view, std::string path) {
     if (view_files.size() <= view) view_files.resize(view + 1);
     view_files[view] = std::move(path);
+  }
+  void addViewFile(size_t view, std::string key, std::string path) {
+    if (view_extra.size() <= view) view_extra.resize(view + 1);
+    view_extra[view].emplace_back(std::move(key), std::move(path));
   }
 };
 

@@ -5,6 +5,7 @@
 #include "host/io/exr_io.h"
 #include "host/sinks/output_sink.h"
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,7 +19,8 @@ MeshFormat parseMeshFormat(const std::string& name);
 // Which outputs a run writes (README "Outputs").
 struct OutputOptions {
   MeshFormat mesh = MeshFormat::kPly;
-  bool maps = true; // maps/<index>_<camera>.exr
+  bool maps = true;         // maps/<index>_<camera>.exr
+  bool depth_png16 = false; // maps/<index>_<camera>_depth.png (16-bit, kPng16DepthScaleMm)
   ExrCodec exr_codec = kDefaultExrCodec;
   bool float_normals = false;
   bool geometry_image = false;
@@ -39,6 +41,12 @@ std::unique_ptr<OutputSink> makeControlNetSink();
 std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec);
 std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals);
 std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses);
+std::unique_ptr<OutputSink> makeDepthPng16Sink();
 std::unique_ptr<OutputSink> makeManifestSink();
+
+// The 16-bit PNG depth: millimetres per unit, and a depth's value (0: background, not finite,
+// or beyond 65,535 units; at least 1 otherwise).
+constexpr double kPng16DepthScaleMm = 1.0;
+uint16_t depthUnits(float depth_mm);
 
 } // namespace hs
