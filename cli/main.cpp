@@ -139,40 +139,70 @@ CLI::Validator oneOf(std::vector<std::string> names) {
 struct SamplerFlags {
   hs::SamplerOptions opt;
   std::string weights;
+  // Each flag and the modes that use it ("" = every mode).
+  std::vector<std::pair<CLI::Option*, std::string>> flags;
+
+  // A flag given where nothing would read it is an error, not a silent no-op.
+  void check(const std::string& mode, bool sampling) const {
+    for (const auto& [flag, modes] : flags) {
+      if (flag->count() == 0) continue;
+      if (!sampling)
+        throw hs::Error(flag->get_name() + ": a sampler flag; give --sample MODE, or drop it");
+      if (!modes.empty() && modes.find(mode) == std::string::npos)
+        throw hs::Error(flag->get_name() + ": not used by --mode " + mode + " (only " + modes +
+                        ")");
+    }
+  }
 };
 
 void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
-  app->add_option("--count", f.opt.count, "Number of samples (default 1000)")
-      ->check(CLI::Range(size_t(1), size_t(1) << 40));
-  app->add_option("--seed", f.opt.seed, "Random seed (default 0)");
-  app->add_option("--rotation", f.opt.rotation_deg,
-                  "Global rotation range: rot_x, rot_y, rot_z uniform in +-DEG (default 30)")
-      ->check(CLI::Range(0.0, 180.0));
-  app->add_option("--translation", f.opt.translation_mm,
-                  "Global translation range: tx, ty, tz uniform in +-MM (default 0)")
-      ->check(CLI::Range(0.0, 2000.0));
-  app->add_option("--dip-ratio", f.opt.dip_pip_ratio, "prior: DIP = ratio x PIP (default 2/3)")
-      ->check(CLI::Range(0.0, 2.0));
-  app->add_option("--dip-noise", f.opt.dip_noise_deg, "prior: DIP noise +-DEG (default 5)")
-      ->check(CLI::Range(0.0, 90.0));
-  app->add_option("--mcp-correlation", f.opt.mcp_correlation,
-                  "prior: correlation of neighbouring MCP flexions, [0, 1) (default 0.6)")
-      ->check(CLI::Range(0.0, 0.999));
-  app->add_option("--gestures", f.opt.gestures_path,
-                  "gestures/sequence: gesture file (default data/gestures.csv)");
-  app->add_option("--weights", f.weights, "gestures/sequence: weights, e.g. fist:2,open:1");
-  app->add_option("--noise", f.opt.noise_deg, "gestures/sequence: per-DOF noise +-DEG (default 5)")
-      ->check(CLI::Range(0.0, 90.0));
-  app->add_option("--frames", f.opt.frames, "sequence: frames per sequence (default 30)")
-      ->check(CLI::Range(size_t(1), size_t(100000)));
-  app->add_option("--fps", f.opt.fps, "sequence: frames per second (default 30)")
-      ->check(CLI::Range(0.001, 10000.0));
-  app->add_option("--max-penetration", f.opt.max_penetration_mm,
-                  "Redraw poses with a finger deeper than MM in another finger or the palm "
-                  "(default 1; 0 = no check)")
-      ->check(CLI::Range(0.0, 1000.0));
-  app->add_option("--attempts", f.opt.max_attempts, "Draws per sample at most (default 32)")
-      ->check(CLI::Range(1, 4096));
+  auto add = [&](CLI::Option* option, const char* modes) { f.flags.emplace_back(option, modes); };
+  add(app->add_option("--count", f.opt.count, "Number of samples (default 1000)")
+          ->check(CLI::Range(size_t(1), size_t(1) << 40)),
+      "");
+  add(app->add_option("--seed", f.opt.seed, "Random seed (default 0)"), "");
+  add(app->add_option("--rotation", f.opt.rotation_deg,
+                      "Global rotation range: rot_x, rot_y, rot_z uniform in +-DEG (default 30)")
+          ->check(CLI::Range(0.0, 180.0)),
+      "");
+  add(app->add_option("--translation", f.opt.translation_mm,
+                      "Global translation range: tx, ty, tz uniform in +-MM (default 0)")
+          ->check(CLI::Range(0.0, 2000.0)),
+      "");
+  add(app->add_option("--dip-ratio", f.opt.dip_pip_ratio, "prior: DIP = ratio x PIP (default 2/3)")
+          ->check(CLI::Range(0.0, 2.0)),
+      "prior");
+  add(app->add_option("--dip-noise", f.opt.dip_noise_deg, "prior: DIP noise +-DEG (default 5)")
+          ->check(CLI::Range(0.0, 90.0)),
+      "prior");
+  add(app->add_option("--mcp-correlation", f.opt.mcp_correlation,
+                      "prior: correlation of neighbouring MCP flexions, [0, 1) (default 0.6)")
+          ->check(CLI::Range(0.0, 0.999)),
+      "prior");
+  add(app->add_option("--gestures", f.opt.gestures_path,
+                      "gestures/sequence: gesture file (default data/gestures.csv)"),
+      "gestures, sequence");
+  add(app->add_option("--weights", f.weights, "gestures/sequence: weights, e.g. fist:2,open:1"),
+      "gestures, sequence");
+  add(app->add_option("--noise", f.opt.noise_deg,
+                      "gestures/sequence: per-DOF noise +-DEG (default 5)")
+          ->check(CLI::Range(0.0, 90.0)),
+      "gestures, sequence");
+  add(app->add_option("--frames", f.opt.frames,
+                      "sequence: frames per sequence (default 30; --count a multiple of it)")
+          ->check(CLI::Range(size_t(1), size_t(100000))),
+      "sequence");
+  add(app->add_option("--fps", f.opt.fps, "sequence: frames per second (default 30)")
+          ->check(CLI::Range(0.001, 10000.0)),
+      "sequence");
+  add(app->add_option("--max-penetration", f.opt.max_penetration_mm,
+                      "Redraw poses with a finger deeper than MM in another finger or the palm "
+                      "(default 1; 0 = no check)")
+          ->check(CLI::Range(0.0, 1000.0)),
+      "");
+  add(app->add_option("--attempts", f.opt.max_attempts, "Draws per sample at most (default 32)")
+          ->check(CLI::Range(1, 4096)),
+      "");
 }
 
 // "fist:2,open:1" -> [(fist, 2), (open, 1)].
@@ -325,6 +355,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("devices")) return printDevices();
     if (*section) return writeSections(sec);
     if (*sample) {
+      samp_flags.check(samp_mode, true);
       samp.sampler = samp_flags.opt;
       samp.sampler.mode = hs::parseSampleMode(samp_mode);
       samp.sampler.weights = parseWeights(samp_flags.weights);
@@ -333,6 +364,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*generate) {
+      gen_sampler.check(gen_sample, !gen_sample.empty());
       if (!gen_sample.empty()) {
         gen.sample = gen_sampler.opt;
         gen.sample->mode = hs::parseSampleMode(gen_sample);

@@ -62,24 +62,24 @@ TEST(Sampler, SampleKIsTheSameWhateverTheCountThreadsAndChunks) {
   TempDir dir;
   for (const char* mode : {"uniform", "prior", "gestures", "sequence"}) {
     SCOPED_TRACE(mode);
-    const std::string common = std::string("sample --mode ") + mode + " --quiet";
+    const std::string common = std::string("sample --mode ") + mode + " --quiet" +
+                               (std::string(mode) == "sequence" ? " --frames 5" : "");
     auto run = [&](const std::string& name, const std::string& extra, const std::string& env) {
       const hs_test::CliRun r = hs_test::runCli(common + " --out " + dir.file(name) + extra, env);
       EXPECT_EQ(r.status, 0) << r.output;
       return lines(hs_test::readBytes(dir.file(name)));
     };
-    const auto big = run(std::string(mode) + "_50.csv", " --seed 11 --count 50 --frames 7", "");
-    const auto small =
-        run(std::string(mode) + "_17.csv", " --seed 11 --count 17 --frames 7 --threads 1", "");
+    const auto big = run(std::string(mode) + "_50.csv", " --seed 11 --count 50", "");
+    const auto small = run(std::string(mode) + "_15.csv", " --seed 11 --count 15 --threads 1", "");
     ASSERT_EQ(big.size(), 51u);
-    ASSERT_EQ(small.size(), 18u);
+    ASSERT_EQ(small.size(), 16u);
     for (size_t i = 0; i < small.size(); ++i) EXPECT_EQ(small[i], big[i]) << "row " << i;
     // The pose file reads back (a sequence's time_s column included).
     EXPECT_EQ(hs::readPoses(dir.file(std::string(mode) + "_50.csv"), prof()).count, 50u);
     if (std::string(mode) == "sequence") {
       EXPECT_EQ(big[0].rfind("id,time_s,", 0), 0u) << big[0];
     }
-    const auto other = run(std::string(mode) + "_seed.csv", " --count 17 --frames 7 --seed 12", "");
+    const auto other = run(std::string(mode) + "_seed.csv", " --count 15 --seed 12", "");
     size_t same = 0;
     for (size_t i = 1; i < other.size(); ++i) same += other[i] == small[i];
     EXPECT_EQ(same, 0u) << "another seed gave the same rows";
@@ -88,7 +88,7 @@ TEST(Sampler, SampleKIsTheSameWhateverTheCountThreadsAndChunks) {
   // threads, as in the pose file `sample` wrote (shortest float text: exact).
   const hs::PoseBatch want = hs::readPoses(dir.file("prior_50.csv"), prof());
   for (const char* extra : {" --chunk 1 --threads 1", " --chunk 7"}) {
-    const std::string out = dir.file(std::string("gen") + (extra[8] == '1' ? "1" : "7"));
+    const std::string out = dir.file(std::string("gen") + (extra[9] == '1' ? "1" : "7"));
     const hs_test::CliRun r = hs_test::runCli("generate --sample prior --seed 11 --count 50 "
                                               "--mesh none --maps none --quiet --out " +
                                               out + extra);
@@ -118,7 +118,7 @@ TEST(Sampler, EveryModeStaysInsideTheLimitsAndTheGlobalRanges) {
     o.rotation_deg = 20;
     o.translation_mm = 15;
     o.noise_deg = 30; // large noise: the clamp has work to do
-    o.frames = 9;
+    o.frames = 8;
     const hs::PoseSampler s(prof(), o);
     float pose[hs::kNumDofs];
     double lo_seen = 1e9, hi_seen = -1e9;
@@ -195,6 +195,7 @@ TEST(Sampler, RedrawnPosesPenetrateAndKeptOnesDoNot) {
   o.seed = 3;
   o.max_penetration_mm = 1.0;
   const hs::PoseSampler s(prof(), o, recording);
+  seen.clear(); // the constructor measured the rest pose
   size_t redrawn = 0;
   float pose[hs::kNumDofs];
   for (size_t k = 0; k < o.count; ++k) {
@@ -241,6 +242,25 @@ TEST(Sampler, SequencesRunSmoothlyBetweenTwoGestures) {
   }
 }
 
+// A sequence goes from one gesture to another even when the weights favour one: the second is
+// drawn with the first left out.
+TEST(Sampler, SequencesNeverRepeatTheirGestureUnderSkewedWeights) {
+  hs::SamplerOptions o = unchecked(hs::SampleMode::kSequence, 2 * 1000, 4);
+  o.frames = 2;
+  o.weights = {{"fist", 20}, {"open", 1}};
+  const hs::PoseSampler s(prof(), o);
+  float pose[hs::kNumDofs];
+  size_t fist_open = 0;
+  for (size_t q = 0; q < 1000; ++q) {
+    const std::string id = s.draw(q * 2, pose).id; // q000000-f000-A-B
+    const std::string names = id.substr(13);
+    const std::string a = names.substr(0, names.find('-')), b = names.substr(names.find('-') + 1);
+    EXPECT_NE(a, b) << id;
+    fist_open += a == "fist" && b == "open";
+  }
+  EXPECT_NEAR(double(fist_open) / 1000.0, 20.0 / 21.0, 0.03);
+}
+
 TEST(Sampler, GestureWeightsAreHonoured) {
   hs::SamplerOptions o = unchecked(hs::SampleMode::kGestures, 4000, 2);
   o.weights = {{"fist", 3}, {"open", 1}};
@@ -269,12 +289,22 @@ TEST(Sampler, BadOptionsAreErrorsNamingTheOption) {
       {"--mode gestures --weights fist:0 --out " + dir.file("a.csv"), "every weight is 0"},
       {"--count 0 --out " + dir.file("a.csv"), "--count"},
       {"--out " + dir.file("missing/a.csv"), "missing"},
+      {"--mode uniform --weights fist:2 --out " + dir.file("a.csv"), "--weights: not used by"},
+      {"--mode prior --frames 5 --out " + dir.file("a.csv"), "--frames: not used by"},
+      {"--mode sequence --frames 7 --count 20 --out " + dir.file("a.csv"), "multiple of --frames"},
+      {"--mode gestures --weights fist:1e308,open:1e308 --out " + dir.file("a.csv"), "not finite"},
+      // The tube hand's rest pose already penetrates 9.9 mm: no draw could pass 1 mm.
+      {"--profile tubes --count 5 --out " + dir.file("a.csv"), "rest pose already measures"},
   };
   for (const auto& c : cases) {
     const hs_test::CliRun r = hs_test::runCli("sample " + c.args);
     EXPECT_EQ(r.status, 1) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << "\n" << r.output;
   }
+  const hs_test::CliRun stray = hs_test::runCli(
+      "generate --poses " + hs_test::dataFile("poses.csv") + " --count 2 --out " + dir.file("g"));
+  EXPECT_EQ(stray.status, 1) << stray.output;
+  EXPECT_NE(stray.output.find("--count: a sampler flag"), std::string::npos) << stray.output;
   const hs_test::CliRun both =
       hs_test::runCli("generate --sample prior --poses " + hs_test::dataFile("poses.csv") +
                       " --out " + dir.file("g"));

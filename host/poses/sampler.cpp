@@ -3,6 +3,7 @@
 #include "host/poses/pose_io.h"
 #include "host/poses/random_poses.h"
 #include "host/util/error.h"
+#include "host/util/file_util.h"
 #include "host/util/json_text.h"
 
 #include <tbb/blocked_range.h>
@@ -24,7 +25,7 @@ constexpr uint64_t kUniformDof = 0;      // + dof
 constexpr uint64_t kNoiseDof = 64;       // + dof (+ 32 for a sequence's second key pose)
 constexpr uint64_t kMcpNormal = 160;     // + 2 finger, + 1: Box-Muller pairs
 constexpr uint64_t kDipNoise = 176;      // + finger
-constexpr uint64_t kGestureChoice = 192; // + key pose (0, 1); + 2 + retry
+constexpr uint64_t kGestureChoice = 192; // + key pose (0, 1)
 constexpr uint64_t kGlobal = 300;        // + 0..5: rot x y z, t x y z
 
 uint64_t stream(uint64_t attempt, uint64_t purpose) {
@@ -54,6 +55,12 @@ double lerpLimit(const DofLimit& lim, double t) {
 
 double clampLimit(const DofLimit& lim, double v) {
   return std::clamp(v, double(lim.lo), double(lim.hi));
+}
+
+uint64_t fnv1a64(const std::string& bytes) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ull;
+  return h;
 }
 
 bool isArticulation(int dof) {
@@ -124,13 +131,33 @@ PoseSampler::PoseSampler(const HandProfile& profile, SamplerOptions options, Pen
     double total = 0;
     for (double x : w) total += x;
     if (!(total > 0)) throw Error("--weights: every weight is 0");
+    if (!std::isfinite(total)) throw Error("--weights: the weights' sum is not finite");
     double acc = 0;
     for (double x : w) {
       weight_.push_back(x / total);
       cumulative_.push_back(acc += x / total);
       distinct_gestures_ += x > 0;
     }
-    cumulative_.back() = 1.0;
+    // Rounding: the last gesture of positive weight ends at exactly 1.
+    for (size_t i = cumulative_.size(); i-- > 0;) {
+      cumulative_[i] = 1.0;
+      if (weight_[i] > 0) break;
+    }
+    gestures_hash_ = fnv1a64(readFile(path));
+  }
+  // 7. Whole sequences only.
+  if (o.mode == SampleMode::kSequence && o.count % o.frames != 0)
+    throw Error("sampler: --count (" + std::to_string(o.count) +
+                ") must be a multiple of --frames (" + std::to_string(o.frames) +
+                "): whole sequences only");
+  // 1. A threshold the rest pose itself does not meet would redraw every sample and keep the
+  // least penetrating of each: not the asked distribution.
+  if (check_ && o.max_penetration_mm > 0) {
+    const double rest = check_(profile_.rest.data());
+    if (rest > o.max_penetration_mm)
+      throw Error("sampler: --max-penetration " + std::to_string(o.max_penetration_mm) +
+                  " mm: the profile's rest pose already measures " + std::to_string(rest) +
+                  " mm (profile '" + profile_.name + "'); raise it, or 0 for no check");
   }
 }
 
@@ -156,12 +183,20 @@ void PoseSampler::keyPose(uint64_t index, uint64_t attempt, uint64_t salt, float
     return std::min(g, gestures_.count - 1);
   };
   size_t pick = choose(kGestureChoice + salt);
-  // A sequence's second key pose is another gesture (when the weights allow one): further
-  // streams until it differs.
+  // A sequence's second key pose is another gesture (when the weights allow one): drawn from
+  // the weights with the first gesture left out.
   if (salt == 1 && distinct_gestures_ > 1) {
     const size_t first = choose(kGestureChoice);
-    for (uint64_t retry = 1; pick == first && retry < 64; ++retry)
-      pick = choose(kGestureChoice + 2 + retry);
+    const double u = uniform01(options_.seed, index, stream(attempt, kGestureChoice + 1)) *
+                     (1.0 - weight_[first]);
+    double acc = 0;
+    pick = first;
+    for (size_t g = 0; g < gestures_.count; ++g) {
+      if (g == first || weight_[g] <= 0) continue;
+      pick = g; // the last candidate takes the rounding remainder
+      acc += weight_[g];
+      if (u < acc) break;
+    }
   }
   name = gestures_.ids[pick];
   const float* src = gestures_.pose(pick);
@@ -244,6 +279,40 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
   }
 }
 
+// The first attempt whose value passes, else the least penetrating (ties: the first): a pure
+// function of (seed, index); `value(attempt)` gives the penetration of that attempt's draw.
+template <class Value>
+PoseSampler::Choice chooseAttempt(int max_attempts, double threshold, Value&& value) {
+  PoseSampler::Choice best;
+  for (int attempt = 0; attempt < max_attempts; ++attempt) {
+    const double pen = value(attempt);
+    if (attempt == 0 || pen < best.penetration) best = {attempt, pen, false};
+    if (pen <= threshold) return {attempt, pen, false};
+  }
+  best.unresolved = true;
+  return best;
+}
+
+PoseSampler::Choice PoseSampler::sequenceChoice(uint64_t seq) const {
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    auto it = sequence_cache_.find(seq);
+    if (it != sequence_cache_.end()) return it->second;
+  }
+  const Choice c =
+      chooseAttempt(options_.max_attempts, options_.max_penetration_mm, [&](int attempt) {
+        float a[kNumDofs], b[kNumDofs];
+        std::string na, nb;
+        keyPose(seq, uint64_t(attempt), 0, a, na);
+        keyPose(seq, uint64_t(attempt), 1, b, nb);
+        return std::max(check_(a), check_(b));
+      });
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  if (sequence_cache_.size() > 4096) sequence_cache_.clear(); // bounded: a few chunks' worth
+  sequence_cache_.emplace(seq, c);
+  return c;
+}
+
 SampleInfo PoseSampler::draw(size_t k, float* pose) const {
   SampleInfo info;
   const bool checked = check_ && options_.max_penetration_mm > 0;
@@ -251,37 +320,28 @@ SampleInfo PoseSampler::draw(size_t k, float* pose) const {
     drawOnce(k, 0, pose, info);
     return info;
   }
-  float best[kNumDofs];
-  SampleInfo best_info;
-  double best_pen = std::numeric_limits<double>::infinity();
-  for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
-    SampleInfo cur;
-    drawOnce(k, uint64_t(attempt), pose, cur);
-    double pen;
-    if (options_.mode == SampleMode::kSequence) {
-      // Judged on the sequence's key poses (the same for every frame of the sequence).
-      float a[kNumDofs], b[kNumDofs];
-      std::string na, nb;
-      const uint64_t seq = k / options_.frames;
-      keyPose(seq, uint64_t(attempt), 0, a, na);
-      keyPose(seq, uint64_t(attempt), 1, b, nb);
-      pen = std::max(check_(a), check_(b));
-    } else {
-      pen = check_(pose);
-    }
-    cur.attempts = attempt + 1;
-    cur.penetration = pen;
-    if (pen <= options_.max_penetration_mm) return cur;
-    if (pen < best_pen) {
-      best_pen = pen;
-      best_info = cur;
-      std::copy(pose, pose + kNumDofs, best);
-    }
+  Choice c;
+  if (options_.mode == SampleMode::kSequence) {
+    // Judged on the sequence's key poses, once per sequence (its frames share the attempt);
+    // the redraws count on the sequence's first frame only.
+    c = sequenceChoice(k / options_.frames);
+    drawOnce(k, uint64_t(c.attempt), pose, info);
+    info.attempts = k % options_.frames == 0 ? c.attempt + 1 : 1;
+  } else {
+    std::vector<float> scratch(kNumDofs);
+    c = chooseAttempt(options_.max_attempts, options_.max_penetration_mm, [&](int attempt) {
+      SampleInfo tmp;
+      drawOnce(k, uint64_t(attempt), scratch.data(), tmp);
+      return check_(scratch.data());
+    });
+    drawOnce(k, uint64_t(c.attempt), pose, info);
+    info.attempts = c.unresolved ? options_.max_attempts : c.attempt + 1;
   }
-  std::copy(best, best + kNumDofs, pose);
-  best_info.attempts = options_.max_attempts;
-  best_info.unresolved = true;
-  return best_info;
+  info.penetration = c.penetration;
+  info.unresolved = c.unresolved;
+  if (c.unresolved && options_.mode == SampleMode::kSequence && k % options_.frames == 0)
+    info.attempts = options_.max_attempts;
+  return info;
 }
 
 std::string PoseSampler::settingsJson() const {
@@ -316,6 +376,11 @@ std::string PoseSampler::settingsJson() const {
     s += ',';
     appendKey(s, "gestures");
     appendJsonString(s, o.gestures_path.empty() ? "data/gestures.csv (bundled)" : o.gestures_path);
+    s += ',';
+    appendKey(s, "gestures_fnv1a64");
+    char hash[32];
+    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(gestures_hash_));
+    appendJsonString(s, hash);
     s += ',';
     appendKey(s, "weights");
     s += '{';
@@ -352,7 +417,7 @@ namespace {
 class SamplerPoseSource final : public PoseSource {
 public:
   SamplerPoseSource(const PoseSampler& sampler, size_t first, size_t count, SamplerTotals* totals)
-      : sampler_(sampler), next_(first), end_(first + count), totals_(totals),
+      : sampler_(sampler), first_(first), next_(first), end_(first + count), totals_(totals),
         name_(std::string("sampler (") + sampleModeName(sampler.options().mode) + ", seed " +
               std::to_string(sampler.options().seed) + ")") {}
 
@@ -377,12 +442,12 @@ public:
     next_ += n;
   }
   size_t nextIndex() const override { return next_; }
-  size_t totalHint() const override { return end_ - next_; }
+  size_t totalHint() const override { return end_ - first_; }
   const std::string& name() const override { return name_; }
 
 private:
   const PoseSampler& sampler_;
-  size_t next_, end_;
+  size_t first_, next_, end_;
   SamplerTotals* totals_;
   std::string name_;
 };

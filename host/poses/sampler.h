@@ -28,7 +28,9 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -86,7 +88,15 @@ public:
   // The settings as a JSON object (mode, seed, ranges, coupling, gestures and weights, ...).
   std::string settingsJson() const;
 
+  // Which attempt a sample (or a sequence) keeps.
+  struct Choice {
+    int attempt = 0;
+    double penetration = 0;
+    bool unresolved = false;
+  };
+
 private:
+  Choice sequenceChoice(uint64_t seq) const;
   void drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& info) const;
   void keyPose(uint64_t index, uint64_t attempt, uint64_t salt, float* pose,
                std::string& name) const;
@@ -98,6 +108,9 @@ private:
   PoseBatch gestures_;
   std::vector<double> weight_, cumulative_; // gesture weights, normalized, and their sums
   size_t distinct_gestures_ = 0;            // gestures of positive weight
+  uint64_t gestures_hash_ = 0;              // FNV-1a 64 of the gesture file's bytes
+  mutable std::mutex cache_mutex_;          // sequence -> the attempt it keeps
+  mutable std::unordered_map<uint64_t, Choice> sequence_cache_;
 };
 
 // Counts over the samples drawn so far (for the summary and the run record).
