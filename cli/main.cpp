@@ -326,6 +326,11 @@ int main(int argc, char** argv) {
                    "$HANDSYNTH_CL_DEVICE or 0)")
       ->check(CLI::NonNegativeNumber);
   generate->add_flag("--quiet", gen.quiet, "No progress and no summary on stderr");
+  std::string hand = "right";
+  generate
+      ->add_option("--hand", hand,
+                   "right (default), left (the right hand mirrored in x), or both (per pose)")
+      ->check(oneOf({"right", "left", "both"}));
 
   hs::SampleJobOptions samp;
   std::string samp_mode = "prior";
@@ -365,6 +370,9 @@ int main(int argc, char** argv) {
     }
     if (*generate) {
       gen_sampler.check(gen_sample, !gen_sample.empty());
+      gen.hand = hand == "left"   ? hs::HandSide::kLeft
+                 : hand == "both" ? hs::HandSide::kBoth
+                                  : hs::HandSide::kRight;
       if (!gen_sample.empty()) {
         gen.sample = gen_sampler.opt;
         gen.sample->mode = hs::parseSampleMode(gen_sample);

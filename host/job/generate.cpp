@@ -28,10 +28,12 @@ void checkOptions(const GenerateOptions& opt) {
   if (opt.sample && !opt.poses_path.empty())
     throw Error("--poses and --sample: give one pose source, not both");
   if (!opt.sample && opt.poses_path.empty()) throw Error("no poses: give --poses or --sample");
+  if (opt.hand != HandSide::kRight && opt.outputs.controlnets)
+    throw Error("--controlnets: not written for left hands yet (--hand left or both)");
 }
 
 // The annotation contract (README "Outputs"), stated in every run's dataset.json.
-std::string conventionsJson(const OutputOptions& outputs) {
+std::string conventionsJson(const OutputOptions& outputs, HandSide hand) {
   std::string s = "\"conventions\":{";
   auto text = [&](const char* key, const char* value) {
     appendKey(s, key);
@@ -39,7 +41,12 @@ std::string conventionsJson(const OutputOptions& outputs) {
     s += ',';
   };
   text("units", "millimetres; angles in degrees (dofs)");
-  text("hand", "right");
+  text("hand", hand == HandSide::kRight  ? "right"
+               : hand == HandSide::kLeft ? "left: the right hand mirrored in x (hand space), "
+                                           "triangles wound the other way, cameras mirrored"
+                                         : "both: per pose (the record's side); a left hand is "
+                                           "the right hand mirrored in x, triangles wound the "
+                                           "other way, cameras mirrored");
   text("hand_frame", "wrist point 0 at the origin, fingers toward -z, the back of the hand "
                      "toward +y, the thumb on the -x side");
   text("camera", "OpenCV: x right, y down, z forward along the optical axis; pixel (i, j) "
@@ -106,10 +113,12 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
 
   PipelineInput input;
   input.source = source.get();
+  input.hand = opt.hand;
+  input.side_seed = opt.sample ? opt.sample->seed : 0;
   source->next(input.first_chunk, opt.chunk); // a bad first chunk: nothing written yet
 
   makeDirectories(opt.out_dir);
-  RunContext run{opt.out_dir, opt.rows.first, &topo, &profile};
+  RunContext run{opt.out_dir, opt.hand, opt.rows.first, &topo, &profile};
   for (const auto& sink : sinks) sink->begin(run);
 
   Progress progress(notes, source->totalHint());
@@ -141,7 +150,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
     // The run record beside the manifest: the annotation contract, and what made the poses.
     std::string extra = ",\"tess\":" + std::to_string(opt.tess) +
                         ",\"first\":" + std::to_string(opt.rows.first) + "," +
-                        conventionsJson(opt.outputs);
+                        conventionsJson(opt.outputs, opt.hand);
     AtomicFile record(opt.out_dir + "/dataset.json");
     if (sampler) {
       record.write(samplerRecordJson(*sampler, sampled, extra));

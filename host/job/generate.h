@@ -24,7 +24,8 @@ struct GenerateOptions {
   PoseFileOptions rows; // clamping, and the row range (first, count) to read
   std::string out_dir;  // created if missing; must not be empty
   std::string profile = "default";
-  int tess = kDefaultTess; // kMinTess..kMaxTess
+  HandSide hand = HandSide::kRight; // left: the right hand mirrored in x; both: per pose
+  int tess = kDefaultTess;          // kMinTess..kMaxTess
   Backend backend = Backend::kAuto;
   int cl_device = -1;           // -1: defaultClDevice()
   std::string cameras = "back"; // preset, "all", comma list, or camera JSON file

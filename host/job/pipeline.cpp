@@ -1,6 +1,7 @@
 #include "host/job/pipeline.h"
 
 #include "host/eval/posed_mesh.h"
+#include "host/poses/random_poses.h"
 #include "host/render/raster.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
@@ -53,7 +54,29 @@ struct ViewScratch {
   RasterScratch raster;
 };
 
+constexpr uint64_t kSideStream = 0x5349444500000000ull; // "SIDE": apart from the sampler's
+
+// x -> -x of n values `stride` floats apart, in place.
+void negateEvery(float* v, size_t n, size_t stride) {
+  for (size_t i = 0; i < n; ++i) v[i * stride] = -v[i * stride];
+}
+
+// Pose i of an evaluated chunk as a left hand: the right hand mirrored in x (README "Left
+// hands"): vertices, normals, joints and control points, in place (the batched .npy arrays
+// then hold the left hand too).
+void mirrorPose(PosedBatch& posed, size_t i, const Topology& topo) {
+  negateEvery(posed.positions.data() + i * topo.vertex_count * 3, topo.vertex_count, 3);
+  negateEvery(posed.normals.data() + i * topo.vertex_count * 3, topo.vertex_count, 3);
+  negateEvery(posed.joints.data() + i * kJointFloatsPerPose, size_t(HS_NUM_JOINTS), 3);
+  negateEvery(posed.ctrl.data() + i * kCtrlFloatsPerPose, kCtrlFloatsPerPose / 4, 4);
+}
+
 } // namespace
+
+bool isLeftHand(HandSide hand, uint64_t seed, size_t index) {
+  return hand == HandSide::kLeft ||
+         (hand == HandSide::kBoth && uniform01(seed, index, kSideStream) < 0.5);
+}
 
 PipelineStats runPipeline(PipelineInput& in) {
   PipelineStats stats;
@@ -90,9 +113,14 @@ PipelineStats runPipeline(PipelineInput& in) {
     pose.ctrl = ch.posed.ctrlOf(i);
     pose.joints = ch.posed.jointsOf(i);
     pose.mesh = ch.posed.mesh(i, topo);
+    pose.left = isLeftHand(in.hand, in.side_seed, pose.index);
+    // Mirrored in place after evaluation; its triangles wound the other way to face out again.
+    if (pose.left) pose.mesh.indices = topo.indices_mirrored.data();
     if (need != ViewNeed::kNone) {
       ViewScratch& vs = view_scratch.local();
       in.cameras->camerasFor(pose.index, pose.dofs_file, vs.cameras);
+      if (pose.left)
+        for (Camera& cam : vs.cameras) cam = mirroredCamera(cam);
       if (vs.cameras.size() != in.cameras->viewsPerPose() || vs.cameras.empty())
         throw std::logic_error("camera provider: pose " + std::to_string(pose.index) + " has " +
                                std::to_string(vs.cameras.size()) + " views, expected " +
@@ -157,6 +185,8 @@ PipelineStats runPipeline(PipelineInput& in) {
       }) & tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::serial_in_order, [&](Chunk* ch) {
         Clock::time_point t0 = Clock::now();
         evaluatePoses(ch->posed, *in.evaluator, *in.rig, ch->poses.values.data(), ch->poses.count);
+        for (size_t i = 0; i < ch->poses.count; ++i)
+          if (isLeftHand(in.hand, in.side_seed, ch->first + i)) mirrorPose(ch->posed, i, topo);
         stats.compute_s += secondsSince(t0);
         return ch;
       }) & tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::parallel, [&](Chunk* ch) {

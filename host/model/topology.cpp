@@ -3,6 +3,7 @@
 #include "host/model/profile.h"
 
 #include <cassert>
+#include <utility>
 
 namespace hs {
 
@@ -165,6 +166,11 @@ Topology buildTopology(int tess, const HsRig& rig) {
       }
   }
   topo.triangle_count = topo.indices.size() / 3;
+  // A left hand is the right one mirrored in x, which turns every triangle inside out: its
+  // index buffer swaps two corners so the winding again says "outward".
+  topo.indices_mirrored = topo.indices;
+  for (size_t t = 0; t < topo.triangle_count; ++t)
+    std::swap(topo.indices_mirrored[t * 3 + 1], topo.indices_mirrored[t * 3 + 2]);
   return topo;
 }
 

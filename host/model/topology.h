@@ -48,9 +48,10 @@ struct Topology {
                            // a = v row, b = u column, p = index into patches
   size_t triangle_count = 0;
   std::vector<PatchInfo> patches;
-  std::vector<uint32_t> indices;    // 3 per triangle, counter-clockwise seen from outside
-  std::vector<uint8_t> part_ids;    // per vertex
-  std::vector<float> basis, dbasis; // (T+1) x 4 each, from hs_basis_table
+  std::vector<uint32_t> indices;          // 3 per triangle, counter-clockwise seen from outside
+  std::vector<uint32_t> indices_mirrored; // the same triangles wound the other way: a left hand
+  std::vector<uint8_t> part_ids;          // per vertex
+  std::vector<float> basis, dbasis;       // (T+1) x 4 each, from hs_basis_table
 
   // Index into patches of control-net slot `slot`, or -1 when the slot is not evaluated.
   int patchOfSlot(int slot) const {

@@ -310,4 +310,15 @@ std::array<int, 2> parseSize(const std::string& text) {
   return out;
 }
 
+Camera mirroredCamera(const Camera& c) {
+  Camera m = c;
+  for (int i = 0; i < 3; ++i) {
+    m.camera_from_hand[size_t(i * 4)] = -m.camera_from_hand[size_t(i * 4)]; // column 0: Mh
+    m.camera_from_hand[size_t(i)] = -m.camera_from_hand[size_t(i)];         // row 0: Mc
+  }
+  m.camera_from_hand[3] = -m.camera_from_hand[3]; // the translation's x (row 0 of Mc)
+  m.cx = double(c.width) - c.cx;
+  return m;
+}
+
 } // namespace hs

@@ -28,6 +28,11 @@ struct Camera {
   std::array<double, 2> project(const std::array<double, 3>& p_cam) const;
 };
 
+// The camera that sees a left hand (the right hand mirrored in hand-space x) as the mirror
+// image of what `c` sees of the right hand: camera_from_hand' = Mc C Mh (Mh, Mc: x negated in
+// hand and camera space; still a rotation) and cx' = width - cx, so that u' = width - u.
+Camera mirroredCamera(const Camera& c);
+
 // Preset names, in a fixed order: "back", "palm", "thumb", "little", "tips".
 const std::vector<std::string>& cameraPresetNames();
 

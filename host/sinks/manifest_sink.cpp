@@ -106,6 +106,15 @@ void appendPenetration(std::string& out, const Penetration& p) {
   out += ']';
 }
 
+// A left hand's skeleton for the keypoints and their margins: every point and direction
+// mirrored in x (the section axes' signs do not matter to the margins).
+void mirrorSkeleton(HsSkeleton& sk) {
+  for (HsVec3& j : sk.joint) j.x = -j.x;
+  for (HsBone& b : sk.bone) b.start.x = -b.start.x, b.d.x = -b.d.x, b.n.x = -b.n.x, b.e.x = -b.e.x;
+  sk.origin.x = -sk.origin.x;
+  sk.axis_x.x = -sk.axis_x.x, sk.axis_y.x = -sk.axis_y.x, sk.axis_z.x = -sk.axis_z.x;
+}
+
 class ManifestSink final : public OutputSink {
 public:
   void begin(const RunContext& run) override {
@@ -138,13 +147,28 @@ public:
     HsSkeleton sk; // once per pose: the keypoints and every view's margins
     hs_skeleton(&run_.profile->rig, pose.dofs_kernel, &sk);
     handKeypoints(keypoints, run_.profile->rig, sk);
+    if (pose.left) {
+      mirrorSkeleton(sk);
+      for (int j = 0; j < HS_NUM_JOINTS; ++j) keypoints[j * 3] = -keypoints[j * 3];
+    }
     rec += "},\"keypoints_hand\":[";
     for (int j = 0; j < HS_NUM_JOINTS; ++j) {
       if (j) rec += ',';
       appendFloats(rec, keypoints + j * 3, 3);
     }
     rec += ']';
-    appendPenetration(rec, measurePenetration(penetration_, pose.mesh.positions));
+    if (pose.left) {
+      // Measured on the right hand (the model's winding is the right hand's; depth is the
+      // same in the mirror).
+      std::vector<float> right(pose.mesh.positions,
+                               pose.mesh.positions + pose.mesh.vertex_count * 3);
+      for (size_t v = 0; v < pose.mesh.vertex_count; ++v) right[v * 3] = -right[v * 3];
+      appendPenetration(rec, measurePenetration(penetration_, right.data()));
+    } else {
+      appendPenetration(rec, measurePenetration(penetration_, pose.mesh.positions));
+    }
+    if (run_.hand != HandSide::kRight)
+      rec += pose.left ? ",\"side\":\"left\"" : ",\"side\":\"right\"";
     if (!pose.views.empty()) {
       rec += ",\"views\":[";
       for (size_t v = 0; v < pose.views.size(); ++v) {

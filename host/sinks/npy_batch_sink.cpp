@@ -29,6 +29,11 @@ public:
     const Topology& topo = *run.topo;
     std::vector<int32_t> faces(topo.indices.begin(), topo.indices.end());
     writeNpy(run.out_dir + "/faces.npy", NpyType::kInt32, {topo.triangle_count, 3}, faces.data());
+    if (run.hand != HandSide::kRight) { // a left hand's rows: the triangles wound the other way
+      std::vector<int32_t> left(topo.indices_mirrored.begin(), topo.indices_mirrored.end());
+      writeNpy(run.out_dir + "/faces_left.npy", NpyType::kInt32, {topo.triangle_count, 3},
+               left.data());
+    }
     std::vector<int32_t> parts(topo.part_ids.begin(), topo.part_ids.end());
     writeNpy(run.out_dir + "/part_ids.npy", NpyType::kInt32, {topo.vertex_count}, parts.data());
     positions_ = std::make_unique<AppendFile>(run.out_dir + "/vertices.npy");
@@ -40,7 +45,7 @@ public:
   void writePose(const PoseResult& pose, PoseFiles& files) override {
     files.add("vertices", "vertices.npy", false);
     files.add("normals", "normals.npy", false);
-    files.add("faces", "faces.npy", false);
+    files.add("faces", pose.left ? "faces_left.npy" : "faces.npy", false);
     files.fields.emplace_back("npy_row", std::to_string(pose.index - run_.first_index));
   }
 
@@ -60,6 +65,7 @@ public:
     normals_->close();
     for (const char* f : {"vertices.npy", "normals.npy", "faces.npy", "part_ids.npy"})
       totals.addFile(run_.out_dir + "/" + f);
+    if (run_.hand != HandSide::kRight) totals.addFile(run_.out_dir + "/faces_left.npy");
   }
 
 private:

@@ -21,8 +21,12 @@ namespace hs {
 enum class ViewNeed { kNone = 0, kFirst = 1, kAll = 2 };
 
 // What every sink knows about the run.
+// Which hand a run makes (issue 10): kBoth picks per pose (hs::isLeftHand).
+enum class HandSide { kRight, kLeft, kBoth };
+
 struct RunContext {
-  std::string out_dir;    // existing, writable; files go below it
+  std::string out_dir; // existing, writable; files go below it
+  HandSide hand = HandSide::kRight;
   size_t first_index = 0; // global index of the run's first pose (row 0 of batch files)
   const Topology* topo = nullptr;
   const HandProfile* profile = nullptr;
@@ -37,6 +41,7 @@ struct PoseView {
 // One evaluated pose, as the sinks see it (valid during writePose only).
 struct PoseResult {
   size_t index = 0;         // global 0-based pose index
+  bool left = false;        // a left hand: mesh, joints and cameras mirrored in x (README)
   std::string name;         // zero-padded index, the stem of every per-pose file
   std::string id;           // the input's id, else `name`
   const float* dofs_file;   // kNumDofs values, file units (degrees, mm)
