@@ -64,6 +64,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/render/raster.cpp
   host/render/section.cpp
   host/render/preview.cpp
+  host/render/sampled_cameras.cpp
   host/io/mesh_io.cpp
   host/io/exr_io.cpp
   host/io/png.cpp

@@ -326,6 +326,25 @@ int main(int argc, char** argv) {
                    "$HANDSYNTH_CL_DEVICE or 0)")
       ->check(CLI::NonNegativeNumber);
   generate->add_flag("--quiet", gen.quiet, "No progress and no summary on stderr");
+  CLI::Option* camera_opt = generate->get_option("--camera");
+  CLI::Option* views_opt =
+      generate->add_option("--views", gen.views, "Sampled cameras: K views per pose (1..256)")
+          ->check(CLI::Range(1, 256));
+  views_opt->excludes(camera_opt);
+  CLI::Option* setup_opt =
+      generate
+          ->add_option("--camera-setup", gen.camera_setup,
+                       "With --views: sphere (default), egocentric, desk, third-person")
+          ->check(oneOf({"sphere", "egocentric", "desk", "third-person"}));
+  CLI::Option* fit_opt =
+      generate
+          ->add_option("--fit", gen.fit,
+                       "With --views: frame each view so the keypoints span this fraction of "
+                       "min(W, H) (0 = off)")
+          ->check(CLI::Range(0.0, 1.0));
+  CLI::Option* camseed_opt = generate->add_option("--camera-seed", gen.camera_seed,
+                                                  "With --views: seed (default: --seed, or 0)");
+  for (CLI::Option* o : {setup_opt, fit_opt, camseed_opt}) o->needs(views_opt);
   std::string hand = "right";
   generate
       ->add_option("--hand", hand,
@@ -370,6 +389,7 @@ int main(int argc, char** argv) {
     }
     if (*generate) {
       gen_sampler.check(gen_sample, !gen_sample.empty());
+      if (camseed_opt->count() == 0) gen.camera_seed = gen_sampler.opt.seed;
       gen.hand = hand == "left"   ? hs::HandSide::kLeft
                  : hand == "both" ? hs::HandSide::kBoth
                                   : hs::HandSide::kRight;

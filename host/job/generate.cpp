@@ -6,6 +6,7 @@
 #include "host/poses/pose_source.h"
 #include "host/render/camera_provider.h"
 #include "host/render/keypoints.h"
+#include "host/render/sampled_cameras.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 #include "host/util/json_text.h"
@@ -93,7 +94,11 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   bool want_views = false;
   for (const auto& sink : sinks) want_views |= sink->views() != ViewNeed::kNone;
   std::unique_ptr<CameraProvider> cameras;
-  if (want_views)
+  if (want_views && opt.views > 0)
+    cameras = std::make_unique<SampledCameras>(profile, CameraSampling{opt.camera_setup, opt.views,
+                                                                       opt.camera_seed, opt.width,
+                                                                       opt.height, opt.fit});
+  else if (want_views)
     cameras = std::make_unique<FixedCameras>(loadCameras(opt.cameras, opt.width, opt.height));
   std::unique_ptr<PoseSampler> sampler;
   SamplerTotals sampled;

@@ -29,6 +29,11 @@ struct GenerateOptions {
   Backend backend = Backend::kAuto;
   int cl_device = -1;           // -1: defaultClDevice()
   std::string cameras = "back"; // preset, "all", comma list, or camera JSON file
+  // Sampled cameras instead (views > 0): host/render/sampled_cameras.h.
+  size_t views = 0;
+  std::string camera_setup = "sphere";
+  double fit = 0;
+  uint64_t camera_seed = 0;
   int width = 256, height = 256;
   OutputOptions outputs;
   size_t chunk = 64;  // poses per pipeline chunk, >= 1

@@ -7,22 +7,6 @@
 
 namespace hs {
 
-namespace {
-
-uint64_t splitmix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
-
-} // namespace
-
-double uniform01(uint64_t seed, uint64_t index, uint64_t stream) {
-  const uint64_t h = splitmix64(splitmix64(splitmix64(seed) ^ index) ^ stream);
-  return double(h >> 11) * 0x1.0p-53;
-}
-
 void randomPoses(float* out, const HandProfile& profile, uint64_t seed, size_t first_index,
                  size_t count, const RandomPoseRange& range) {
   for (size_t p = 0; p < count; ++p) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "host/model/profile.h"
+#include "host/util/random.h" // uniform01
 
 #include <cstddef>
 #include <cstdint>
@@ -18,9 +19,6 @@ struct RandomPoseRange {
   double max_rotation_deg = std::numeric_limits<double>::infinity(); // |rot_x|, |rot_y|, |rot_z|
   double max_translation_mm = 0;                                     // |tx|, |ty|, |tz|
 };
-
-// Uniform in [0, 1) from (seed, index, stream): splitmix64 of the three, 53 bits.
-double uniform01(uint64_t seed, uint64_t index, uint64_t stream);
 
 // Poses first_index .. first_index + count - 1 into `out` (count x kNumDofs, file units).
 void randomPoses(float* out, const HandProfile& profile, uint64_t seed, size_t first_index,

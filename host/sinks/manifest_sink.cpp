@@ -59,6 +59,22 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
     appendKey(out, key.c_str());
     appendJsonString(out, path);
   }
+  // The hand's 2-D box in the view: [x0, y0, x1, y1] pixels covered (x1, y1 exclusive), from
+  // the part map; null when the hand is not in the image.
+  {
+    const RasterMaps& m = *view.maps;
+    int x0 = m.width, y0 = m.height, x1 = -1, y1 = -1;
+    for (int y = 0; y < m.height; ++y)
+      for (int x = 0; x < m.width; ++x)
+        if (m.part[size_t(y) * size_t(m.width) + size_t(x)])
+          x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    out += ",\"bbox\":";
+    if (x1 < 0)
+      out += "null";
+    else
+      out += "[" + std::to_string(x0) + "," + std::to_string(y0) + "," + std::to_string(x1 + 1) +
+             "," + std::to_string(y1 + 1) + "]";
+  }
   const ViewKeypoints k = projectKeypoints(cam, joints, view.maps->depth.data(), margins);
   out += ",\"keypoints_camera\":[";
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {

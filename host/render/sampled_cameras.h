@@ -1,0 +1,51 @@
+// handsynth: sampled cameras (issue 10): K views per pose drawn around the hand, a
+// CameraProvider like the fixed presets. View k of pose i depends only on (seed, i, k).
+// Each view: the camera on a sphere sector around the centre of the pose's 21 keypoints (hand
+// space; azimuth from +z toward +x, elevation toward +y, the back of the hand), at a distance
+// in a range, looking at that centre plus a jitter, image "up" toward the fingertips rolled by
+// a random angle, focal length a factor of min(W, H) times a jitter, principal point
+// jittered. Named setups fix the sector (README "Sampled cameras"). A view whose keypoints do
+// not all project into the image with a margin is drawn again (up to 64 times, then the last
+// one is kept). `fit` > 0 instead frames every view so that the keypoints' bounding box spans
+// that fraction of min(W, H) (training crops): focal length from the box, centred.
+#pragma once
+
+#include "host/model/profile.h"
+#include "host/render/camera_provider.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hs {
+
+struct CameraSampling {
+  std::string setup = "sphere"; // sphere, egocentric, desk, third-person
+  size_t views = 4;
+  uint64_t seed = 0;
+  int width = 256, height = 256;
+  double fit = 0; // 0: off; else the keypoints' box over min(W, H), in (0, 1]
+};
+
+// Throws hs::Error naming the setup or value when invalid.
+class SampledCameras final : public CameraProvider {
+public:
+  SampledCameras(const HandProfile& profile, CameraSampling options);
+  void camerasFor(size_t index, const float* pose_file_units,
+                  std::vector<Camera>& out) const override;
+  size_t viewsPerPose() const override { return options_.views; }
+
+  struct Sector {
+    double az_lo, az_hi, el_lo, el_hi, dist_lo, dist_hi; // degrees, mm
+    double focal_lo, focal_hi;                           // x min(W, H)
+    double roll_deg;                                     // +-
+  };
+  static const std::vector<std::string>& setupNames();
+
+private:
+  HandProfile profile_;
+  CameraSampling options_;
+  Sector sector_;
+};
+
+} // namespace hs

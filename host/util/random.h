@@ -1,0 +1,22 @@
+// handsynth: the counter-based random numbers every sampler uses (poses, sides, cameras): a
+// value depends only on (seed, index, stream), never on how many are drawn or in which order.
+#pragma once
+
+#include <cstdint>
+
+namespace hs {
+
+// Uniform in [0, 1) from (seed, index, stream): splitmix64 of the three, 53 bits.
+inline uint64_t splitmix64(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+inline double uniform01(uint64_t seed, uint64_t index, uint64_t stream) {
+  const uint64_t h = splitmix64(splitmix64(splitmix64(seed) ^ index) ^ stream);
+  return double(h >> 11) * 0x1.0p-53;
+}
+
+} // namespace hs

@@ -1,0 +1,162 @@
+// Sampled cameras (issue 10, host/render/sampled_cameras.h, `generate --views K`): views depend
+// only on (seed, pose, view); they are rigid; every keypoint of every pose lands in the image
+// with the margin, in every setup; `--fit` frames the keypoints to the asked fraction; the
+// manifest's per-view hand box holds the visible keypoints.
+#include "host/model/dofs.h"
+#include "host/model/layout.h"
+#include "host/model/profile.h"
+#include "host/poses/random_poses.h"
+#include "host/render/keypoints.h"
+#include "host/render/sampled_cameras.h"
+#include "tests/test_support.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+const hs::HandProfile& prof() {
+  static const hs::HandProfile p = hs::loadProfile("default");
+  return p;
+}
+
+std::vector<float> poses(size_t n) {
+  hs::RandomPoseRange range;
+  range.max_rotation_deg = 30;
+  range.max_translation_mm = 20;
+  return hs::randomPoses(prof(), 77, n, range);
+}
+
+std::vector<std::array<double, 3>> keypoints(const float* pose) {
+  float dofs[hs::kDofFloatsPerPose];
+  hs::poseToKernelUnits(dofs, pose);
+  HsSkeleton sk;
+  hs_skeleton(&prof().rig, dofs, &sk);
+  float kp[hs::kJointFloatsPerPose];
+  hs::handKeypoints(kp, prof().rig, sk);
+  std::vector<std::array<double, 3>> out(HS_NUM_JOINTS);
+  for (int j = 0; j < HS_NUM_JOINTS; ++j)
+    out[size_t(j)] = {kp[j * 3], kp[j * 3 + 1], kp[j * 3 + 2]};
+  return out;
+}
+
+TEST(SampledCameras, ViewsDependOnlyOnSeedPoseAndViewAndAreRigid) {
+  const std::vector<float> p = poses(20);
+  const hs::SampledCameras four(prof(), {"sphere", 4, 9, 256, 256, 0});
+  const hs::SampledCameras two(prof(), {"sphere", 2, 9, 256, 256, 0});
+  const hs::SampledCameras other(prof(), {"sphere", 2, 10, 256, 256, 0});
+  for (size_t i = 0; i < 20; ++i) {
+    std::vector<hs::Camera> a, b, c, again;
+    four.camerasFor(i, &p[i * hs::kNumDofs], a);
+    two.camerasFor(i, &p[i * hs::kNumDofs], b);
+    other.camerasFor(i, &p[i * hs::kNumDofs], c);
+    four.camerasFor(i, &p[i * hs::kNumDofs], again);
+    ASSERT_EQ(a.size(), 4u);
+    for (size_t v = 0; v < 2; ++v) {
+      EXPECT_EQ(a[v].camera_from_hand, b[v].camera_from_hand);
+      EXPECT_EQ(a[v].fx, b[v].fx);
+      EXPECT_NE(a[v].camera_from_hand, c[v].camera_from_hand);
+    }
+    for (size_t v = 0; v < 4; ++v) {
+      EXPECT_EQ(a[v].camera_from_hand, again[v].camera_from_hand);
+      EXPECT_EQ(a[v].name, "sphere_" + std::to_string(v));
+      const auto& m = a[v].camera_from_hand;
+      for (int r = 0; r < 3; ++r)
+        for (int s = 0; s < 3; ++s) {
+          double d = 0;
+          for (int k = 0; k < 3; ++k) d += m[size_t(r * 4 + k)] * m[size_t(s * 4 + k)];
+          EXPECT_NEAR(d, r == s ? 1.0 : 0.0, 1e-12);
+        }
+      const double det = m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
+                         m[2] * (m[4] * m[9] - m[5] * m[8]);
+      EXPECT_NEAR(det, 1.0, 1e-12);
+    }
+  }
+}
+
+TEST(SampledCameras, EverySetupKeepsTheKeypointsInFrame) {
+  const size_t n = 150;
+  const std::vector<float> p = poses(n);
+  for (const std::string& setup : hs::SampledCameras::setupNames()) {
+    const hs::SampledCameras cams(prof(), {setup, 4, 1, 320, 240, 0});
+    double worst = 1e9;
+    for (size_t i = 0; i < n; ++i) {
+      std::vector<hs::Camera> views;
+      cams.camerasFor(i, &p[i * hs::kNumDofs], views);
+      for (const hs::Camera& cam : views)
+        for (const auto& k : keypoints(&p[i * hs::kNumDofs])) {
+          const auto q = cam.toCamera(k.data());
+          ASSERT_GT(q[2], 50.0) << setup;
+          const auto uv = cam.project(q);
+          worst = std::min({worst, uv[0], cam.width - uv[0], uv[1], cam.height - uv[1]});
+        }
+    }
+    std::printf("  %s: keypoints at least %.1f px from the border\n", setup.c_str(), worst);
+    EXPECT_GE(worst, 0.08 * 240 - 1e-6) << setup;
+  }
+  EXPECT_THROW(hs::SampledCameras(prof(), {"nope", 4, 1, 64, 64, 0}), hs::Error);
+  EXPECT_THROW(hs::SampledCameras(prof(), {"desk", 0, 1, 64, 64, 0}), hs::Error);
+}
+
+TEST(SampledCameras, FitFramesTheKeypointsToTheAskedFraction) {
+  const std::vector<float> p = poses(40);
+  const hs::SampledCameras cams(prof(), {"third-person", 3, 2, 200, 160, 0.6});
+  for (size_t i = 0; i < 40; ++i) {
+    std::vector<hs::Camera> views;
+    cams.camerasFor(i, &p[i * hs::kNumDofs], views);
+    for (const hs::Camera& cam : views) {
+      double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
+      for (const auto& k : keypoints(&p[i * hs::kNumDofs])) {
+        const auto uv = cam.project(cam.toCamera(k.data()));
+        u0 = std::min(u0, uv[0]), u1 = std::max(u1, uv[0]), v0 = std::min(v0, uv[1]),
+        v1 = std::max(v1, uv[1]);
+      }
+      EXPECT_NEAR(std::max(u1 - u0, v1 - v0), 0.6 * 160, 1e-6);
+      EXPECT_NEAR(0.5 * (u0 + u1), 100.0, 1e-6);
+      EXPECT_NEAR(0.5 * (v0 + v1), 80.0, 1e-6);
+    }
+  }
+}
+
+TEST(SampledCameras, ManifestBoxHoldsTheVisibleKeypoints) {
+  hs_test::TempDir dir;
+  const hs_test::CliRun r = hs_test::runCli(
+      "generate --poses " + hs_test::dataFile("gestures.csv") +
+      " --views 3 --camera-setup desk --fit 0.7 --size 128x128 --mesh none --quiet --out " +
+      dir.file("out"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream in(hs_test::readBytes(dir.file("out/manifest.jsonl")));
+  size_t views = 0;
+  for (std::string line; std::getline(in, line);) {
+    const nlohmann::json rec = nlohmann::json::parse(line);
+    ASSERT_EQ(rec["views"].size(), 3u);
+    for (const auto& v : rec["views"]) {
+      ASSERT_TRUE(v["bbox"].is_array()) << v["camera"]["name"];
+      const double x0 = v["bbox"][0], y0 = v["bbox"][1], x1 = v["bbox"][2], y1 = v["bbox"][3];
+      EXPECT_GE(std::max(x1 - x0, y1 - y0), 0.7 * 128 - 2); // the skin is beyond the keypoints
+      for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+        if (!v["visible"][size_t(j)].get<bool>()) continue;
+        const double u = v["keypoints_2d"][size_t(j)][0], w = v["keypoints_2d"][size_t(j)][1];
+        EXPECT_GE(u, x0 - 1);
+        EXPECT_LE(u, x1 + 1);
+        EXPECT_GE(w, y0 - 1);
+        EXPECT_LE(w, y1 + 1);
+      }
+      ++views;
+    }
+  }
+  EXPECT_EQ(views, 13u * 3u);
+  // --views and --camera are two ways to give cameras: not both.
+  const hs_test::CliRun both =
+      hs_test::runCli("generate --poses " + hs_test::dataFile("gestures.csv") +
+                      " --views 2 --camera back --out " + dir.file("b"));
+  EXPECT_EQ(both.status, 1) << both.output;
+}
+
+} // namespace
