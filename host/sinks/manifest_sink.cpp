@@ -15,6 +15,7 @@
 #include "host/util/file_util.h"
 #include "host/util/json_text.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -60,13 +61,16 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
     appendJsonString(out, path);
   }
   // The hand's 2-D box in the view: [x0, y0, x1, y1] pixels covered (x1, y1 exclusive), from
-  // the part map; null when the hand is not in the image.
+  // the part map without the forearm stub; null when the hand is not in the image.
   {
+    static const uint32_t forearm =
+        uint32_t(std::find(partNames().begin(), partNames().end(), std::string("forearm")) -
+                 partNames().begin());
     const RasterMaps& m = *view.maps;
     int x0 = m.width, y0 = m.height, x1 = -1, y1 = -1;
     for (int y = 0; y < m.height; ++y)
       for (int x = 0; x < m.width; ++x)
-        if (m.part[size_t(y) * size_t(m.width) + size_t(x)])
+        if (const uint32_t p = m.part[size_t(y) * size_t(m.width) + size_t(x)]; p && p != forearm)
           x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
     out += ",\"bbox\":";
     if (x1 < 0)
