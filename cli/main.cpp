@@ -345,6 +345,11 @@ int main(int argc, char** argv) {
   CLI::Option* camseed_opt = generate->add_option("--camera-seed", gen.camera_seed,
                                                   "With --views: seed (default: --seed, or 0)");
   for (CLI::Option* o : {setup_opt, fit_opt, camseed_opt}) o->needs(views_opt);
+  generate
+      ->add_option("--joint-order", gen.joint_order,
+                   "Order of the written keypoints: mediapipe21 (default), ho3d21 (MANO 16 + "
+                   "tips), interhand21")
+      ->check(oneOf({"mediapipe21", "ho3d21", "interhand21"}));
   std::string hand = "right";
   generate
       ->add_option("--hand", hand,

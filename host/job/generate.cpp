@@ -34,7 +34,8 @@ void checkOptions(const GenerateOptions& opt) {
 }
 
 // The annotation contract (README "Outputs"), stated in every run's dataset.json.
-std::string conventionsJson(const OutputOptions& outputs, HandSide hand) {
+std::string conventionsJson(const OutputOptions& outputs, HandSide hand,
+                            const std::string& joint_order) {
   std::string s = "\"conventions\":{";
   auto text = [&](const char* key, const char* value) {
     appendKey(s, key);
@@ -60,12 +61,12 @@ std::string conventionsJson(const OutputOptions& outputs, HandSide hand) {
   appendDouble(s, outputs.depth_png16 ? kPng16DepthScaleMm : 0.0);
   s += ',';
   text("normals", "unit, camera space (EXR N.X N.Y N.Z); background 0, 0, 0");
-  text("joint_order", "mediapipe21");
+  text("joint_order", joint_order.c_str());
   appendKey(s, "joints");
   s += '[';
   for (size_t j = 0; j < keypointNames().size(); ++j) {
     if (j) s += ',';
-    appendJsonString(s, keypointNames()[j]);
+    appendJsonString(s, keypointNames()[size_t(jointOrder(joint_order)[j])]);
   }
   s += "],";
   text("keypoints", "joint centres; the five tips on the skin (the tip caps' apexes); 2-D "
@@ -123,7 +124,8 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   source->next(input.first_chunk, opt.chunk); // a bad first chunk: nothing written yet
 
   makeDirectories(opt.out_dir);
-  RunContext run{opt.out_dir, opt.hand, opt.rows.first, &topo, &profile};
+  jointOrder(opt.joint_order); // checked before anything is written
+  RunContext run{opt.out_dir, opt.hand, opt.joint_order, opt.rows.first, &topo, &profile};
   for (const auto& sink : sinks) sink->begin(run);
 
   Progress progress(notes, source->totalHint());
@@ -155,7 +157,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
     // The run record beside the manifest: the annotation contract, and what made the poses.
     std::string extra = ",\"tess\":" + std::to_string(opt.tess) +
                         ",\"first\":" + std::to_string(opt.rows.first) + "," +
-                        conventionsJson(opt.outputs, opt.hand);
+                        conventionsJson(opt.outputs, opt.hand, opt.joint_order);
     AtomicFile record(opt.out_dir + "/dataset.json");
     if (sampler) {
       record.write(samplerRecordJson(*sampler, sampled, extra));

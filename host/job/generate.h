@@ -24,8 +24,9 @@ struct GenerateOptions {
   PoseFileOptions rows; // clamping, and the row range (first, count) to read
   std::string out_dir;  // created if missing; must not be empty
   std::string profile = "default";
-  HandSide hand = HandSide::kRight; // left: the right hand mirrored in x; both: per pose
-  int tess = kDefaultTess;          // kMinTess..kMaxTess
+  HandSide hand = HandSide::kRight;        // left: the right hand mirrored in x; both: per pose
+  std::string joint_order = "mediapipe21"; // the written keypoints' order
+  int tess = kDefaultTess;                 // kMinTess..kMaxTess
   Backend backend = Backend::kAuto;
   int cl_device = -1;           // -1: defaultClDevice()
   std::string cameras = "back"; // preset, "all", comma list, or camera JSON file

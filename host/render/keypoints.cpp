@@ -1,10 +1,30 @@
 #include "host/render/keypoints.h"
 
+#include "host/util/error.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 
 namespace hs {
+
+const std::vector<std::string>& jointOrderNames() {
+  static const std::vector<std::string> names = {"mediapipe21", "ho3d21", "interhand21"};
+  return names;
+}
+
+const JointOrder& jointOrder(const std::string& name) {
+  static const JointOrder mediapipe = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9, 10,
+                                       11, 12, 13, 14, 15, 16, 17, 18, 19, 20};
+  static const JointOrder ho3d = {0,  5,  6, 7, 9, 10, 11, 17, 18, 19, 13,
+                                  14, 15, 1, 2, 3, 4,  8,  12, 16, 20};
+  static const JointOrder interhand = {4, 3,  2,  1,  8,  7,  6,  5,  12, 11, 10,
+                                       9, 16, 15, 14, 13, 20, 19, 18, 17, 0};
+  if (name == "mediapipe21") return mediapipe;
+  if (name == "ho3d21") return ho3d;
+  if (name == "interhand21") return interhand;
+  throw Error("--joint-order: unknown order '" + name + "' (mediapipe21, ho3d21, interhand21)");
+}
 
 const std::array<const char*, HS_NUM_JOINTS>& keypointNames() {
   static const std::array<const char*, HS_NUM_JOINTS> names = {

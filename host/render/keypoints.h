@@ -8,6 +8,8 @@
 #include <cstddef>
 
 #include <array>
+#include <string>
+#include <vector>
 
 namespace hs {
 
@@ -26,6 +28,15 @@ void handKeypoints(float* out, const HsRig& rig, const HsSkeleton& sk);
 // The keypoints' names in that order ("mediapipe21": wrist, thumb_cmc .. thumb_tip, index_mcp
 // .. index_tip, middle_*, ring_*, little_*; MediaPipe calls the little finger "pinky").
 const std::array<const char*, HS_NUM_JOINTS>& keypointNames();
+
+// Other data sets' joint orders for the written annotations (--joint-order): output index k
+// holds mediapipe21 keypoint order[k]. "mediapipe21" (identity); "ho3d21": MANO's 16 joints
+// (wrist, index, middle, pinky, ring, thumb; 3 each) then the tips thumb, index, middle, ring,
+// pinky (HO-3D, and manopth-style MANO layers); "interhand21": per finger tip to base (thumb,
+// index, middle, ring, pinky), then the wrist (InterHand2.6M). Throws hs::Error on other names.
+using JointOrder = std::array<int, HS_NUM_JOINTS>;
+const JointOrder& jointOrder(const std::string& name);
+const std::vector<std::string>& jointOrderNames();
 
 struct ViewKeypoints {
   std::array<std::array<double, 3>, HS_NUM_JOINTS> camera; // camera space, mm

@@ -47,7 +47,7 @@ void appendCamera(std::string& out, const Camera& cam) {
 
 void appendView(std::string& out, const PoseView& view, const std::string& file,
                 const std::vector<std::pair<std::string, std::string>>& extra, const float* joints,
-                const double* margins) {
+                const double* margins, const JointOrder& order) {
   const Camera& cam = *view.camera;
   out += "{\"camera\":";
   appendCamera(out, cam);
@@ -86,18 +86,18 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
     out += '[';
     for (size_t c = 0; c < 3; ++c) {
       if (c) out += ',';
-      appendDouble(out, k.camera[size_t(j)][c]);
+      appendDouble(out, k.camera[size_t(order[size_t(j)])][c]);
     }
     out += ']';
   }
   out += "],\"keypoints_2d\":[";
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     if (j) out += ',';
-    if (k.in_front[size_t(j)]) {
+    if (k.in_front[size_t(order[size_t(j)])]) {
       out += '[';
-      appendDouble(out, k.pixel[size_t(j)][0]);
+      appendDouble(out, k.pixel[size_t(order[size_t(j)])][0]);
       out += ',';
-      appendDouble(out, k.pixel[size_t(j)][1]);
+      appendDouble(out, k.pixel[size_t(order[size_t(j)])][1]);
       out += ']';
     } else {
       out += "null";
@@ -106,7 +106,7 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
   out += "],\"visible\":[";
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     if (j) out += ',';
-    out += k.visible[size_t(j)] ? "true" : "false";
+    out += k.visible[size_t(order[size_t(j)])] ? "true" : "false";
   }
   out += "]}";
 }
@@ -174,7 +174,7 @@ public:
     rec += "},\"keypoints_hand\":[";
     for (int j = 0; j < HS_NUM_JOINTS; ++j) {
       if (j) rec += ',';
-      appendFloats(rec, keypoints + j * 3, 3);
+      appendFloats(rec, keypoints + jointOrder(run_.joint_order)[size_t(j)] * 3, 3);
     }
     rec += ']';
     if (pose.left) {
@@ -197,8 +197,8 @@ public:
         double margins[HS_NUM_JOINTS];
         keypointMargins(margins, run_.profile->rig, sk, *pose.views[v].camera, keypoints);
         appendView(rec, pose.views[v], file,
-                   v < files.view_extra.size() ? files.view_extra[v] : kNoExtra, keypoints,
-                   margins);
+                   v < files.view_extra.size() ? files.view_extra[v] : kNoExtra, keypoints, margins,
+                   jointOrder(run_.joint_order));
       }
       rec += ']';
     }

@@ -27,6 +27,7 @@ enum class HandSide { kRight, kLeft, kBoth };
 struct RunContext {
   std::string out_dir; // existing, writable; files go below it
   HandSide hand = HandSide::kRight;
+  std::string joint_order = "mediapipe21"; // of the written keypoints (render/keypoints.h)
   size_t first_index = 0; // global index of the run's first pose (row 0 of batch files)
   const Topology* topo = nullptr;
   const HandProfile* profile = nullptr;
