@@ -6,6 +6,7 @@
 #include "host/render/penetration.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
+#include "host/util/hash.h"
 #include "host/util/json_text.h"
 #include "host/util/npy.h"
 
@@ -25,12 +26,6 @@
 namespace hs {
 
 namespace {
-
-uint64_t fnv1a64(const std::string& bytes) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ull;
-  return h;
-}
 
 bool endsWith(const std::string& s, const char* suffix) {
   const size_t n = std::strlen(suffix);

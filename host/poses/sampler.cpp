@@ -4,6 +4,7 @@
 #include "host/poses/random_poses.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
+#include "host/util/hash.h"
 #include "host/util/json_text.h"
 
 #include <tbb/blocked_range.h>
@@ -57,12 +58,6 @@ double clampLimit(const DofLimit& lim, double v) {
   return std::clamp(v, double(lim.lo), double(lim.hi));
 }
 
-uint64_t fnv1a64(const std::string& bytes) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ull;
-  return h;
-}
-
 bool isArticulation(int dof) {
   return dof < HS_DOF_ROT_X;
 }
@@ -93,6 +88,11 @@ SampleMode parseSampleMode(const std::string& name) {
 PoseSampler::PoseSampler(const HandProfile& profile, SamplerOptions options, PenetrationCheck check)
     : profile_(profile), options_(std::move(options)), check_(std::move(check)) {
   const SamplerOptions& o = options_;
+  for (int f = 0; f < 4; ++f) {
+    finger_dof_[f][0] = dofIndex((std::string(kFingers[f]) + "_mcp_flex").c_str());
+    finger_dof_[f][1] = dofIndex((std::string(kFingers[f]) + "_pip_flex").c_str());
+    finger_dof_[f][2] = dofIndex((std::string(kFingers[f]) + "_dip_flex").c_str());
+  }
   auto need = [](bool ok, const std::string& what) {
     if (!ok) throw Error("sampler: " + what);
   };
@@ -238,11 +238,10 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
           normal(uniform01(seed, k, stream(attempt, kMcpNormal + 2 * uint64_t(f))),
                  uniform01(seed, k, stream(attempt, kMcpNormal + 2 * uint64_t(f) + 1)));
       z = f == 0 ? e : rho * z + std::sqrt(1 - rho * rho) * e;
-      const int mcp = dofIndex((std::string(kFingers[f]) + "_mcp_flex").c_str());
+      const int mcp = finger_dof_[f][0];
       pose[mcp] = float(lerpLimit(profile_.limits[size_t(mcp)], normalCdf(z)));
       // DIP follows PIP.
-      const int pip = dofIndex((std::string(kFingers[f]) + "_pip_flex").c_str());
-      const int dip = dofIndex((std::string(kFingers[f]) + "_dip_flex").c_str());
+      const int pip = finger_dof_[f][1], dip = finger_dof_[f][2];
       const double n = uniform01(seed, k, stream(attempt, kDipNoise + uint64_t(f)));
       pose[dip] = float(clampLimit(profile_.limits[size_t(dip)],
                                    o.dip_pip_ratio * pose[pip] + o.dip_noise_deg * (2 * n - 1)));
@@ -328,11 +327,11 @@ SampleInfo PoseSampler::draw(size_t k, float* pose) const {
     drawOnce(k, uint64_t(c.attempt), pose, info);
     info.attempts = k % options_.frames == 0 ? c.attempt + 1 : 1;
   } else {
-    std::vector<float> scratch(kNumDofs);
+    float scratch[kNumDofs];
     c = chooseAttempt(options_.max_attempts, options_.max_penetration_mm, [&](int attempt) {
       SampleInfo tmp;
-      drawOnce(k, uint64_t(attempt), scratch.data(), tmp);
-      return check_(scratch.data());
+      drawOnce(k, uint64_t(attempt), scratch, tmp);
+      return check_(scratch);
     });
     drawOnce(k, uint64_t(c.attempt), pose, info);
     info.attempts = c.unresolved ? options_.max_attempts : c.attempt + 1;

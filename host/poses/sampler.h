@@ -108,6 +108,7 @@ private:
   PoseBatch gestures_;
   std::vector<double> weight_, cumulative_; // gesture weights, normalized, and their sums
   size_t distinct_gestures_ = 0;            // gestures of positive weight
+  int finger_dof_[4][3] = {};               // index..little: MCP, PIP, DIP flexion DOFs
   uint64_t gestures_hash_ = 0;              // FNV-1a 64 of the gesture file's bytes
   mutable std::mutex cache_mutex_;          // sequence -> the attempt it keeps
   mutable std::unordered_map<uint64_t, Choice> sequence_cache_;

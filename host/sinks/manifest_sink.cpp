@@ -139,6 +139,7 @@ class ManifestSink final : public OutputSink {
 public:
   void begin(const RunContext& run) override {
     run_ = run;
+    order_ = jointOrder(run.joint_order);
     // The bodies' loops from the rest pose (they are topological; any pose would do).
     const PosedBatch rest = posedMesh(*run.profile, *run.topo, run.profile->rest.data());
     penetration_ = makePenetrationModel(*run.topo, rest.positions.data());
@@ -174,7 +175,7 @@ public:
     rec += "},\"keypoints_hand\":[";
     for (int j = 0; j < HS_NUM_JOINTS; ++j) {
       if (j) rec += ',';
-      appendFloats(rec, keypoints + jointOrder(run_.joint_order)[size_t(j)] * 3, 3);
+      appendFloats(rec, keypoints + order_[size_t(j)] * 3, 3);
     }
     rec += ']';
     if (pose.left) {
@@ -198,7 +199,7 @@ public:
         keypointMargins(margins, run_.profile->rig, sk, *pose.views[v].camera, keypoints);
         appendView(rec, pose.views[v], file,
                    v < files.view_extra.size() ? files.view_extra[v] : kNoExtra, keypoints, margins,
-                   jointOrder(run_.joint_order));
+                   order_);
       }
       rec += ']';
     }
@@ -237,6 +238,7 @@ private:
   static inline const std::string kNoFile;
   static inline const std::vector<std::pair<std::string, std::string>> kNoExtra;
   RunContext run_;
+  JointOrder order_{}; // of the written keypoints
   PenetrationModel penetration_;
   std::unique_ptr<AppendFile> file_;
   std::string path_;
