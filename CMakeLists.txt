@@ -50,6 +50,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/model/profile.cpp
   host/model/topology.cpp
   host/model/palm.cpp
+  host/model/shape.cpp
   host/poses/file_pose_source.cpp
   host/poses/csv_pose_source.cpp
   host/poses/npy_pose_source.cpp

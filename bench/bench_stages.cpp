@@ -5,12 +5,14 @@
 #include "host/eval/evaluator_factory.h"
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
+#include "host/model/shape.h"
 #include "host/model/topology.h"
 #include "host/poses/pose_io.h"
 #include "host/poses/random_poses.h"
 
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -71,6 +73,48 @@ void BM_ControlNets(benchmark::State& state, hs::Backend backend) {
       joints(kBatch * hs::kJointFloatsPerPose);
   for (auto _ : state) {
     eval->controlNets(ctrl.data(), joints.data(), profile().rig, batchDofs().data(), kBatch);
+    benchmark::DoNotOptimize(ctrl.data());
+  }
+  state.counters["poses/s"] =
+      benchmark::Counter(double(kBatch), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// Shaped hands (host/model/shape.h): one rig per pose, from the population spread.
+const std::vector<HsRig>& shapedRigs() {
+  static const std::vector<HsRig> rigs = [] {
+    std::vector<HsRig> out(kBatch);
+    for (size_t i = 0; i < kBatch; ++i) {
+      float shape[hs::kShapeDims];
+      hs::sampleShape(shape, 7, i, 0);
+      out[i] = hs::shapedRig(profile(), shape);
+    }
+    return out;
+  }();
+  return rigs;
+}
+
+// Building the rigs of a batch of shaped hands (the pipeline does it per chunk, in parallel).
+void BM_ShapedRigs(benchmark::State& state) {
+  std::vector<std::array<float, hs::kShapeDims>> shapes(kBatch);
+  for (size_t i = 0; i < kBatch; ++i) hs::sampleShape(shapes[i].data(), 7, i, 0);
+  std::vector<HsRig> rigs(kBatch);
+  for (auto _ : state) {
+    for (size_t i = 0; i < kBatch; ++i) rigs[i] = hs::shapedRig(profile(), shapes[i].data());
+    benchmark::DoNotOptimize(rigs.data());
+  }
+  state.counters["poses/s"] =
+      benchmark::Counter(double(kBatch), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// Control nets with a rig per pose (shaped hands) instead of one for all.
+void BM_ControlNetsShaped(benchmark::State& state, hs::Backend backend) {
+  hs::Evaluator* eval = evaluator(backend, hs::kDefaultTess);
+  if (!eval) return state.SkipWithError("no OpenCL device");
+  std::vector<float> ctrl(kBatch * hs::kCtrlFloatsPerPose),
+      joints(kBatch * hs::kJointFloatsPerPose);
+  const hs::RigSpan rigs(shapedRigs().data(), 1);
+  for (auto _ : state) {
+    eval->controlNets(ctrl.data(), joints.data(), rigs, batchDofs().data(), kBatch);
     benchmark::DoNotOptimize(ctrl.data());
   }
   state.counters["poses/s"] =
@@ -142,6 +186,11 @@ BENCHMARK_CAPTURE(BM_ControlNets, tbb, hs::Backend::kTbb)
     ->Name("ControlNets/tbb")
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK_CAPTURE(BM_ControlNetsShaped, tbb, hs::Backend::kTbb)
+    ->Name("ControlNetsShaped/tbb")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_ShapedRigs)->Name("ShapedRigs/serial")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Surfaces, serial, hs::Backend::kSerial)
     ->Name("Surfaces/serial")
     ->Arg(8)
@@ -156,6 +205,10 @@ BENCHMARK_CAPTURE(BM_Surfaces, tbb, hs::Backend::kTbb)
 #ifdef HANDSYNTH_WITH_OPENCL
 BENCHMARK_CAPTURE(BM_ControlNets, opencl, hs::Backend::kOpenCl)
     ->Name("ControlNets/opencl")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_ControlNetsShaped, opencl, hs::Backend::kOpenCl)
+    ->Name("ControlNetsShaped/opencl")
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK_CAPTURE(BM_Surfaces, opencl, hs::Backend::kOpenCl)

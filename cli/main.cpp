@@ -139,6 +139,10 @@ CLI::Validator oneOf(std::vector<std::string> names) {
 struct SamplerFlags {
   hs::SamplerOptions opt;
   std::string weights;
+  std::string shapes = "mean";
+  hs::ShapeMode shapeMode() const {
+    return shapes == "sample" ? hs::ShapeMode::kSample : hs::ShapeMode::kMean;
+  }
   // Each flag and the modes that use it ("" = every mode).
   std::vector<std::pair<CLI::Option*, std::string>> flags;
 
@@ -202,6 +206,11 @@ void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
       "");
   add(app->add_option("--attempts", f.opt.max_attempts, "Draws per sample at most (default 32)")
           ->check(CLI::Range(1, 4096)),
+      "");
+  add(app->add_option("--shapes", f.shapes,
+                      "Hand shapes: mean (default, the profile) or sample (a shape per sample "
+                      "from the population spread, README 'Hand shapes')")
+          ->check(oneOf({"mean", "sample"})),
       "");
 }
 
@@ -344,12 +353,17 @@ int main(int argc, char** argv) {
           ->check(CLI::Range(0.0, 1.0));
   CLI::Option* camseed_opt = generate->add_option("--camera-seed", gen.camera_seed,
                                                   "With --views: seed (default: --seed, or 0)");
-  for (CLI::Option* o : {setup_opt, fit_opt, camseed_opt}) o->needs(views_opt);
+  CLI::Option* minpx_opt =
+      generate
+          ->add_option("--min-pixels", gen.min_pixels,
+                       "With --views: redraw views whose keypoints span fewer pixels (default 0)")
+          ->check(CLI::Range(0.0, 65536.0));
+  for (CLI::Option* o : {setup_opt, fit_opt, camseed_opt, minpx_opt}) o->needs(views_opt);
   generate
       ->add_option("--joint-order", gen.joint_order,
                    "Order of the written keypoints: mediapipe21 (default), ho3d21 (MANO 16 + "
-                   "tips), interhand21")
-      ->check(oneOf({"mediapipe21", "ho3d21", "interhand21"}));
+                   "tips), interhand21, rhd21")
+      ->check(oneOf({"mediapipe21", "ho3d21", "interhand21", "rhd21"}));
   std::string hand = "right";
   generate
       ->add_option("--hand", hand,
@@ -388,6 +402,7 @@ int main(int argc, char** argv) {
       samp.sampler = samp_flags.opt;
       samp.sampler.mode = hs::parseSampleMode(samp_mode);
       samp.sampler.weights = parseWeights(samp_flags.weights);
+      samp.sampler.shapes = samp_flags.shapeMode();
       hs::ProcessSettings process(threads);
       hs::runSample(samp, stderr);
       return 0;
@@ -402,6 +417,7 @@ int main(int argc, char** argv) {
         gen.sample = gen_sampler.opt;
         gen.sample->mode = hs::parseSampleMode(gen_sample);
         gen.sample->weights = parseWeights(gen_sampler.weights);
+        gen.sample->shapes = gen_sampler.shapeMode();
       }
       gen.outputs.mesh = hs::parseMeshFormat(mesh_format);
       gen.backend = hs::parseBackend(backend);

@@ -11,12 +11,15 @@
 #define HS_PATCH_VERTS (HS_GRID * HS_GRID)
 
 /* One work-item per pose: skeleton + all HS_NUM_PATCHES control nets (MODEL sections 2-7).
- * dofs: count x HS_NUM_DOFS (radians, mm); ctrl: count x HS_NUM_PATCHES x 16 x 4;
- * joints: count x 21 x 3. */
-__kernel void hs_control_nets(__constant HsRig* rig, __global const float* dofs,
-                              __global float* ctrl, __global float* joints, int count) {
+ * rigs: pose i's rig is rigs[i * rig_stride] (stride 0: one rig for all, 1: one per pose, a
+ * shaped hand each); dofs: count x HS_NUM_DOFS (radians, mm); ctrl: count x HS_NUM_PATCHES x
+ * 16 x 4; joints: count x 21 x 3. */
+__kernel void hs_control_nets(__global const HsRig* rigs, int rig_stride,
+                              __global const float* dofs, __global float* ctrl,
+                              __global float* joints, int count) {
   int pose = get_global_id(0);
   if (pose >= count) return;
+  __global const HsRig* rig = rigs + (size_t)pose * (size_t)rig_stride;
   float dof[HS_NUM_DOFS];
   for (int i = 0; i < HS_NUM_DOFS; ++i) dof[i] = dofs[pose * HS_NUM_DOFS + i];
   HsSkeleton sk;

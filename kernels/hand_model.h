@@ -26,7 +26,8 @@
 #define HS_HAVE_DOUBLE 1
 #endif
 #define HS_FN static inline
-#define HS_CONSTANT __constant
+/* The rig: __global, one per pose or one for all (hs_control_nets' rig_stride). */
+#define HS_RIG __global
 #define HS_GLOBAL __global
 #define HS_PRIVATE __private
 #define HS_BASIS __constant
@@ -34,7 +35,7 @@
 #else
 #include <math.h>
 #define HS_FN static inline
-#define HS_CONSTANT
+#define HS_RIG
 #define HS_GLOBAL
 #define HS_PRIVATE
 #define HS_BASIS
@@ -214,7 +215,7 @@ HS_FN HsVec3 hs_normalize(HsVec3 a) {
   float len2 = hs_dot(a, a);
   return len2 > 0.0f ? hs_scale(a, 1.0f / sqrt(len2)) : a;
 }
-HS_FN HsVec3 hs_load3(HS_CONSTANT const float* p) {
+HS_FN HsVec3 hs_load3(HS_RIG const float* p) {
   return hs_v3(p[0], p[1], p[2]);
 }
 
@@ -291,7 +292,7 @@ HS_FN HsVec3 hs_global_rotate(HsVec3 v, float rx, float ry, float rz) {
  * and 3 flex about -e of their parent (MODEL section 2: a bone's angle is the sum of the joint
  * angles before it). Finally the global rotation and translation move everything.
  */
-HS_FN void hs_skeleton(HS_CONSTANT const HsRig* rig, const HS_PRIVATE float* dof,
+HS_FN void hs_skeleton(HS_RIG const HsRig* rig, const HS_PRIVATE float* dof,
                        HS_PRIVATE HsSkeleton* sk) {
   int c, b;
   float rx = dof[HS_DOF_ROT_X], ry = dof[HS_DOF_ROT_X + 1], rz = dof[HS_DOF_ROT_X + 2];
@@ -383,7 +384,7 @@ HS_FN HsVec3 hs_upper_point(HsBone b, float w, float t, int i, int j) {
  * 2 are the point reflection of the upper inner points through the shared side points, and v
  * runs the other way, so D[i][3 - j] pairs with H[i][j] and the normal points out. */
 HS_FN void hs_reflect_bottom(HS_GLOBAL float* bottom, HS_GLOBAL const float* upper,
-                             HS_CONSTANT const float* weight) {
+                             HS_RIG const float* weight) {
   int j;
   for (j = 0; j < 4; ++j) {
     HsVec3 h0 = hs_fetch_point(upper, 0, j), h3 = hs_fetch_point(upper, 3, j);
@@ -405,8 +406,7 @@ HS_FN void hs_reflect_bottom(HS_GLOBAL float* bottom, HS_GLOBAL const float* upp
  * the DIP join (C1), and the tip dome's row 1 is tilted to match (G1 across the tip ring, in
  * hs_control_net). The pad's surface depth at its centre (u = 1/2, v = 2/3) is
  * (4/9)(3/4 + 1/8) pad = 0.39 pad with weights 1; the bottom patch is rebuilt here. */
-HS_FN void hs_tip_pad(HS_GLOBAL float* distal, HsBone tip, float pad,
-                      HS_CONSTANT const float* weight) {
+HS_FN void hs_tip_pad(HS_GLOBAL float* distal, HsBone tip, float pad, HS_RIG const float* weight) {
   int i;
   for (i = 0; i < 4; i += 3)
     hs_store_point(distal, i, 2, hs_sub(hs_fetch_point(distal, i, 2), hs_scale(tip.n, 0.5f * pad)),
@@ -419,7 +419,7 @@ HS_FN void hs_tip_pad(HS_GLOBAL float* distal, HsBone tip, float pad,
  * length `len` along `axis`, row 3 collapses to the apex. `flip` reverses i so that the normal
  * (d/du x d/dv) points out when the dome faces backwards along the bone (wrist end). */
 HS_FN void hs_cap_upper(HS_GLOBAL float* cap, HS_GLOBAL const float* upper, int ring, int flip,
-                        HsVec3 centre, HsVec3 axis, float len, HS_CONSTANT const float* weight) {
+                        HsVec3 centre, HsVec3 axis, float len, HS_RIG const float* weight) {
   int i;
   HsVec3 apex = hs_add(centre, hs_scale(axis, len));
   for (i = 0; i < 4; ++i) {
@@ -436,7 +436,7 @@ HS_FN void hs_cap_upper(HS_GLOBAL float* cap, HS_GLOBAL const float* upper, int 
 /* MODEL section 6 joins of one chain's unjoined upper patches, then the bottom patches (the
  * `paper` profile's rule; see hs_control_net). */
 HS_FN void hs_join_paper(const HS_PRIVATE HsSkeleton* sk, int c, HS_GLOBAL float* chain,
-                         HS_CONSTANT const float* weight) {
+                         HS_RIG const float* weight) {
   int b, i;
   /* MODEL section 6, palm side: the bottom patches meet C0, with a crease when the joint
    * bends. Their shared boundary row keeps the side points of the joined back row (the seam
@@ -531,8 +531,8 @@ HS_FN void hs_join_paper(const HS_PRIVATE HsSkeleton* sk, int c, HS_GLOBAL float
 #define HS_BALL_MITER 0.6f
 #define HS_BALL_PALM_FILL 0.8f
 #define HS_BALL_PALM_SHARE 0.7f
-HS_FN void hs_join_ball(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk, int c,
-                        HS_GLOBAL float* chain, HS_CONSTANT const float* weight) {
+HS_FN void hs_join_ball(HS_RIG const HsRig* rig, const HS_PRIVATE HsSkeleton* sk, int c,
+                        HS_GLOBAL float* chain, HS_RIG const float* weight) {
   int b, i, k;
   HsVec3 db[HS_BONES_PER_CHAIN - 1], eb[HS_BONES_PER_CHAIN - 1], nb[HS_BONES_PER_CHAIN - 1];
   float w[HS_BONES_PER_CHAIN - 1], t[HS_BONES_PER_CHAIN - 1], tr[HS_BONES_PER_CHAIN - 1];
@@ -606,18 +606,18 @@ HS_FN HsVec3 hs_tip_centre(const HS_PRIVATE HsSkeleton* sk, int c) {
   HsBone tip = sk->bone[c * HS_BONES_PER_CHAIN + HS_BONES_PER_CHAIN - 1];
   return hs_add(tip.start, hs_scale(tip.d, tip.length));
 }
-HS_FN HsVec3 hs_tip_apex(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk, int c) {
+HS_FN HsVec3 hs_tip_apex(HS_RIG const HsRig* rig, const HS_PRIVATE HsSkeleton* sk, int c) {
   return hs_add(
       hs_tip_centre(sk, c),
       hs_scale(sk->bone[c * HS_BONES_PER_CHAIN + HS_BONES_PER_CHAIN - 1].d, rig->tip_cap[c]));
 }
 
 /* A vector and a point given in hand coordinates, in the posed hand frame. */
-HS_FN HsVec3 hs_hand_vector(const HS_PRIVATE HsSkeleton* sk, HS_CONSTANT const float* v) {
+HS_FN HsVec3 hs_hand_vector(const HS_PRIVATE HsSkeleton* sk, HS_RIG const float* v) {
   return hs_add(hs_add(hs_scale(sk->axis_x, v[0]), hs_scale(sk->axis_y, v[1])),
                 hs_scale(sk->axis_z, v[2]));
 }
-HS_FN HsVec3 hs_hand_point(const HS_PRIVATE HsSkeleton* sk, HS_CONSTANT const float* p) {
+HS_FN HsVec3 hs_hand_point(const HS_PRIVATE HsSkeleton* sk, HS_RIG const float* p) {
   return hs_add(sk->origin, hs_hand_vector(sk, p));
 }
 
@@ -703,7 +703,7 @@ HS_FN HsVec3 hs_palm_row2(HS_GLOBAL const float* h, HS_GLOBAL const float* hb, i
  */
 #define HS_COLLAR_SIDE_HANDLE 0.35f
 #define HS_COLLAR_LEAN 0.8f
-HS_FN void hs_palm_sheet(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk,
+HS_FN void hs_palm_sheet(HS_RIG const HsRig* rig, const HS_PRIVATE HsSkeleton* sk,
                          HS_GLOBAL float* out) {
   const int stride = HS_CTRL_PER_PATCH * 4;
   int k, i, j, m;
@@ -716,7 +716,7 @@ HS_FN void hs_palm_sheet(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkelet
   }
   /* The knuckle rings' side points move to the web points, their handles kept. */
   for (k = 0; k < 4; ++k) {
-    HS_CONSTANT const float* weight = rig->section_weight[k + 1];
+    HS_RIG const float* weight = rig->section_weight[k + 1];
     HS_GLOBAL float* h = out + ((k + 1) * HS_PATCHES_PER_CHAIN + 2) * stride;
     for (i = 0; i < 4; i += 3) {
       HsVec3 w = web[k + (i == 3)];
@@ -848,12 +848,12 @@ HS_FN void hs_palm_sheet(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkelet
  * collinear -> C1; palm side: one shared boundary row on the palm side of the joint -> C0 with
  * a crease), then the caps.
  */
-HS_FN void hs_control_net(HS_CONSTANT const HsRig* rig, const HS_PRIVATE HsSkeleton* sk,
+HS_FN void hs_control_net(HS_RIG const HsRig* rig, const HS_PRIVATE HsSkeleton* sk,
                           HS_GLOBAL float* out) {
   int c, b, i, j;
   for (c = 0; c < HS_NUM_CHAINS; ++c) {
     HS_GLOBAL float* chain = out + c * HS_PATCHES_PER_CHAIN * HS_CTRL_PER_PATCH * 4;
-    HS_CONSTANT const float* weight = rig->section_weight[c];
+    HS_RIG const float* weight = rig->section_weight[c];
     /* Unjoined upper patches. */
     for (b = 0; b < HS_BONES_PER_CHAIN; ++b) {
       HsBone bone = sk->bone[c * HS_BONES_PER_CHAIN + b];

@@ -5,6 +5,7 @@
 #include "host/eval/evaluator.h"
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
+#include "host/model/shape.h"
 #include "host/model/topology.h"
 #include "host/poses/random_poses.h"
 #include "host/util/error.h"
@@ -113,6 +114,40 @@ INSTANTIATE_TEST_SUITE_P(ProfilesAndTess, BackendAgreement,
                            return std::string(std::get<0>(info.param)) + "_T" +
                                   std::to_string(std::get<1>(info.param));
                          });
+
+TEST(OpenClBackend, PerPoseRigsAgreeWithTheCpuPath) {
+  // Shaped hands (host/model/shape.h): a rig per pose, read by pose index on the device. Each
+  // pose's control points must match the oneTBB path with that pose's rig, and differ from the
+  // mean rig's (so the kernel did not read one rig for all).
+  SKIP_WITHOUT_OPENCL();
+  const hs::HandProfile prof = hs::loadProfile("default");
+  const hs::Topology topo = hs::buildTopology(8, prof.rig);
+  const size_t count = 19;
+  std::vector<float> dofs = randomPoses(prof, count, 5u);
+  std::vector<HsRig> rigs(count);
+  for (size_t i = 0; i < count; ++i) {
+    float shape[hs::kShapeDims];
+    hs::sampleShape(shape, 11, i, 0);
+    rigs[i] = hs::shapedRig(prof, shape);
+  }
+  std::vector<float> ctrl_tbb(count * hs::kCtrlFloatsPerPose), ctrl_cl(ctrl_tbb.size()),
+      ctrl_mean(ctrl_tbb.size());
+  std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(topo);
+  tbb->controlNets(ctrl_tbb.data(), nullptr, hs::RigSpan(rigs.data(), 1), dofs.data(), count);
+  tbb->controlNets(ctrl_mean.data(), nullptr, prof.rig, dofs.data(), count);
+  std::unique_ptr<hs::ClEvaluator> cl = hs::makeClEvaluator(hs::defaultClDevice(), topo);
+  cl->controlNets(ctrl_cl.data(), nullptr, prof.rig, dofs.data(), count); // cache the mean rig
+  cl->controlNets(ctrl_cl.data(), nullptr, hs::RigSpan(rigs.data(), 1), dofs.data(), count);
+  for (size_t p = 0; p < count; ++p) {
+    float worst = 0, moved = 0;
+    for (size_t k = p * hs::kCtrlFloatsPerPose; k < (p + 1) * hs::kCtrlFloatsPerPose; ++k) {
+      worst = std::max(worst, std::fabs(ctrl_tbb[k] - ctrl_cl[k]));
+      moved = std::max(moved, std::fabs(ctrl_mean[k] - ctrl_cl[k]));
+    }
+    EXPECT_LE(worst, kPositionTolMm) << "pose " << p;
+    EXPECT_GT(moved, 0.1f) << "pose " << p;
+  }
+}
 
 TEST(OpenClBackend, NoSuchDeviceIsAnError) {
   SKIP_WITHOUT_OPENCL();

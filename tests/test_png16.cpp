@@ -183,6 +183,13 @@ TEST(Dataset, JointOrdersArePermutationsOfTheKeypointsByName) {
   EXPECT_STREQ(at("interhand21", 3), "thumb_cmc");
   EXPECT_STREQ(at("interhand21", 16), "little_tip");
   EXPECT_STREQ(at("interhand21", 20), "wrist");
+  EXPECT_STREQ(at("rhd21", 0), "wrist");
+  EXPECT_STREQ(at("rhd21", 1), "thumb_tip");
+  EXPECT_STREQ(at("rhd21", 4), "thumb_cmc");
+  EXPECT_STREQ(at("rhd21", 5), "index_tip");
+  EXPECT_STREQ(at("rhd21", 8), "index_mcp");
+  EXPECT_STREQ(at("rhd21", 17), "little_tip");
+  EXPECT_STREQ(at("rhd21", 20), "little_mcp");
   EXPECT_THROW(hs::jointOrder("mano"), hs::Error);
 
   TempDir dir;

@@ -5,6 +5,7 @@
 #include "host/model/dofs.h"
 #include "host/model/layout.h"
 #include "host/model/profile.h"
+#include "host/model/shape.h"
 #include "host/poses/random_poses.h"
 #include "host/render/keypoints.h"
 #include "host/render/sampled_cameras.h"
@@ -33,13 +34,13 @@ std::vector<float> poses(size_t n) {
   return hs::randomPoses(prof(), 77, n, range);
 }
 
-std::vector<std::array<double, 3>> keypoints(const float* pose) {
+std::vector<std::array<double, 3>> keypoints(const float* pose, const HsRig& rig = prof().rig) {
   float dofs[hs::kDofFloatsPerPose];
   hs::poseToKernelUnits(dofs, pose);
   HsSkeleton sk;
-  hs_skeleton(&prof().rig, dofs, &sk);
+  hs_skeleton(&rig, dofs, &sk);
   float kp[hs::kJointFloatsPerPose];
-  hs::handKeypoints(kp, prof().rig, sk);
+  hs::handKeypoints(kp, rig, sk);
   std::vector<std::array<double, 3>> out(HS_NUM_JOINTS);
   for (int j = 0; j < HS_NUM_JOINTS; ++j)
     out[size_t(j)] = {kp[j * 3], kp[j * 3 + 1], kp[j * 3 + 2]};
@@ -53,10 +54,10 @@ TEST(SampledCameras, ViewsDependOnlyOnSeedPoseAndViewAndAreRigid) {
   const hs::SampledCameras other(prof(), {"sphere", 2, 10, 256, 256, 0});
   for (size_t i = 0; i < 20; ++i) {
     std::vector<hs::Camera> a, b, c, again;
-    four.camerasFor(i, &p[i * hs::kNumDofs], a);
-    two.camerasFor(i, &p[i * hs::kNumDofs], b);
-    other.camerasFor(i, &p[i * hs::kNumDofs], c);
-    four.camerasFor(i, &p[i * hs::kNumDofs], again);
+    four.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, a);
+    two.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, b);
+    other.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, c);
+    four.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, again);
     ASSERT_EQ(a.size(), 4u);
     for (size_t v = 0; v < 2; ++v) {
       EXPECT_EQ(a[v].camera_from_hand, b[v].camera_from_hand);
@@ -88,7 +89,7 @@ TEST(SampledCameras, EverySetupKeepsTheKeypointsInFrame) {
     double worst = 1e9;
     for (size_t i = 0; i < n; ++i) {
       std::vector<hs::Camera> views;
-      cams.camerasFor(i, &p[i * hs::kNumDofs], views);
+      cams.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, views);
       for (const hs::Camera& cam : views)
         for (const auto& k : keypoints(&p[i * hs::kNumDofs])) {
           const auto q = cam.toCamera(k.data());
@@ -109,7 +110,7 @@ TEST(SampledCameras, FitFramesTheKeypointsToTheAskedFraction) {
   const hs::SampledCameras cams(prof(), {"third-person", 3, 2, 200, 160, 0.6});
   for (size_t i = 0; i < 40; ++i) {
     std::vector<hs::Camera> views;
-    cams.camerasFor(i, &p[i * hs::kNumDofs], views);
+    cams.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, views);
     for (const hs::Camera& cam : views) {
       double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
       for (const auto& k : keypoints(&p[i * hs::kNumDofs])) {
@@ -121,6 +122,57 @@ TEST(SampledCameras, FitFramesTheKeypointsToTheAskedFraction) {
       EXPECT_NEAR(0.5 * (u0 + u1), 100.0, 1e-6);
       EXPECT_NEAR(0.5 * (v0 + v1), 80.0, 1e-6);
     }
+  }
+}
+
+// The keypoints' box of a view, its longer side in pixels.
+double boxPixels(const hs::Camera& cam, const std::vector<std::array<double, 3>>& kp) {
+  double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
+  for (const auto& k : kp) {
+    const auto uv = cam.project(cam.toCamera(k.data()));
+    u0 = std::min(u0, uv[0]), u1 = std::max(u1, uv[0]), v0 = std::min(v0, uv[1]),
+    v1 = std::max(v1, uv[1]);
+  }
+  return std::max(u1 - u0, v1 - v0);
+}
+
+TEST(SampledCameras, MinPixelsRedrawsViewsWhereTheHandIsSmall) {
+  const std::vector<float> p = poses(60);
+  const hs::SampledCameras plain(prof(), {"third-person", 4, 3, 256, 256, 0});
+  hs::CameraSampling o{"third-person", 4, 3, 256, 256, 0};
+  o.min_pixels = 64;
+  const hs::SampledCameras large(prof(), o);
+  size_t small = 0;
+  double smallest = 1e9;
+  for (size_t i = 0; i < 60; ++i) {
+    const auto kp = keypoints(&p[i * hs::kNumDofs]);
+    std::vector<hs::Camera> a, b;
+    plain.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, a);
+    large.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, b);
+    for (const hs::Camera& cam : a) small += boxPixels(cam, kp) < 64;
+    for (const hs::Camera& cam : b) smallest = std::min(smallest, boxPixels(cam, kp));
+  }
+  std::printf("  third-person 256 px: %zu of 240 views under 64 px; with --min-pixels 64 the "
+              "smallest is %.1f px\n",
+              small, smallest);
+  EXPECT_GT(small, 20u); // the setup does make small views
+  EXPECT_GE(smallest, 64.0);
+  o.fit = 0.2; // fitted views span 0.2 x 256 = 51.2 px: fewer than asked
+  EXPECT_THROW(hs::SampledCameras(prof(), o), hs::Error);
+}
+
+TEST(SampledCameras, FitFramesAShapedHandsOwnKeypoints) {
+  // A larger hand (host/model/shape.h) is framed by its own keypoints, not the mean hand's.
+  std::array<float, hs::kShapeDims> shape = hs::meanShape();
+  shape[hs::kShapeScale] = 1.15f;
+  const HsRig rig = hs::shapedRig(prof(), shape.data());
+  const std::vector<float> p = poses(10);
+  const hs::SampledCameras cams(prof(), {"sphere", 2, 4, 200, 200, 0.5});
+  for (size_t i = 0; i < 10; ++i) {
+    std::vector<hs::Camera> views;
+    cams.camerasFor(i, &p[i * hs::kNumDofs], rig, views);
+    for (const hs::Camera& cam : views)
+      EXPECT_NEAR(boxPixels(cam, keypoints(&p[i * hs::kNumDofs], rig)), 100.0, 1e-6);
   }
 }
 

@@ -183,8 +183,8 @@ TEST(Sampler, RedrawnPosesPenetrateAndKeptOnesDoNot) {
   const hs::PenetrationCheck real = hs::makePenetrationCheck(prof());
   std::mutex m;
   std::map<std::vector<float>, double> seen;
-  const hs::PenetrationCheck recording = [&](const float* pose) {
-    const double p = real(pose);
+  const hs::PenetrationCheck recording = [&](const float* pose, const float* shape) {
+    const double p = real(pose, shape);
     std::lock_guard<std::mutex> lock(m);
     seen[std::vector<float>(pose, pose + hs::kNumDofs)] = p;
     return p;
@@ -201,8 +201,8 @@ TEST(Sampler, RedrawnPosesPenetrateAndKeptOnesDoNot) {
   for (size_t k = 0; k < o.count; ++k) {
     const hs::SampleInfo info = s.draw(k, pose);
     ASSERT_FALSE(info.unresolved);
-    EXPECT_LE(real(pose), 1.0) << "sample " << k;
-    EXPECT_DOUBLE_EQ(info.penetration, real(pose));
+    EXPECT_LE(real(pose, nullptr), 1.0) << "sample " << k;
+    EXPECT_DOUBLE_EQ(info.penetration, real(pose, nullptr));
     redrawn += size_t(info.attempts - 1);
   }
   size_t over = 0, under = 0;
@@ -240,6 +240,39 @@ TEST(Sampler, SequencesRunSmoothlyBetweenTwoGestures) {
       }
     }
   }
+}
+
+// A sequence's timestamps reach the manifest, sampled directly or read back from the pose file's
+// time_s column (the same number either way).
+TEST(Sampler, SequenceTimestampsAreRecordedPerPose) {
+  TempDir dir;
+  ASSERT_EQ(hs_test::runCli("sample --mode sequence --count 12 --frames 6 --fps 24 --seed 2 "
+                            "--out " +
+                            dir.file("q.csv"))
+                .status,
+            0);
+  for (const std::string& src :
+       {"--poses " + dir.file("q.csv"), std::string("--sample sequence --count 12 --frames 6 "
+                                                    "--fps 24 --seed 2")}) {
+    const std::string out = dir.file(src[2] == 'p' ? "file" : "direct");
+    const hs_test::CliRun r =
+        hs_test::runCli("generate " + src + " --mesh none --maps none --quiet --out " + out);
+    ASSERT_EQ(r.status, 0) << r.output;
+    std::istringstream in(hs_test::readBytes(out + "/manifest.jsonl"));
+    size_t k = 0;
+    for (std::string line; std::getline(in, line); ++k) {
+      const nlohmann::json rec = nlohmann::json::parse(line);
+      EXPECT_DOUBLE_EQ(rec["time_s"].get<double>(), double(k % 6) / 24.0) << src << " " << k;
+    }
+    EXPECT_EQ(k, 12u);
+  }
+  // Not a sequence, no timestamps.
+  ASSERT_EQ(hs_test::runCli("generate --sample prior --count 2 --mesh none --maps none --quiet "
+                            "--out " +
+                            dir.file("prior"))
+                .status,
+            0);
+  EXPECT_EQ(hs_test::readBytes(dir.file("prior/manifest.jsonl")).find("time_s"), std::string::npos);
 }
 
 // A sequence goes from one gesture to another even when the weights favour one: the second is

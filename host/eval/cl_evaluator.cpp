@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
@@ -122,7 +123,7 @@ class ClEvaluatorImpl final : public ClEvaluator {
 public:
   ClEvaluatorImpl(int device_index, const Topology& topo, const std::string& source_suffix);
 
-  void controlNets(float* ctrl, float* joints, const HsRig& rig, const float* dofs,
+  void controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                    size_t count) override;
   void surfaces(float* positions, float* normals, const float* ctrl, size_t count) override;
   std::string name() const override { return "opencl (" + device_name_ + ")"; }
@@ -172,7 +173,8 @@ private:
   ClProgram program_;
   ClKernel k_nets_, k_surfaces_;
   ClMem basis_, dbasis_;
-  // The rig is per run: uploaded once and again only if a caller passes a different one.
+  // One rig for every pose is per run: uploaded once and again only if a caller passes a
+  // different one (rigs per pose are wrapped per call).
   ClMem rig_, slots_;
   HsRig rig_host_{};
   std::string device_name_;
@@ -243,16 +245,21 @@ ClEvaluatorImpl::ClEvaluatorImpl(int device_index, const Topology& topo,
   check(err, "clCreateBuffer(slots)");
 }
 
-void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, const HsRig& rig, const float* dofs,
+void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                                   size_t count) {
   if (count == 0) return;
+  if (rigs.stride > 1) throw std::logic_error("controlNets: rig stride must be 0 or 1");
   cl_int err;
-  if (!rig_ || std::memcmp(&rig_host_, &rig, sizeof(HsRig)) != 0) {
+  ClMem per_pose_rigs;
+  if (rigs.stride == 0 && (!rig_ || std::memcmp(&rig_host_, rigs.first, sizeof(HsRig)) != 0)) {
     rig_.reset(clCreateBuffer(context_.get(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                              sizeof(HsRig), const_cast<HsRig*>(&rig), &err));
+                              sizeof(HsRig), const_cast<HsRig*>(rigs.first), &err));
     check(err, "clCreateBuffer(rig)");
-    rig_host_ = rig;
+    rig_host_ = *rigs.first;
   }
+  if (rigs.stride == 1)
+    per_pose_rigs = wrap(const_cast<HsRig*>(rigs.first), count * sizeof(HsRig), CL_MEM_READ_ONLY);
+  const cl_int rig_stride = cl_int(rigs.stride);
   std::vector<float> joint_scratch;
   if (!joints) {
     joint_scratch.resize(count * kJointFloatsPerPose);
@@ -265,11 +272,12 @@ void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, const HsRig& rig, 
   ClMem ctrl_mem = wrap(ctrl, ctrl_bytes, CL_MEM_WRITE_ONLY);
   ClMem joint_mem = wrap(joints, joint_bytes, CL_MEM_WRITE_ONLY);
   FinishOnUnwind finish_on_error{queue_.get()};
-  setArg(k_nets_, 0, rig_);
-  setArg(k_nets_, 1, dof_mem);
-  setArg(k_nets_, 2, ctrl_mem);
-  setArg(k_nets_, 3, joint_mem);
-  launch(k_nets_, 4, count, count, kNetsGroup, "clEnqueueNDRangeKernel(hs_control_nets)");
+  setArg(k_nets_, 0, rigs.stride == 1 ? per_pose_rigs : rig_);
+  check(clSetKernelArg(k_nets_.get(), 1, sizeof(cl_int), &rig_stride), "clSetKernelArg");
+  setArg(k_nets_, 2, dof_mem);
+  setArg(k_nets_, 3, ctrl_mem);
+  setArg(k_nets_, 4, joint_mem);
+  launch(k_nets_, 5, count, count, kNetsGroup, "clEnqueueNDRangeKernel(hs_control_nets)");
   syncToHost(ctrl_mem, ctrl_bytes);
   syncToHost(joint_mem, joint_bytes);
   check(clFinish(queue_.get()), "clFinish");

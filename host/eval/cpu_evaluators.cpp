@@ -21,11 +21,11 @@ void controlNetOne(float* ctrl, float* joints, const HsRig& rig, const float* do
     }
 }
 
-void controlNetRange(float* ctrl, float* joints, const HsRig& rig, const float* dofs, size_t first,
+void controlNetRange(float* ctrl, float* joints, RigSpan rigs, const float* dofs, size_t first,
                      size_t last) {
   for (size_t i = first; i < last; ++i)
     controlNetOne(ctrl + i * kCtrlFloatsPerPose,
-                  joints ? joints + i * kJointFloatsPerPose : nullptr, rig,
+                  joints ? joints + i * kJointFloatsPerPose : nullptr, rigs[i],
                   dofs + i * kDofFloatsPerPose);
 }
 
@@ -47,9 +47,9 @@ void surfaceRange(float* positions, float* normals, const Topology& topo, const 
 class SerialEvaluator final : public Evaluator {
 public:
   explicit SerialEvaluator(const Topology& topo) : Evaluator(topo) {}
-  void controlNets(float* ctrl, float* joints, const HsRig& rig, const float* dofs,
+  void controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                    size_t count) override {
-    controlNetRange(ctrl, joints, rig, dofs, 0, count);
+    controlNetRange(ctrl, joints, rigs, dofs, 0, count);
   }
   void surfaces(float* positions, float* normals, const float* ctrl, size_t count) override {
     surfaceRange(positions, normals, topology(), ctrl, 0, count * topology().patches.size());
@@ -60,11 +60,11 @@ public:
 class TbbEvaluator final : public Evaluator {
 public:
   explicit TbbEvaluator(const Topology& topo) : Evaluator(topo) {}
-  void controlNets(float* ctrl, float* joints, const HsRig& rig, const float* dofs,
+  void controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                    size_t count) override {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 16),
                       [&](const tbb::blocked_range<size_t>& r) {
-                        controlNetRange(ctrl, joints, rig, dofs, r.begin(), r.end());
+                        controlNetRange(ctrl, joints, rigs, dofs, r.begin(), r.end());
                       });
   }
   void surfaces(float* positions, float* normals, const float* ctrl, size_t count) override {

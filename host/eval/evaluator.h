@@ -16,6 +16,16 @@
 
 namespace hs {
 
+// The rig of each pose of a call: one for every pose (stride 0, converted from a rig) or one per
+// pose (stride 1: shaped hands, host/model/shape.h).
+struct RigSpan {
+  const HsRig* first;
+  size_t stride;
+  RigSpan(const HsRig& one) : first(&one), stride(0) {} // NOLINT: implicit, one rig for all
+  RigSpan(const HsRig* per_pose, size_t stride_) : first(per_pose), stride(stride_) {}
+  const HsRig& operator[](size_t pose) const { return first[pose * stride]; }
+};
+
 // Not thread-safe: one caller at a time per evaluator (the OpenCL one sets kernel arguments
 // and caches the rig per call); the parallelism is inside each call.
 class Evaluator {
@@ -25,8 +35,9 @@ public:
   // Skeleton + control nets for `count` poses (MODEL sections 2-7).
   //   ctrl:   count x kCtrlFloatsPerPose (layout in host/model/layout.h)
   //   joints: count x kJointFloatsPerPose (21 joints x, y, z in mm), may be null
+  //   rigs:   pose i's rig is rigs[i]
   //   dofs:   count x kDofFloatsPerPose, kernel units (radians, mm), canonical order
-  virtual void controlNets(float* ctrl, float* joints, const HsRig& rig, const float* dofs,
+  virtual void controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                            size_t count) = 0;
   // Surface samples for `count` poses on the grid of topology() (vertex order in
   // host/model/topology.h). positions, normals: count x topology().vertex_count x 3 floats (mm;

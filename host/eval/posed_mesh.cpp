@@ -4,7 +4,7 @@
 
 namespace hs {
 
-void evaluatePoses(PosedBatch& out, Evaluator& evaluator, const HsRig& rig,
+void evaluatePoses(PosedBatch& out, Evaluator& evaluator, RigSpan rigs,
                    const float* poses_file_units, size_t count) {
   const Topology& topo = evaluator.topology();
   out.count = count;
@@ -15,15 +15,19 @@ void evaluatePoses(PosedBatch& out, Evaluator& evaluator, const HsRig& rig,
   out.normals.resize(out.positions.size());
   for (size_t i = 0; i < count; ++i)
     poseToKernelUnits(&out.dofs[i * kDofFloatsPerPose], poses_file_units + i * kNumDofs);
-  evaluator.controlNets(out.ctrl.data(), out.joints.data(), rig, out.dofs.data(), count);
+  evaluator.controlNets(out.ctrl.data(), out.joints.data(), rigs, out.dofs.data(), count);
   evaluator.surfaces(out.positions.data(), out.normals.data(), out.ctrl.data(), count);
 }
 
 PosedBatch posedMesh(const HandProfile& profile, const Topology& topo,
                      const float* pose_file_units) {
+  return posedMesh(profile.rig, topo, pose_file_units);
+}
+
+PosedBatch posedMesh(const HsRig& rig, const Topology& topo, const float* pose_file_units) {
   std::unique_ptr<Evaluator> serial = makeSerialEvaluator(topo);
   PosedBatch out;
-  evaluatePoses(out, *serial, profile.rig, pose_file_units, 1);
+  evaluatePoses(out, *serial, rig, pose_file_units, 1);
   return out;
 }
 

@@ -37,12 +37,15 @@ struct PosedBatch {
 };
 
 // Evaluates `count` poses (file units: degrees, mm; canonical order) with `evaluator` and
-// `rig` into `out` (resized; capacity kept, so a reused batch allocates nothing once warm).
-void evaluatePoses(PosedBatch& out, Evaluator& evaluator, const HsRig& rig,
+// `rigs` (one for all, or one per pose) into `out` (resized; capacity kept, so a reused batch
+// allocates nothing once warm).
+void evaluatePoses(PosedBatch& out, Evaluator& evaluator, RigSpan rigs,
                    const float* poses_file_units, size_t count);
 
 // One pose (file units) -> control nets, joints and mesh, on the serial evaluator.
 PosedBatch posedMesh(const HandProfile& profile, const Topology& topo,
                      const float* pose_file_units);
+// The same for a given rig (a shaped hand, host/model/shape.h).
+PosedBatch posedMesh(const HsRig& rig, const Topology& topo, const float* pose_file_units);
 
 } // namespace hs

@@ -96,9 +96,9 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   for (const auto& sink : sinks) want_views |= sink->views() != ViewNeed::kNone;
   std::unique_ptr<CameraProvider> cameras;
   if (want_views && opt.views > 0)
-    cameras = std::make_unique<SampledCameras>(profile, CameraSampling{opt.camera_setup, opt.views,
-                                                                       opt.camera_seed, opt.width,
-                                                                       opt.height, opt.fit});
+    cameras = std::make_unique<SampledCameras>(
+        profile, CameraSampling{opt.camera_setup, opt.views, opt.camera_seed, opt.width, opt.height,
+                                opt.fit, opt.min_pixels});
   else if (want_views)
     cameras = std::make_unique<FixedCameras>(loadCameras(opt.cameras, opt.width, opt.height));
   std::unique_ptr<PoseSampler> sampler;
@@ -125,12 +125,13 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
 
   makeDirectories(opt.out_dir);
   jointOrder(opt.joint_order); // checked before anything is written
-  RunContext run{opt.out_dir, opt.hand, opt.joint_order, opt.rows.first, &topo, &profile};
+  RunContext run{opt.out_dir,        opt.hand,       opt.joint_order, source->hasShapes(),
+                 source->hasTimes(), opt.rows.first, &topo,           &profile};
   for (const auto& sink : sinks) sink->begin(run);
 
   Progress progress(notes, source->totalHint());
   input.evaluator = eval.evaluator.get();
-  input.rig = &profile.rig;
+  input.profile = &profile;
   input.cameras = cameras.get();
   for (const auto& sink : sinks) input.sinks.push_back(sink.get());
   input.out_dir = opt.out_dir;

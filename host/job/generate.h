@@ -34,6 +34,7 @@ struct GenerateOptions {
   size_t views = 0;
   std::string camera_setup = "sphere";
   double fit = 0;
+  double min_pixels = 0; // redraw views whose keypoints span fewer pixels
   uint64_t camera_seed = 0;
   int width = 256, height = 256;
   OutputOptions outputs;

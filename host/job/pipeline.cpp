@@ -41,6 +41,7 @@ constexpr size_t kChunksInFlight = 3;
 struct Chunk {
   size_t first = 0; // global index of the first pose
   PoseBatch poses;
+  std::vector<HsRig> rigs; // per pose when the poses carry shapes, else empty
   PosedBatch posed;
   std::vector<PoseFiles> files; // per pose, filled by the sinks
   std::vector<unsigned long long> bytes;
@@ -109,6 +110,9 @@ PipelineStats runPipeline(PipelineInput& in) {
     pose.name = indexName(pose.index);
     pose.id = ch.poses.ids[i].empty() ? pose.name : ch.poses.ids[i];
     pose.dofs_file = ch.poses.pose(i);
+    pose.rig = ch.rigs.empty() ? &in.profile->rig : &ch.rigs[i];
+    pose.shape = ch.poses.shape(i);
+    pose.time_s = ch.poses.times.empty() ? -1.0 : ch.poses.times[i];
     pose.dofs_kernel = ch.posed.dofsOf(i);
     pose.ctrl = ch.posed.ctrlOf(i);
     pose.joints = ch.posed.jointsOf(i);
@@ -118,7 +122,7 @@ PipelineStats runPipeline(PipelineInput& in) {
     if (pose.left) pose.mesh.indices = topo.indices_mirrored.data();
     if (need != ViewNeed::kNone) {
       ViewScratch& vs = view_scratch.local();
-      in.cameras->camerasFor(pose.index, pose.dofs_file, vs.cameras);
+      in.cameras->camerasFor(pose.index, pose.dofs_file, *pose.rig, vs.cameras);
       if (pose.left)
         for (Camera& cam : vs.cameras) cam = mirroredCamera(cam);
       if (vs.cameras.size() != in.cameras->viewsPerPose() || vs.cameras.empty())
@@ -184,7 +188,18 @@ PipelineStats runPipeline(PipelineInput& in) {
         return ch;
       }) & tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::serial_in_order, [&](Chunk* ch) {
         Clock::time_point t0 = Clock::now();
-        evaluatePoses(ch->posed, *in.evaluator, *in.rig, ch->poses.values.data(), ch->poses.count);
+        const size_t n = ch->poses.count;
+        ch->rigs.clear();
+        if (!ch->poses.shapes.empty()) {
+          // A shaped hand per pose (host/model/shape.h): the rig rebuilt, palm sheet included.
+          ch->rigs.resize(n);
+          tbb::parallel_for(size_t(0), n, [&](size_t i) {
+            ch->rigs[i] = shapedRig(*in.profile, ch->poses.shape(i));
+          });
+        }
+        const RigSpan rigs =
+            ch->rigs.empty() ? RigSpan(in.profile->rig) : RigSpan(ch->rigs.data(), 1);
+        evaluatePoses(ch->posed, *in.evaluator, rigs, ch->poses.values.data(), n);
         for (size_t i = 0; i < ch->poses.count; ++i)
           if (isLeftHand(in.hand, in.side_seed, ch->first + i)) mirrorPose(ch->posed, i, topo);
         stats.compute_s += secondsSince(t0);

@@ -28,7 +28,7 @@ struct PipelineInput {
   PoseSource* source;
   PoseBatch first_chunk; // already read from `source` (checked before anything was written)
   Evaluator* evaluator;
-  const HsRig* rig;
+  const HandProfile* profile;     // its rig, or a shaped one per pose (PoseBatch::shapes)
   const CameraProvider* cameras;  // may be null when no sink wants views
   std::vector<OutputSink*> sinks; // in order; begin() already called
   std::string out_dir;            // the sinks' output directory (for the summary's byte count)

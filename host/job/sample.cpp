@@ -2,6 +2,7 @@
 
 #include "host/eval/posed_mesh.h"
 #include "host/model/dofs.h"
+#include "host/model/shape.h"
 #include "host/model/topology.h"
 #include "host/render/penetration.h"
 #include "host/util/error.h"
@@ -47,8 +48,9 @@ PenetrationCheck makePenetrationCheck(const HandProfile& profile, int tess) {
   shared->topo = buildTopology(tess, profile.rig);
   const PosedBatch rest = posedMesh(profile, shared->topo, profile.rest.data());
   shared->model = makePenetrationModel(shared->topo, rest.positions.data());
-  return [shared](const float* pose) {
-    const PosedBatch hand = posedMesh(shared->prof, shared->topo, pose);
+  return [shared](const float* pose, const float* shape) {
+    const PosedBatch hand = shape ? posedMesh(shapedRig(shared->prof, shape), shared->topo, pose)
+                                  : posedMesh(shared->prof, shared->topo, pose);
     return measurePenetration(shared->model, hand.positions.data()).depth_mm;
   };
 }
@@ -102,15 +104,19 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   const size_t count = opt.sampler.count;
   const bool sequence = opt.sampler.mode == SampleMode::kSequence;
   const bool named = opt.sampler.mode == SampleMode::kGestures || sequence;
+  const bool shaped = opt.sampler.shapes == ShapeMode::kSample;
+  const size_t row_floats = size_t(kNumDofs) + (shaped ? size_t(kShapeDims) : 0);
 
   AtomicFile out(opt.out);
   if (csv) {
     std::string header = "id";
     if (sequence) header += ",time_s";
     for (int d = 0; d < kNumDofs; ++d) header += std::string(",") + dofTable()[size_t(d)].name;
+    if (shaped)
+      for (const ShapeInfo& f : shapeTable()) header += std::string(",") + f.name;
     out.write(header + "\n");
   } else {
-    out.write(npyHeader(NpyType::kFloat32, {count, size_t(kNumDofs)}));
+    out.write(npyHeader(NpyType::kFloat32, {count, row_floats}));
   }
   SamplerTotals totals;
   std::string rows; // NPY: ids (and times) of named samples, for the record
@@ -118,11 +124,14 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   std::vector<SampleInfo> info;
   for (size_t first = 0; first < count; first += kChunk) {
     const size_t n = std::min(kChunk, count - first);
-    values.assign(n * size_t(kNumDofs), 0.0f);
+    // Rows of row_floats: the DOFs, then the shape factors (the .npy column order).
+    values.assign(n * row_floats, 0.0f);
     info.assign(n, SampleInfo());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t i = r.begin(); i < r.end(); ++i)
-        info[i] = sampler.draw(first + i, &values[i * size_t(kNumDofs)]);
+      for (size_t i = r.begin(); i < r.end(); ++i) {
+        float* row = &values[i * row_floats];
+        info[i] = sampler.draw(first + i, row, shaped ? row + kNumDofs : nullptr);
+      }
     });
     std::string text;
     for (size_t i = 0; i < n; ++i) {
@@ -135,9 +144,9 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
           text += ',';
           appendDouble(text, info[i].time_s);
         }
-        for (int d = 0; d < kNumDofs; ++d) {
+        for (size_t d = 0; d < row_floats; ++d) {
           text += ',';
-          appendFloat(text, values[i * size_t(kNumDofs) + size_t(d)]);
+          appendFloat(text, values[i * row_floats + d]);
         }
         text += '\n';
       } else if (named) {

@@ -37,9 +37,10 @@ struct SampleReport {
   std::string record; // path of the run record (<out>.json)
 };
 
-// Writes `out` (CSV: id, time_s for sequences, the 26 DOFs; NPY: float32 (count, 26), ids and
-// times in the record) and `<out>.json`, each under its final name only when complete. Throws
-// hs::Error naming the option or file.
+// Writes `out` (CSV: id, time_s for sequences, the 26 DOFs, the 12 shape factors when
+// sampled; NPY: float32 (count, 26), or (count, 38) with shapes; ids and times in the record)
+// and `<out>.json`, each under its final name only when complete. Throws hs::Error naming the
+// option or file.
 SampleReport runSample(const SampleJobOptions& options, std::FILE* log);
 
 } // namespace hs

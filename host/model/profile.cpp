@@ -118,6 +118,7 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
     if (!known) rd.fail("chains." + it.key(), "unknown chain (thumb, index, middle, ring, little)");
   }
   HsRig& rig = prof.rig;
+  prof.paper_sections = paper_sections;
   for (int c = 0; c < HS_NUM_CHAINS; ++c) {
     std::string path = std::string("chains.") + chainNames()[c] + ".";
     const json& ch = rd.member(chains, chainNames()[c], "chains.");
@@ -225,9 +226,13 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
           if (rig.section_weight[c][i] != 1.0f)
             rd.fail(std::string("chains.") + chainNames()[c] + ".section_weights",
                     "must be 1 with \"palm\": {\"rule\": \"sheet\"}");
+      prof.chain_rig = rig;
+      prof.palm_sheet = true;
+      prof.palm = pp;
       buildPalmSheet(rig, pp);
     }
   }
+  if (!prof.palm_sheet) prof.chain_rig = rig;
 
   // Joint limits: every DOF must have one; rest values default to 0.
   const json& limits = rd.member(doc, "limits", "");

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "host/model/dofs.h"
+#include "host/model/palm.h"
 #include "kernels/hand_model.h"
 
 #include <array>
@@ -19,6 +20,12 @@ struct HandProfile {
   HsRig rig{};
   std::array<float, kNumDofs> rest{};      // rest value per DOF, file units
   std::array<DofLimit, kNumDofs> limits{}; // joint limits, file units
+  // What the rig was built from, for shaped hands (host/model/shape.h): the chains' fields of
+  // the rig before the palm was built, the palm's parameters, and the section rule.
+  HsRig chain_rig{};
+  bool palm_sheet = false;
+  PalmParams palm{};
+  bool paper_sections = false; // MODEL section 4: half sizes a third of the bone length
 };
 
 // Chain names in HsRig order: thumb, index, middle, ring, little.

@@ -20,9 +20,11 @@ namespace hs {
 namespace {
 
 constexpr std::string_view kIdColumn = "id";
-// A sequence frame's timestamp (handsynth sample --mode sequence): checked, then not used.
+// A sequence frame's timestamp (handsynth sample --mode sequence), seconds, >= 0.
 constexpr std::string_view kTimeColumn = "time_s";
 constexpr int kTimeDof = -2;
+// Hand-shape factor k (host/model/shape.h) is column code kShapeDof - k.
+constexpr int kShapeDof = -100;
 constexpr size_t kReadBufferBytes = size_t(1) << 16;
 
 bool isBlankChar(char c) {
@@ -35,8 +37,8 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-// Parse a whole field as a float in file units; on failure returns what is wrong with it.
-const char* parseNumber(std::string_view field, float& out) {
+// Parse a whole field as a number; on failure returns what is wrong with it.
+const char* parseNumber(std::string_view field, double& out) {
   if (field.empty()) return "empty field";
   if (field.find('"') != std::string_view::npos) return "quoted fields are not supported";
   std::string_view digits = field;
@@ -49,8 +51,16 @@ const char* parseNumber(std::string_view field, float& out) {
   if (res.ec != std::errc() || res.ptr != digits.data() + digits.size()) return "not a number";
   if (!std::isfinite(v)) return "not finite";
   if (std::fabs(v) > double(FLT_MAX)) return "number out of range";
-  out = float(v);
+  out = v;
   return nullptr;
+}
+
+// The same as a float in file units.
+const char* parseNumber(std::string_view field, float& out) {
+  double v = 0;
+  const char* problem = parseNumber(field, v);
+  if (!problem) out = float(v);
+  return problem;
 }
 
 // Splits one CSV line at commas, into a reused vector (no per-field allocation).
@@ -157,6 +167,7 @@ public:
       throw Error(empty_file);
     }
     parseHeader();
+    has_times_ = std::find(column_dof_.begin(), column_dof_.end(), kTimeDof) != column_dof_.end();
     // Trailing blank lines are ignored, so "header only" is known once a non-blank line shows.
     have_line_ = advance();
     if (!have_line_)
@@ -191,6 +202,8 @@ public:
   }
 
   size_t rowsInFile() const override { return rows_in_file_; }
+  bool hasShapes() const override { return has_shapes_; }
+  bool hasTimes() const override { return has_times_; }
 
 private:
   // Data rows of a regular file: its non-blank lines after the first, counted in blocks in a
@@ -221,6 +234,7 @@ private:
     column_dof_.resize(num_fields_);
     column_name_.resize(num_fields_);
     std::array<bool, kNumDofs> seen{};
+    std::array<bool, kShapeDims> shape_seen{};
     int id_column = -1, time_column = -1;
     for (size_t k = 0; k < num_fields_; ++k) {
       std::string_view name = fields_[k];
@@ -239,8 +253,16 @@ private:
         column_dof_[k] = kTimeDof;
         continue;
       }
+      if (const int shape = findShape(name); shape >= 0) {
+        if (shape_seen[size_t(shape)]) throw Error(where + "duplicate column");
+        shape_seen[size_t(shape)] = true;
+        has_shapes_ = true;
+        column_dof_[k] = kShapeDof - shape;
+        continue;
+      }
       int dof = findDof(name);
-      if (dof < 0) throw Error(where + "unknown DOF (see 'handsynth dofs')");
+      if (dof < 0)
+        throw Error(where + "unknown DOF (see 'handsynth dofs') or shape factor (shape_*)");
       if (seen[dof]) throw Error(where + "duplicate column");
       seen[dof] = true;
       column_dof_[k] = dof;
@@ -263,6 +285,7 @@ private:
     }
     out.values.reserve(out.values.size() + rows * kNumDofs);
     out.ids.reserve(out.ids.size() + rows);
+    if (has_shapes_) out.shapes.reserve(out.shapes.size() + rows * kShapeDims);
   }
 
   // Moves to the next non-blank line, counting the blank lines skipped; false at the end.
@@ -290,15 +313,20 @@ private:
     if (fields_.size() != num_fields_)
       throw Error(where(line_no_) + ": expected " + std::to_string(num_fields_) +
                   " fields, found " + std::to_string(fields_.size()));
-    const size_t base = out.values.size();
+    const size_t base = out.values.size(), shape_base = out.shapes.size();
     out.values.insert(out.values.end(), rest_.begin(), rest_.end());
+    if (has_shapes_) out.shapes.insert(out.shapes.end(), size_t(kShapeDims), 1.0f);
     float* pose = out.values.data() + base;
     std::string id;
+    double time = 0;
     for (size_t k = 0; k < num_fields_; ++k) {
       const char* problem = nullptr;
-      float time = 0;
       if (column_dof_[k] == kTimeDof) {
         problem = parseNumber(fields_[k], time);
+        if (!problem && !(time >= 0)) problem = "a timestamp must be >= 0";
+      } else if (column_dof_[k] <= kShapeDof) {
+        problem =
+            parseNumber(fields_[k], out.shapes[shape_base + size_t(kShapeDof - column_dof_[k])]);
       } else if (column_dof_[k] < 0) {
         if (fields_[k].find('"') != std::string_view::npos)
           problem = "quoted fields are not supported";
@@ -309,6 +337,7 @@ private:
       }
       if (problem) {
         out.values.resize(base);
+        out.shapes.resize(shape_base);
         std::string what = problem;
         if (!fields_[k].empty() && std::strcmp(problem, "empty field") != 0)
           what += " ('" + std::string(fields_[k]) + "')";
@@ -316,6 +345,7 @@ private:
       }
     }
     out.ids.push_back(std::move(id));
+    if (has_times_) out.times.push_back(time);
   }
 
   const std::string& path_;
@@ -327,6 +357,7 @@ private:
   std::vector<std::string> column_name_;
   std::string_view line_; // the next data line (valid until lines_ moves on)
   bool have_line_ = false;
+  bool has_shapes_ = false, has_times_ = false; // a shape_* / the time_s column is present
   size_t line_no_ = 0, blanks_ = 0, first_blank_line_ = 0;
   uint64_t file_size_ = 0; // 0 when unknown
   size_t rows_in_file_ = 0;

@@ -50,6 +50,27 @@ LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& l
   LimitCheck result;
   for (size_t r = 0; r < batch.count; ++r) {
     float* pose = batch.pose(r);
+    // Shape factors (host/model/shape.h) first: they come after the DOFs only in .npy rows.
+    if (!batch.shapes.empty()) {
+      float* shape = batch.shapes.data() + r * kShapeDims;
+      for (int i = 0; i < kShapeDims; ++i) {
+        float& v = shape[i];
+        if (v >= kShapeMin && v <= kShapeMax) continue;
+        if (!std::isfinite(v) || !clamp) {
+          result.bad_row = r;
+          result.message =
+              path + ": row " + std::to_string(first_row + r + 1) + ", column '" +
+              shapeTable()[size_t(i)].name + "': " +
+              (!std::isfinite(v) ? "not finite"
+                                 : "factor " + floatText(v) + " outside the shape range [" +
+                                       floatText(kShapeMin) + ", " + floatText(kShapeMax) +
+                                       "] (clamping is off)");
+          return result;
+        }
+        v = std::clamp(v, kShapeMin, kShapeMax);
+        ++result.clamped;
+      }
+    }
     for (int i = 0; i < kNumDofs; ++i) {
       const DofLimit lim = limits[i];
       float& v = pose[i];
@@ -90,6 +111,8 @@ void truncateBatch(PoseBatch& batch, size_t count) {
   batch.count = count;
   batch.values.resize(count * kNumDofs);
   batch.ids.resize(count);
+  if (!batch.shapes.empty()) batch.shapes.resize(count * kShapeDims);
+  if (!batch.times.empty()) batch.times.resize(count);
 }
 
 FilePoseSource::FilePoseSource(const std::string& path, const HandProfile& profile,
@@ -114,6 +137,8 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
   out.count = 0;
   out.values.clear(); // keeps capacity: a reused batch allocates nothing once warmed up
   out.ids.clear();
+  out.shapes.clear();
+  out.times.clear();
   if (error_) throw Error(*error_);
   // All or nothing per chunk: a chunk with a bad row throws and returns none of its rows, so a
   // consumer never sees part of the chunk the error is in (generate writes nothing for it).

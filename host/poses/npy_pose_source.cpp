@@ -1,4 +1,5 @@
-// The .npy pose reader: float32 or float64 rows of kNumDofs values, read in chunks (see
+// The .npy pose reader: float32 or float64 rows of kNumDofs values (then, optionally, the
+// kShapeDims hand-shape factors), read in chunks (see
 // openPoseFile in host/poses/pose_source.h for the rules; the header by host/util/npy.h).
 #include "host/poses/file_pose_source.h"
 
@@ -44,10 +45,14 @@ public:
     head_pos_ = header.data_offset;
     item_size_ = npyItemSize(header.type);
     const std::vector<size_t>& shape = header.shape;
-    if (shape.size() != 2 || shape[1] != size_t(kNumDofs) || shape[0] == 0)
+    const size_t with_shapes = size_t(kNumDofs + kShapeDims);
+    if (shape.size() != 2 || (shape[1] != size_t(kNumDofs) && shape[1] != with_shapes) ||
+        shape[0] == 0)
       throw Error(path + ": shape " + npyShapeText(shape) + " not supported (expected (N, " +
-                  std::to_string(kNumDofs) + ") with N >= 1)");
+                  std::to_string(kNumDofs) + "), or (N, " + std::to_string(with_shapes) +
+                  ") with the hand-shape factors, with N >= 1)");
     total_ = shape[0];
+    cols_ = shape[1];
     expected_bytes_ = header.data_size;
     if (file_size) {
       checkDataSize(*file_size - std::min<uint64_t>(*file_size, header.data_offset));
@@ -60,17 +65,21 @@ public:
     const size_t first = out.count;
     out.values.resize((first + n) * kNumDofs);
     out.ids.resize(first + n);
-    float* dst = out.values.data() + first * kNumDofs;
-    if (item_size_ == 4) {
-      // Little-endian float32 is the in-memory layout: read straight into the batch.
+    if (hasShapes()) out.shapes.resize((first + n) * kShapeDims);
+    if (item_size_ == 4 && cols_ == size_t(kNumDofs)) {
+      // Little-endian float32 rows of DOFs are the in-memory layout: read straight in.
+      float* dst = out.values.data() + first * kNumDofs;
       readData(dst, n * kNumDofs * 4, out, first);
-      convert<float>(dst, dst, n, out, first);
+      convert<float>(dst, n, out, first);
     } else {
-      stage_.resize(std::min(n, kStageRows) * kNumDofs);
+      stage_.resize(std::min(n, kStageRows) * cols_ * item_size_ / sizeof(double) + 1);
       for (size_t done = 0; done < n;) {
         size_t m = std::min(n - done, kStageRows);
-        readData(stage_.data(), m * kNumDofs * 8, out, first + done);
-        convert<double>(stage_.data(), dst + done * kNumDofs, m, out, first + done);
+        readData(stage_.data(), m * cols_ * item_size_, out, first + done);
+        if (item_size_ == 4)
+          convert<float>(reinterpret_cast<const float*>(stage_.data()), m, out, first + done);
+        else
+          convert<double>(stage_.data(), m, out, first + done);
         done += m;
       }
     }
@@ -96,8 +105,8 @@ private:
     PoseBatch scratch;
     for (size_t done = 0; done < n;) {
       size_t m = std::min(n - done, kStageRows);
-      stage_.resize(m * kNumDofs * item_size_ / sizeof(double) + 1);
-      readData(stage_.data(), m * kNumDofs * item_size_, scratch, 0);
+      stage_.resize(m * cols_ * item_size_ / sizeof(double) + 1);
+      readData(stage_.data(), m * cols_ * item_size_, scratch, 0);
       done += m;
       rows_ += m;
     }
@@ -106,6 +115,7 @@ private:
   }
 
   size_t rowsInFile() const override { return total_; }
+  bool hasShapes() const override { return cols_ != size_t(kNumDofs); }
 
 private:
   void checkDataSize(uint64_t actual) const {
@@ -129,22 +139,28 @@ private:
     }
   }
 
-  // Checks and stores m rows (rows_ counts them); the first non-finite value ends the chunk.
-  template <class T>
-  void convert(const T* src, float* dst, size_t m, PoseBatch& out, size_t out_row) {
-    const auto& table = dofTable();
-    for (size_t i = 0; i < m * kNumDofs; ++i) {
+  // Checks m rows of cols_ values at `src` and stores them as batch rows out_row.. (in place
+  // when src is the batch's own DOFs; rows_ counts them); the first non-finite value ends the
+  // chunk.
+  template <class T> void convert(const T* src, size_t m, PoseBatch& out, size_t out_row) {
+    for (size_t i = 0; i < m * cols_; ++i) {
       const double v = double(src[i]);
       const char* problem = !std::isfinite(v)                ? "not finite"
                             : std::fabs(v) > double(FLT_MAX) ? "outside the float32 range"
                                                              : nullptr;
+      const size_t r = i / cols_, c = i % cols_;
       if (problem) {
-        const size_t r = i / kNumDofs, c = i % kNumDofs;
         truncateBatch(out, out_row + r);
-        throw Error(path_ + ": row " + std::to_string(rows_ + r + 1) + ", column " +
-                    std::to_string(c + 1) + " '" + table[c].name + "': " + problem);
+        throw Error(
+            path_ + ": row " + std::to_string(rows_ + r + 1) + ", column " + std::to_string(c + 1) +
+            " '" +
+            (c < size_t(kNumDofs) ? dofTable()[c].name : shapeTable()[c - size_t(kNumDofs)].name) +
+            "': " + problem);
       }
-      dst[i] = float(v);
+      if (c < size_t(kNumDofs))
+        out.values[(out_row + r) * kNumDofs + c] = float(v);
+      else
+        out.shapes[(out_row + r) * kShapeDims + (c - size_t(kNumDofs))] = float(v);
     }
     rows_ += m;
     out.count = out_row + m;
@@ -152,7 +168,7 @@ private:
 
   std::FILE* file_;
   const std::string& path_;
-  size_t item_size_ = 0, total_ = 0, rows_ = 0, expected_bytes_ = 0, data_read_ = 0;
+  size_t item_size_ = 0, total_ = 0, cols_ = 0, rows_ = 0, expected_bytes_ = 0, data_read_ = 0;
   bool size_checked_ = false;
   std::vector<double> stage_;
   std::string head_; // the first block of the file: header, then the first data bytes

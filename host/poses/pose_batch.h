@@ -2,6 +2,7 @@
 #pragma once
 
 #include "host/model/dofs.h"
+#include "host/model/shape.h"
 
 #include <cstddef>
 #include <string>
@@ -14,8 +15,15 @@ struct PoseBatch {
   size_t count = 0;
   std::vector<float> values;    // count * kNumDofs
   std::vector<std::string> ids; // count entries; the CSV `id` column, else "" (none)
+  // Optional per-pose data, empty when the source has none (PoseSource::hasShapes / hasTimes):
+  std::vector<float> shapes; // count * kShapeDims hand-shape factors (host/model/shape.h)
+  std::vector<double> times; // count timestamps, seconds (a sequence's frames)
   const float* pose(size_t i) const { return values.data() + i * kNumDofs; }
   float* pose(size_t i) { return values.data() + i * kNumDofs; }
+  // Pose i's shape factors, or null (the mean shape) when the batch has none.
+  const float* shape(size_t i) const {
+    return shapes.empty() ? nullptr : shapes.data() + i * kShapeDims;
+  }
 };
 
 } // namespace hs

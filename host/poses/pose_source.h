@@ -28,6 +28,9 @@ public:
   // How many poses the source gives in all, when known cheaply up front (for progress and ETA
   // only), else 0.
   virtual size_t totalHint() const = 0;
+  // Whether every batch carries shapes (PoseBatch::shapes) and timestamps (PoseBatch::times).
+  virtual bool hasShapes() const { return false; }
+  virtual bool hasTimes() const { return false; }
   // Values clamped to the joint limits so far (0 for sources that never clamp).
   virtual size_t clampedCount() const { return 0; }
   // The input's name for messages (a file path).
@@ -47,8 +50,11 @@ struct PoseFileOptions {
 // CSV: first line a header of DOF names (any order, any subset) and an optional `id` column;
 // one pose per line; missing DOF columns take the profile's rest value. Errors name the file,
 // the 1-based data row (and file line) and the column: unknown or duplicate column, wrong field
-// count, empty / non-numeric / non-finite field, empty file or header only.
-// NPY: float32 or float64 little-endian, C order, shape (N, kNumDofs), canonical column order.
+// count, empty / non-numeric / non-finite field, empty file or header only. Optional columns:
+// `time_s` (a timestamp in seconds, >= 0) and the hand-shape factors `shape_*` (host/model/
+// shape.h; missing ones are 1, each in [0.7, 1.3]).
+// NPY: float32 or float64 little-endian, C order, shape (N, kNumDofs) in canonical column order,
+// or (N, kNumDofs + kShapeDims): the DOFs, then the shape factors in canonical order.
 // Errors: bad magic or header, other dtype or shape, truncated data, non-finite value.
 //
 // Values outside the profile's limits are an error naming the row and DOF, or clamped when

@@ -28,6 +28,8 @@ constexpr uint64_t kMcpNormal = 160;     // + 2 finger, + 1: Box-Muller pairs
 constexpr uint64_t kDipNoise = 176;      // + finger
 constexpr uint64_t kGestureChoice = 192; // + key pose (0, 1)
 constexpr uint64_t kGlobal = 300;        // + 0..5: rot x y z, t x y z
+// The hand shape: one per sample (per sequence), the same for every attempt (attempt 0).
+constexpr uint64_t kShape = 3000; // + factor
 
 uint64_t stream(uint64_t attempt, uint64_t purpose) {
   return (attempt << 12) | purpose;
@@ -153,7 +155,7 @@ PoseSampler::PoseSampler(const HandProfile& profile, SamplerOptions options, Pen
   // 1. A threshold the rest pose itself does not meet would redraw every sample and keep the
   // least penetrating of each: not the asked distribution.
   if (check_ && o.max_penetration_mm > 0) {
-    const double rest = check_(profile_.rest.data());
+    const double rest = check_(profile_.rest.data(), nullptr);
     if (rest > o.max_penetration_mm)
       throw Error("sampler: --max-penetration " + std::to_string(o.max_penetration_mm) +
                   " mm: the profile's rest pose already measures " + std::to_string(rest) +
@@ -292,7 +294,7 @@ PoseSampler::Choice chooseAttempt(int max_attempts, double threshold, Value&& va
   return best;
 }
 
-PoseSampler::Choice PoseSampler::sequenceChoice(uint64_t seq) const {
+PoseSampler::Choice PoseSampler::sequenceChoice(uint64_t seq, const float* shape) const {
   {
     std::lock_guard<std::mutex> lock(cache_mutex_);
     auto it = sequence_cache_.find(seq);
@@ -304,7 +306,7 @@ PoseSampler::Choice PoseSampler::sequenceChoice(uint64_t seq) const {
         std::string na, nb;
         keyPose(seq, uint64_t(attempt), 0, a, na);
         keyPose(seq, uint64_t(attempt), 1, b, nb);
-        return std::max(check_(a), check_(b));
+        return std::max(check_(a, shape), check_(b, shape));
       });
   std::lock_guard<std::mutex> lock(cache_mutex_);
   if (sequence_cache_.size() > 4096) sequence_cache_.clear(); // bounded: a few chunks' worth
@@ -312,8 +314,21 @@ PoseSampler::Choice PoseSampler::sequenceChoice(uint64_t seq) const {
   return c;
 }
 
-SampleInfo PoseSampler::draw(size_t k, float* pose) const {
+void PoseSampler::drawShape(size_t k, float* shape) const {
+  if (options_.shapes == ShapeMode::kMean) {
+    std::fill(shape, shape + kShapeDims, 1.0f);
+    return;
+  }
+  const uint64_t index = options_.mode == SampleMode::kSequence ? k / options_.frames : k;
+  sampleShape(shape, options_.seed, index, stream(0, kShape));
+}
+
+SampleInfo PoseSampler::draw(size_t k, float* pose, float* shape_out) const {
   SampleInfo info;
+  float shape_local[kShapeDims];
+  float* shape = shape_out ? shape_out : shape_local;
+  drawShape(k, shape);
+  const float* check_shape = options_.shapes == ShapeMode::kMean ? nullptr : shape;
   const bool checked = check_ && options_.max_penetration_mm > 0;
   if (!checked) {
     drawOnce(k, 0, pose, info);
@@ -323,7 +338,7 @@ SampleInfo PoseSampler::draw(size_t k, float* pose) const {
   if (options_.mode == SampleMode::kSequence) {
     // Judged on the sequence's key poses, once per sequence (its frames share the attempt);
     // the redraws count on the sequence's first frame only.
-    c = sequenceChoice(k / options_.frames);
+    c = sequenceChoice(k / options_.frames, check_shape);
     drawOnce(k, uint64_t(c.attempt), pose, info);
     info.attempts = k % options_.frames == 0 ? c.attempt + 1 : 1;
   } else {
@@ -331,7 +346,7 @@ SampleInfo PoseSampler::draw(size_t k, float* pose) const {
     c = chooseAttempt(options_.max_attempts, options_.max_penetration_mm, [&](int attempt) {
       SampleInfo tmp;
       drawOnce(k, uint64_t(attempt), scratch, tmp);
-      return check_(scratch);
+      return check_(scratch, check_shape);
     });
     drawOnce(k, uint64_t(c.attempt), pose, info);
     info.attempts = c.unresolved ? options_.max_attempts : c.attempt + 1;
@@ -401,6 +416,11 @@ std::string PoseSampler::settingsJson() const {
     appendKey(s, "fps");
     appendDouble(s, o.fps);
   }
+  if (o.shapes == ShapeMode::kSample) { // absent: the mean shape (records from before shapes)
+    s += ',';
+    appendKey(s, "shapes");
+    appendJsonString(s, "sample");
+  }
   s += ',';
   appendKey(s, "max_penetration_mm");
   appendDouble(s, check_ ? o.max_penetration_mm : 0.0);
@@ -425,11 +445,15 @@ public:
     out.count = n;
     out.values.assign(n * size_t(kNumDofs), 0.0f);
     out.ids.assign(n, std::string());
+    out.shapes.assign(hasShapes() ? n * kShapeDims : 0, 1.0f);
+    out.times.assign(hasTimes() ? n : 0, 0.0);
     std::vector<SampleInfo> info(n);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i < r.end(); ++i) {
-        info[i] = sampler_.draw(next_ + i, out.pose(i));
+        info[i] = sampler_.draw(next_ + i, out.pose(i),
+                                hasShapes() ? &out.shapes[i * kShapeDims] : nullptr);
         out.ids[i] = info[i].id;
+        if (hasTimes()) out.times[i] = info[i].time_s;
       }
     });
     if (totals_)
@@ -442,6 +466,8 @@ public:
   }
   size_t nextIndex() const override { return next_; }
   size_t totalHint() const override { return end_ - first_; }
+  bool hasShapes() const override { return sampler_.options().shapes == ShapeMode::kSample; }
+  bool hasTimes() const override { return sampler_.options().mode == SampleMode::kSequence; }
   const std::string& name() const override { return name_; }
 
 private:

@@ -11,6 +11,8 @@
 //   sequence  sequences of `frames` frames at `fps` from one gesture to another (smoothstep),
 //             with one noise draw per sequence; sample k is frame k % frames of sequence
 //             k / frames.
+// Hand shapes (optional): the mean shape, or a shape per sample drawn from the population
+// spread of host/model/shape.h (one per sequence in sequence mode: the same hand throughout).
 // Global rotation (+-rotation_deg per axis) and translation (+-translation_mm) are uniform,
 // intersected with the limits. Plausibility (optional, injected so that this layer needs no
 // meshes): a draw whose penetration exceeds max_penetration_mm is drawn again (attempt 1, 2,
@@ -37,6 +39,7 @@
 namespace hs {
 
 enum class SampleMode { kUniform, kPrior, kGestures, kSequence };
+enum class ShapeMode { kMean, kSample };
 
 // "uniform", "prior", "gestures", "sequence"; parseSampleMode throws hs::Error on other names.
 const char* sampleModeName(SampleMode mode);
@@ -61,10 +64,12 @@ struct SamplerOptions {
   // plausibility
   double max_penetration_mm = 1.0; // <= 0: no check
   int max_attempts = 32;
+  ShapeMode shapes = ShapeMode::kMean;
 };
 
-// Penetration (mm) of a pose in file units (host/job/sample.h makes the real one).
-using PenetrationCheck = std::function<double(const float* pose)>;
+// Penetration (mm) of a pose in file units, for a hand of the given shape (kShapeDims factors,
+// null: the mean shape; host/job/sample.h makes the real one).
+using PenetrationCheck = std::function<double(const float* pose, const float* shape)>;
 
 struct SampleInfo {
   std::string id;
@@ -80,8 +85,9 @@ public:
   // the gestures for the gesture modes. `check` may be empty (no plausibility test).
   PoseSampler(const HandProfile& profile, SamplerOptions options, PenetrationCheck check = {});
 
-  // Sample k into pose[kNumDofs] (file units). Thread-safe; depends only on (seed, k).
-  SampleInfo draw(size_t k, float* pose) const;
+  // Sample k into pose[kNumDofs] (file units) and, when shape is not null, its hand shape into
+  // shape[kShapeDims] (all 1 with ShapeMode::kMean). Thread-safe; depends only on (seed, k).
+  SampleInfo draw(size_t k, float* pose, float* shape = nullptr) const;
 
   const SamplerOptions& options() const { return options_; }
   const HandProfile& profile() const { return profile_; }
@@ -96,7 +102,8 @@ public:
   };
 
 private:
-  Choice sequenceChoice(uint64_t seq) const;
+  Choice sequenceChoice(uint64_t seq, const float* shape) const;
+  void drawShape(size_t k, float* shape) const;
   void drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& info) const;
   void keyPose(uint64_t index, uint64_t attempt, uint64_t salt, float* pose,
                std::string& name) const;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "host/render/camera.h"
+#include "kernels/hand_model.h"
 
 #include <cstddef>
 #include <vector>
@@ -13,8 +14,9 @@ class CameraProvider {
 public:
   virtual ~CameraProvider() = default;
   // The views of pose `index` (global 0-based pose index; pose_file_units: kNumDofs values in
-  // file units) into `out` (replaced). Called from many threads at once for different poses.
-  virtual void camerasFor(size_t index, const float* pose_file_units,
+  // file units; rig: the pose's hand, which may be shaped) into `out` (replaced). Called from
+  // many threads at once for different poses.
+  virtual void camerasFor(size_t index, const float* pose_file_units, const HsRig& rig,
                           std::vector<Camera>& out) const = 0;
   // Every pose has this many views (manifest and file layout rely on it); >= 1.
   virtual size_t viewsPerPose() const = 0;
@@ -24,7 +26,9 @@ public:
 class FixedCameras final : public CameraProvider {
 public:
   explicit FixedCameras(std::vector<Camera> cameras) : cameras_(std::move(cameras)) {}
-  void camerasFor(size_t, const float*, std::vector<Camera>& out) const override { out = cameras_; }
+  void camerasFor(size_t, const float*, const HsRig&, std::vector<Camera>& out) const override {
+    out = cameras_;
+  }
   size_t viewsPerPose() const override { return cameras_.size(); }
 
 private:

@@ -9,7 +9,7 @@
 namespace hs {
 
 const std::vector<std::string>& jointOrderNames() {
-  static const std::vector<std::string> names = {"mediapipe21", "ho3d21", "interhand21"};
+  static const std::vector<std::string> names = {"mediapipe21", "ho3d21", "interhand21", "rhd21"};
   return names;
 }
 
@@ -20,10 +20,14 @@ const JointOrder& jointOrder(const std::string& name) {
                                   14, 15, 1, 2, 3, 4,  8,  12, 16, 20};
   static const JointOrder interhand = {4, 3,  2,  1,  8,  7,  6,  5,  12, 11, 10,
                                        9, 16, 15, 14, 13, 20, 19, 18, 17, 0};
+  static const JointOrder rhd = {0,  4, 3,  2,  1,  8,  7,  6,  5,  12, 11,
+                                 10, 9, 16, 15, 14, 13, 20, 19, 18, 17};
   if (name == "mediapipe21") return mediapipe;
   if (name == "ho3d21") return ho3d;
   if (name == "interhand21") return interhand;
-  throw Error("--joint-order: unknown order '" + name + "' (mediapipe21, ho3d21, interhand21)");
+  if (name == "rhd21") return rhd;
+  throw Error("--joint-order: unknown order '" + name +
+              "' (mediapipe21, ho3d21, interhand21, rhd21)");
 }
 
 const std::array<const char*, HS_NUM_JOINTS>& keypointNames() {

@@ -33,7 +33,9 @@ const std::array<const char*, HS_NUM_JOINTS>& keypointNames();
 // holds mediapipe21 keypoint order[k]. "mediapipe21" (identity); "ho3d21": MANO's 16 joints
 // (wrist, index, middle, pinky, ring, thumb; 3 each) then the tips thumb, index, middle, ring,
 // pinky (HO-3D, and manopth-style MANO layers); "interhand21": per finger tip to base (thumb,
-// index, middle, ring, pinky), then the wrist (InterHand2.6M). Throws hs::Error on other names.
+// index, middle, ring, pinky), then the wrist (InterHand2.6M); "rhd21": the wrist, then per
+// finger tip to base (thumb .. pinky; the Rendered Hand Pose data set, RHD). Throws hs::Error
+// on other names.
 using JointOrder = std::array<int, HS_NUM_JOINTS>;
 const JointOrder& jointOrder(const std::string& name);
 const std::vector<std::string>& jointOrderNames();

@@ -58,6 +58,13 @@ SampledCameras::SampledCameras(const HandProfile& profile, CameraSampling option
   if (o.views < 1 || o.views > 256) throw Error("--views must be in [1, 256]");
   if (!(std::isfinite(o.fit) && o.fit >= 0 && o.fit <= 1))
     throw Error("--fit must be in [0, 1] (0: off)");
+  if (!(o.min_pixels >= 0 && o.min_pixels <= double(std::max(o.width, o.height))))
+    throw Error("--min-pixels must be in [0, max(W, H)] (" +
+                std::to_string(std::max(o.width, o.height)) + ")");
+  if (o.fit > 0 && o.fit * double(std::min(o.width, o.height)) < o.min_pixels)
+    throw Error("--min-pixels " + std::to_string(int(o.min_pixels)) + " with --fit " +
+                std::to_string(o.fit) + ": fitted views span only " +
+                std::to_string(int(o.fit * double(std::min(o.width, o.height)))) + " pixels");
   // Azimuth from +z (toward the wrist and elbow) toward +x, elevation toward +y (the back).
   if (o.setup == "sphere")
     sector_ = {0, 360, -75, 75, 350, 600, 0.9, 1.3, 30};
@@ -72,15 +79,15 @@ SampledCameras::SampledCameras(const HandProfile& profile, CameraSampling option
                 "' (sphere, egocentric, desk, third-person)");
 }
 
-void SampledCameras::camerasFor(size_t index, const float* pose_file_units,
+void SampledCameras::camerasFor(size_t index, const float* pose_file_units, const HsRig& rig,
                                 std::vector<Camera>& out) const {
   const CameraSampling& o = options_;
   float dofs[kDofFloatsPerPose];
   poseToKernelUnits(dofs, pose_file_units);
   HsSkeleton sk;
-  hs_skeleton(&profile_.rig, dofs, &sk);
+  hs_skeleton(&rig, dofs, &sk);
   float kp[kJointFloatsPerPose];
-  handKeypoints(kp, profile_.rig, sk);
+  handKeypoints(kp, rig, sk);
   V3 lo = {1e30, 1e30, 1e30}, hi = {-1e30, -1e30, -1e30};
   for (int j = 0; j < HS_NUM_JOINTS; ++j)
     for (int c = 0; c < 3; ++c)
@@ -92,7 +99,9 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units,
   const double side = double(std::min(o.width, o.height));
   out.clear();
   for (size_t v = 0; v < o.views; ++v) {
-    Camera cam;
+    Camera cam, best; // best: the in-frame draw with the largest box so far (min_pixels)
+    double best_px = -1;
+    bool passed = o.fit > 0;
     for (int draw = 0; draw < kMaxDraws; ++draw) {
       auto u = [&](uint64_t purpose) { return uniform01(o.seed, index, stream(draw, v, purpose)); };
       const Sector& s = sector_;
@@ -151,9 +160,15 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units,
       const bool inside = in_front && cam.fx * nx0 + cam.cx >= m &&
                           cam.fx * nx1 + cam.cx <= o.width - m && cam.fy * ny0 + cam.cy >= m &&
                           cam.fy * ny1 + cam.cy <= o.height - m;
-      if (inside) break;
+      const double px = std::max(cam.fx * (nx1 - nx0), cam.fy * (ny1 - ny0));
+      if (inside && px >= o.min_pixels) {
+        passed = true;
+        break;
+      }
+      if (inside && px > best_px) best = cam, best_px = px;
     }
-    out.push_back(cam);
+    // No draw passed: the in-frame one with the largest hand, else the last.
+    out.push_back(!passed && best_px >= 0 ? best : cam);
   }
 }
 

@@ -5,9 +5,11 @@
 // in a range, looking at that centre plus a jitter, image "up" toward the fingertips rolled by
 // a random angle, focal length a factor of min(W, H) times a jitter, principal point
 // jittered. Named setups fix the sector (README "Sampled cameras"). A view whose keypoints do
-// not all project into the image with a margin is drawn again (up to 64 times, then the last
-// one is kept). `fit` > 0 instead frames every view so that the keypoints' bounding box spans
-// that fraction of min(W, H) (training crops): focal length from the box, centred.
+// not all project into the image with a margin, or whose keypoints' box is smaller than
+// min_pixels along both axes, is drawn again, up to 64 times; when none passes, the in-frame
+// draw with the largest box is kept (else the last). `fit` > 0 instead frames every view so that
+// the keypoints' bounding box spans that fraction of min(W, H) (training crops): focal length from
+// the box, centred.
 #pragma once
 
 #include "host/model/profile.h"
@@ -24,14 +26,15 @@ struct CameraSampling {
   size_t views = 4;
   uint64_t seed = 0;
   int width = 256, height = 256;
-  double fit = 0; // 0: off; else the keypoints' box over min(W, H), in (0, 1]
+  double fit = 0;        // 0: off; else the keypoints' box over min(W, H), in (0, 1]
+  double min_pixels = 0; // the keypoints' box spans at least this many pixels (its longer side)
 };
 
 // Throws hs::Error naming the setup or value when invalid.
 class SampledCameras final : public CameraProvider {
 public:
   SampledCameras(const HandProfile& profile, CameraSampling options);
-  void camerasFor(size_t index, const float* pose_file_units,
+  void camerasFor(size_t index, const float* pose_file_units, const HsRig& rig,
                   std::vector<Camera>& out) const override;
   size_t viewsPerPose() const override { return options_.views; }
 

@@ -17,7 +17,7 @@ public:
   void writePose(const PoseResult& pose, PoseFiles& files) override {
     const std::string rel = "controlnets/" + pose.name + ".json";
     writeFileAtomic(run_.out_dir + "/" + rel,
-                    controlNetJson(*run_.topo, run_.profile->rig, pose.dofs_kernel, pose.ctrl));
+                    controlNetJson(*run_.topo, *pose.rig, pose.dofs_kernel, pose.ctrl));
     files.add("controlnet", rel);
   }
 

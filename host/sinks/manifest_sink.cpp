@@ -9,6 +9,7 @@
 #include "host/eval/posed_mesh.h"
 #include "host/model/dofs.h"
 #include "host/model/layout.h"
+#include "host/model/shape.h"
 #include "host/render/keypoints.h"
 #include "host/render/penetration.h"
 #include "host/sinks/sinks.h"
@@ -158,7 +159,22 @@ public:
       appendKey(rec, dofTable()[d].name);
       appendFloat(rec, pose.dofs_file[d]);
     }
-    rec += "},\"files\":{";
+    rec += '}';
+    if (run_.times) {
+      rec += ",\"time_s\":";
+      appendDouble(rec, pose.time_s);
+    }
+    if (run_.shapes) {
+      // The hand-shape factors (host/model/shape.h) by name without the "shape_" prefix.
+      rec += ",\"shape\":{";
+      for (int k = 0; k < kShapeDims; ++k) {
+        if (k) rec += ',';
+        appendKey(rec, shapeTable()[size_t(k)].name + 6);
+        appendFloat(rec, pose.shape ? pose.shape[k] : 1.0f);
+      }
+      rec += '}';
+    }
+    rec += ",\"files\":{";
     for (size_t f = 0; f < files.files.size(); ++f) {
       if (f) rec += ',';
       appendKey(rec, files.files[f].key.c_str());
@@ -166,8 +182,8 @@ public:
     }
     float keypoints[kJointFloatsPerPose];
     HsSkeleton sk; // once per pose: the keypoints and every view's margins
-    hs_skeleton(&run_.profile->rig, pose.dofs_kernel, &sk);
-    handKeypoints(keypoints, run_.profile->rig, sk);
+    hs_skeleton(pose.rig, pose.dofs_kernel, &sk);
+    handKeypoints(keypoints, *pose.rig, sk);
     if (pose.left) {
       mirrorSkeleton(sk);
       for (int j = 0; j < HS_NUM_JOINTS; ++j) keypoints[j * 3] = -keypoints[j * 3];
@@ -196,7 +212,7 @@ public:
         if (v) rec += ',';
         const std::string& file = v < files.view_files.size() ? files.view_files[v] : kNoFile;
         double margins[HS_NUM_JOINTS];
-        keypointMargins(margins, run_.profile->rig, sk, *pose.views[v].camera, keypoints);
+        keypointMargins(margins, *pose.rig, sk, *pose.views[v].camera, keypoints);
         appendView(rec, pose.views[v], file,
                    v < files.view_extra.size() ? files.view_extra[v] : kNoExtra, keypoints, margins,
                    order_);

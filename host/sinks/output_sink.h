@@ -28,6 +28,8 @@ struct RunContext {
   std::string out_dir; // existing, writable; files go below it
   HandSide hand = HandSide::kRight;
   std::string joint_order = "mediapipe21"; // of the written keypoints (render/keypoints.h)
+  bool shapes = false;    // the poses carry hand shapes (PoseResult::shape), recorded per pose
+  bool times = false;     // the poses carry timestamps (PoseResult::time_s), recorded per pose
   size_t first_index = 0; // global index of the run's first pose (row 0 of batch files)
   const Topology* topo = nullptr;
   const HandProfile* profile = nullptr;
@@ -46,6 +48,9 @@ struct PoseResult {
   std::string name;         // zero-padded index, the stem of every per-pose file
   std::string id;           // the input's id, else `name`
   const float* dofs_file;   // kNumDofs values, file units (degrees, mm)
+  const HsRig* rig;         // the hand's rig: the profile's, or shaped (host/model/shape.h)
+  const float* shape;       // kShapeDims factors when the source gives shapes, else null
+  double time_s;            // the pose's timestamp (seconds) when the source has them, else < 0
   const float* dofs_kernel; // kDofFloatsPerPose values, kernel units
   const float* ctrl;        // kCtrlFloatsPerPose
   const float* joints;      // kJointFloatsPerPose, hand space, mm
