@@ -83,6 +83,9 @@ set(HANDSYNTH_HOST_SOURCES
   host/job/pipeline.cpp
   host/job/generate.cpp
   host/job/sample.cpp
+  host/job/interrupt.cpp
+  host/job/run_dir.cpp
+  host/job/merge.cpp
 )
 add_library(handsynth_core STATIC ${HANDSYNTH_HOST_SOURCES} ${HANDSYNTH_KERNEL_FILES})
 target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -5,6 +5,8 @@
 #include "host/io/exr_io.h"
 #include "host/io/png.h"
 #include "host/job/generate.h"
+#include "host/job/interrupt.h"
+#include "host/job/merge.h"
 #include "host/job/process.h"
 #include "host/job/sample.h"
 #include "host/model/dofs.h"
@@ -335,6 +337,16 @@ int main(int argc, char** argv) {
                    "$HANDSYNTH_CL_DEVICE or 0)")
       ->check(CLI::NonNegativeNumber);
   generate->add_flag("--quiet", gen.quiet, "No progress and no summary on stderr");
+  std::string shard;
+  generate->add_option("--shard", shard,
+                       "I/N: make slice I (0-based) of N of the poses, with its own manifest "
+                       "and lock; 'slurm': I and N from SLURM_ARRAY_TASK_ID/COUNT");
+  CLI::Option* resume_opt = generate->add_flag(
+      "--resume", gen.resume, "Continue the run in --out after its last complete pose");
+  generate
+      ->add_flag("--overwrite", gen.overwrite,
+                 "Replace the run --out holds (its listed files and leftovers are removed)")
+      ->excludes(resume_opt);
   CLI::Option* camera_opt = generate->get_option("--camera");
   CLI::Option* views_opt =
       generate->add_option("--views", gen.views, "Sampled cameras: K views per pose (1..256)")
@@ -384,6 +396,17 @@ int main(int argc, char** argv) {
   sample->add_flag("--quiet", samp.quiet, "No summary on stderr");
   addSamplerFlags(sample, samp_flags);
 
+  std::vector<std::string> merge_dirs;
+  std::string merge_out;
+  CLI::App* merge = app.add_subcommand(
+      "merge", "Join the shards of a run (generate --shard) into the outputs of a single run");
+  merge->add_option("dirs", merge_dirs, "The shards' output directories")->required();
+  merge->add_option("--out", merge_out, "Where the merged run goes (default: the first DIR)");
+  std::vector<std::string> status_dirs;
+  CLI::App* status =
+      app.add_subcommand("status", "Per shard of a run: poses done, missing, complete");
+  status->add_option("dirs", status_dirs, "The shards' output directories")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -392,11 +415,20 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 1;
   }
 
+  hs::installInterruptHandlers(); // SIGINT/TERM/HUP end a run cleanly; SIGPIPE is ignored
   try {
     if (*dofs) return printDofs(dofs_profile);
     if (*info) return printInfo(info_tess, info_profile);
     if (app.got_subcommand("devices")) return printDevices();
     if (*section) return writeSections(sec);
+    if (*merge) {
+      hs::runMerge(merge_dirs, merge_out, stderr);
+      return 0;
+    }
+    if (*status) {
+      hs::printStatus(status_dirs, stdout);
+      return 0;
+    }
     if (*sample) {
       samp_flags.check(samp_mode, true);
       samp.sampler = samp_flags.opt;
@@ -427,6 +459,7 @@ int main(int argc, char** argv) {
       gen.width = wh[0];
       gen.height = wh[1];
       gen.outputs.exr_codec = hs::parseExrCodec(codec);
+      if (!shard.empty()) gen.shard = hs::parseShard(shard);
       // Before any OpenCL or oneTBB work: the thread caps, OpenEXR's pool, the allocator.
       hs::ProcessSettings process(threads);
       hs::GenerateReport r = hs::runGenerate(gen, stderr);
@@ -440,6 +473,9 @@ int main(int argc, char** argv) {
                      gen.out_dir.c_str());
       return 0;
     }
+  } catch (const hs::Interrupted& e) {
+    std::fprintf(stderr, "handsynth: %s\n", e.what());
+    return 128 + e.signal();
   } catch (const hs::Error& e) {
     // The library names values and files; the flag that changes the rule is the CLI's to say.
     std::string message = e.what();

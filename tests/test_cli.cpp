@@ -111,13 +111,16 @@ TEST(Cli, MainCommandPoseFileGivesBatchedNpy) {
   hs::NpyArray f = hs::readNpy(tmp / "faces.npy");
   EXPECT_EQ(f.type, hs::NpyType::kInt32);
   EXPECT_EQ(f.shape, (std::vector<size_t>{topo.triangle_count, 3}));
-  // 4 npy files + the manifest + the run record (dataset.json) + maps/ with one EXR per pose
-  // (default camera "back").
+  // 4 npy files + the manifest + the dataset record (dataset.json) + the run record (run.json)
+  // + the lock (.handsynth.lock, empty after the run) + maps/ with one EXR per pose (default
+  // camera "back").
   size_t entries = 0;
   for (auto it = fs::directory_iterator(tmp.path()); it != fs::directory_iterator(); ++it)
     ++entries;
-  EXPECT_EQ(entries, 7u);
+  EXPECT_EQ(entries, 9u);
   EXPECT_TRUE(fs::exists(tmp / "dataset.json"));
+  EXPECT_TRUE(fs::exists(tmp / "run.json"));
+  EXPECT_EQ(fs::file_size(tmp / ".handsynth.lock"), 0u);
   EXPECT_EQ(countFiles(tmp / "maps", ".exr"), rows);
 }
 

@@ -48,42 +48,9 @@ using hs_test::TempDir;
 // ---------------------------------------------------------------------------------------------
 // Child processes.
 
-// Starts argv[0] (a path) with `argv`, stdout and stderr to `log`, in `cwd` if not empty.
-pid_t spawn(const std::vector<std::string>& argv, const std::string& log,
-            const std::string& cwd = "") {
-  std::vector<char*> args;
-  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t pid = ::fork();
-  if (pid == 0) {
-    // Only async-signal-safe calls between fork and exec.
-    if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
-    int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
-    if (fd < 0) ::_exit(126);
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-    ::close(fd);
-    ::execv(args[0], args.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-struct Exit {
-  bool exited = false;
-  int status = -1; // exit status if exited
-  int signal = 0;  // terminating signal if killed
-};
-
-Exit waitFor(pid_t pid) {
-  int raw = 0;
-  while (::waitpid(pid, &raw, 0) < 0 && errno == EINTR) {
-  }
-  Exit e;
-  if (WIFEXITED(raw)) e.exited = true, e.status = WEXITSTATUS(raw);
-  if (WIFSIGNALED(raw)) e.signal = WTERMSIG(raw);
-  return e;
-}
+using hs_test::Exit;
+using hs_test::spawn;
+using hs_test::waitFor;
 
 // Runs `fn` in a forked child (for process-wide limits such as RLIMIT_FSIZE) and returns what it
 // returned: "" for success, else a description of the failed check. An exception in the child
@@ -271,6 +238,7 @@ void expectEveryFinalFileComplete(const std::string& out, size_t vertices) {
     const std::string rel = fs::relative(e.path(), out).string();
     if (rel.find(".tmp.") != std::string::npos) continue;
     if (rel == "manifest.jsonl" || rel == "vertices.npy" || rel == "normals.npy") continue;
+    if (rel == "run.json" || rel == ".handsynth.lock") continue; // the run's, not a pose's
     EXPECT_EQ(perPoseFileProblem(out, rel, vertices), "") << rel;
   }
 }

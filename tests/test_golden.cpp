@@ -144,7 +144,10 @@ void checkCase(const std::string& name, const std::string& args) {
       EXPECT_EQ(it->second, hash) << name << ": " << rel << " differs";
   }
   for (const auto& [rel, hash] : actual)
-    EXPECT_TRUE(expected.count(rel) || rel == "manifest.jsonl" || rel == "dataset.json")
+    // Not hashed: the manifest (compared to a tolerance below), the records (they name the pose
+    // file's path) and the lock (empty after the run; issue 11).
+    EXPECT_TRUE(expected.count(rel) || rel == "manifest.jsonl" || rel == "dataset.json" ||
+                rel == "run.json" || rel == ".handsynth.lock")
         << name << ": unexpected file " << rel;
   const std::string golden_manifest =
       std::string(HANDSYNTH_SOURCE_DIR) + "/tests/golden/" + name + ".manifest.jsonl";

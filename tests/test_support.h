@@ -11,7 +11,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <fcntl.h>
+#include <sys/types.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -212,6 +215,43 @@ inline CliRun runCli(const std::string& args, const std::string& env = "") {
   int raw = pclose(pipe);
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   return r;
+}
+
+// Starts argv[0] (a path) with `argv`, stdout and stderr to `log`, in `cwd` if not empty.
+inline pid_t spawn(const std::vector<std::string>& argv, const std::string& log,
+                   const std::string& cwd = "") {
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = ::fork();
+  if (pid == 0) {
+    // Only async-signal-safe calls between fork and exec.
+    if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
+    int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
+    if (fd < 0) ::_exit(126);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    ::close(fd);
+    ::execv(args[0], args.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+struct Exit {
+  bool exited = false;
+  int status = -1; // exit status if exited
+  int signal = 0;  // terminating signal if killed
+};
+
+inline Exit waitFor(pid_t pid) {
+  int raw = 0;
+  while (::waitpid(pid, &raw, 0) < 0 && errno == EINTR) {
+  }
+  Exit e;
+  if (WIFEXITED(raw)) e.exited = true, e.status = WEXITSTATUS(raw);
+  if (WIFSIGNALED(raw)) e.signal = WTERMSIG(raw);
+  return e;
 }
 
 // Path of a bundled data file.

@@ -1,5 +1,6 @@
 #include "host/job/generate.h"
 
+#include "host/job/interrupt.h"
 #include "host/job/pipeline.h"
 #include "host/job/progress.h"
 #include "host/job/sample.h"
@@ -9,11 +10,19 @@
 #include "host/render/sampled_cameras.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
+#include "host/util/hash.h"
 #include "host/util/json_text.h"
+
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cinttypes>
 #include <memory>
+
+#ifndef HANDSYNTH_VERSION
+#define HANDSYNTH_VERSION "unknown"
+#endif
 
 namespace hs {
 
@@ -31,6 +40,64 @@ void checkOptions(const GenerateOptions& opt) {
   if (!opt.sample && opt.poses_path.empty()) throw Error("no poses: give --poses or --sample");
   if (opt.hand != HandSide::kRight && opt.outputs.controlnets)
     throw Error("--controlnets: not written for left hands yet (--hand left or both)");
+  if (opt.resume && opt.overwrite)
+    throw Error("--resume and --overwrite: continue the run, or replace it, not both");
+}
+
+// The run record (<out>/run<suffix>.json): everything that decides the bytes of the outputs, so
+// that --resume can tell the same run from another (host/job/run_dir.h). Not the thread count
+// or the chunk size: outputs do not depend on them.
+// Also the run's poses [first, first + n) and this shard's slice [lo, hi) of them.
+std::string runRecordJson(const GenerateOptions& opt, const HandProfile& profile,
+                          const PoseSampler* sampler, const std::string& backend,
+                          const std::string& profile_hash, size_t first, size_t n, size_t lo,
+                          size_t hi) {
+  auto hex = [](uint64_t h) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%016" PRIx64, h);
+    return std::string(text);
+  };
+  nlohmann::json r;
+  r["program"] = "handsynth";
+  r["version"] = HANDSYNTH_VERSION;
+  r["profile"] = profile.name;
+  r["profile_fnv1a64"] = profile_hash;
+  r["tess"] = opt.tess;
+  r["backend"] = backend;
+  const OutputOptions& o = opt.outputs;
+  r["outputs"] = {{"mesh", int(o.mesh)},
+                  {"maps", o.maps},
+                  {"depth_png16", o.depth_png16},
+                  {"exr_codec", exrCodecName(o.exr_codec)},
+                  {"float_normals", o.float_normals},
+                  {"geometry_image", o.geometry_image},
+                  {"preview", o.preview},
+                  {"contact_sheet_poses", o.contact_sheet_poses},
+                  {"controlnets", o.controlnets}};
+  r["size"] = {opt.width, opt.height};
+  if (opt.views > 0) {
+    r["cameras"] = {{"views", opt.views},
+                    {"setup", opt.camera_setup},
+                    {"fit", opt.fit},
+                    {"min_pixels", opt.min_pixels},
+                    {"seed", opt.camera_seed}};
+  } else {
+    r["cameras"] = {{"spec", opt.cameras}};
+    if (opt.cameras.find(".json") != std::string::npos)
+      r["cameras"]["fnv1a64"] = hex(fileFnv1a64(opt.cameras));
+  }
+  r["joint_order"] = opt.joint_order;
+  r["hand"] = int(opt.hand);
+  r["clamp"] = opt.rows.clamp;
+  r["range"] = {opt.rows.first, opt.rows.count == SIZE_MAX ? -1 : (long long)opt.rows.count};
+  if (sampler)
+    r["sampler"] = nlohmann::json::parse(sampler->settingsJson());
+  else
+    r["poses"] = {{"path", opt.poses_path}, {"fnv1a64", hex(fileFnv1a64(opt.poses_path))}};
+  r["poses_in_run"] = {first, n};
+  r["shard"] = {opt.shard.index, opt.shard.count};
+  r["slice"] = {lo, hi};
+  return r.dump(1) + "\n";
 }
 
 // The annotation contract (README "Outputs"), stated in every run's dataset.json.
@@ -104,29 +171,114 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   std::unique_ptr<PoseSampler> sampler;
   SamplerTotals sampled;
   std::unique_ptr<PoseSource> source;
+  // The run's poses [first, first + n): the asked range of the samples or of the file; this
+  // shard's slice of them [lo, hi); a source from pose `from` on.
+  size_t first = 0, n = 0;
+  auto openSource = [&](size_t from, size_t to) {
+    if (sampler) return makeSamplerSource(*sampler, from, to - from, &sampled);
+    PoseFileOptions rows = opt.rows;
+    rows.first = from;
+    rows.count = to - from;
+    return openPoseFile(opt.poses_path, profile, rows);
+  };
   if (opt.sample) {
     sampler = std::make_unique<PoseSampler>(
         profile, *opt.sample,
         opt.sample->max_penetration_mm > 0 ? makePenetrationCheck(profile) : PenetrationCheck());
     const size_t total = opt.sample->count;
-    const size_t first = std::min(opt.rows.first, total);
-    source = makeSamplerSource(*sampler, first, std::min(opt.rows.count, total - first), &sampled);
+    first = std::min(opt.rows.first, total);
+    n = std::min(opt.rows.count, total - first);
+    source = makeSamplerSource(*sampler, first, n, &sampled);
   } else {
     source = openPoseFile(opt.poses_path, profile, opt.rows);
+    first = opt.rows.first;
+    n = source->totalHint();
+    if (opt.shard.sharded() && n == 0)
+      throw Error(opt.poses_path + ": --shard needs a regular pose file (its rows are counted "
+                                   "to split them into shards)");
   }
+  const size_t lo = opt.shard.sliceBegin(first, n), hi = opt.shard.sliceEnd(first, n);
+  if (opt.shard.sharded()) source = openSource(lo, hi);
   EvaluatorChoice eval = makeEvaluator(opt.backend, topo, opt.cl_device);
   if (notes && !eval.notice.empty()) std::fprintf(notes, "handsynth: %s\n", eval.notice.c_str());
 
   PipelineInput input;
-  input.source = source.get();
   input.hand = opt.hand;
   input.side_seed = opt.sample ? opt.sample->seed : 0;
   source->next(input.first_chunk, opt.chunk); // a bad first chunk: nothing written yet
+  jointOrder(opt.joint_order);                // checked before anything is written
+  char profile_hash[32];
+  std::snprintf(profile_hash, sizeof profile_hash, "%016" PRIx64,
+                fnv1a64(readFile(profile.origin)));
+  const std::string record = runRecordJson(opt, profile, sampler.get(), eval.evaluator->name(),
+                                           profile_hash, first, n, lo, hi);
 
+  // The directory: one writer (the lock), and what an earlier run left in it.
   makeDirectories(opt.out_dir);
-  jointOrder(opt.joint_order); // checked before anything is written
-  RunContext run{opt.out_dir,        opt.hand,       opt.joint_order, source->hasShapes(),
-                 source->hasTimes(), opt.rows.first, &topo,           &profile};
+  const RunNames names = runNames(opt.shard);
+  RunLock lock(opt.out_dir, names.lock());
+  const PriorRun prior = inspectPriorRun(opt.out_dir, names, lo);
+  size_t resumed = 0;
+  if (prior.any() && opt.resume) {
+    if (!prior.record)
+      throw Error(opt.out_dir + ": --resume: no run record (" + names.record() +
+                  ") beside the manifest: not a run that can be resumed");
+    const std::string diff = recordDifference(prior.record_text, record);
+    if (!diff.empty())
+      throw Error(opt.out_dir + ": --resume: this command is not the run the directory holds (" +
+                  names.record() + "):\n" + diff + "run the same command, or --overwrite");
+    resumed = std::min(prior.complete, hi - lo);
+  } else if (prior.any() && opt.overwrite) {
+    // The old run's poses: every index for a whole run (no other run shares the directory),
+    // else this shard's slice and the old record's.
+    size_t old_lo = 0, old_hi = SIZE_MAX;
+    if (opt.shard.sharded()) {
+      old_lo = lo, old_hi = hi;
+      const nlohmann::json old = nlohmann::json::parse(prior.record_text, nullptr, false);
+      if (old.is_object() && old.contains("slice") && old["slice"].size() == 2) {
+        old_lo = std::min(old_lo, old["slice"][0].get<size_t>());
+        old_hi = std::max(old_hi, old["slice"][1].get<size_t>());
+      }
+    }
+    removeRunOutputs(opt.out_dir, names, old_lo, old_hi);
+  } else if (prior.any()) {
+    throw Error(opt.out_dir + ": holds the outputs of another run (" +
+                (prior.manifest
+                     ? names.manifest() + " lists " + std::to_string(prior.complete) + " poses"
+                     : names.record()) +
+                "); --overwrite replaces them, --resume continues that run");
+  }
+  const size_t stale = removeStaleTemporaries(opt.out_dir, names, opt.shard.sharded() ? lo : 0,
+                                              opt.shard.sharded() ? hi : SIZE_MAX);
+  if (notes && stale)
+    std::fprintf(notes, "handsynth: removed %zu temporary files of a killed run\n", stale);
+  if (resumed == 0) writeFileAtomic(opt.out_dir + "/" + names.record(), record);
+  if (resumed > 0) {
+    // Continue after the poses already listed: the same poses, the same files.
+    source = openSource(lo + resumed, hi);
+    source->next(input.first_chunk, opt.chunk);
+    sampled.rejected_draws += prior.rejected_draws;
+    sampled.unresolved += prior.unresolved;
+    sampled.samples += resumed;
+    if (notes)
+      std::fprintf(notes, "handsynth: resuming after %zu complete poses of %zu\n", resumed,
+                   hi - lo);
+  }
+  input.source = source.get();
+
+  RunContext run;
+  run.out_dir = opt.out_dir;
+  run.hand = opt.hand;
+  run.joint_order = opt.joint_order;
+  run.shapes = source->hasShapes();
+  run.times = source->hasTimes();
+  run.first_index = first;
+  run.names = names;
+  run.resume_poses = resumed;
+  run.resume_manifest_bytes = resumed ? prior.complete_bytes : 0;
+  run.shard_first = lo;
+  run.topo = &topo;
+  run.profile = &profile;
   for (const auto& sink : sinks) sink->begin(run);
 
   Progress progress(notes, source->totalHint());
@@ -154,12 +306,20 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   }
   for (const auto& sink : sinks) sink->finish(totals);
   progress.update(stats.poses, true);
+  if (stats.interrupted) {
+    // Everything read went through and is listed; no dataset.json: the run is not complete.
+    throw Interrupted(stats.interrupted,
+                      "stopped by " + signalName(stats.interrupted) + " after " +
+                          std::to_string(resumed + stats.poses) + " of " + std::to_string(hi - lo) +
+                          " poses (complete and listed in " + opt.out_dir + "/" + names.manifest() +
+                          "); run the same command with --resume to continue");
+  }
   {
     // The run record beside the manifest: the annotation contract, and what made the poses.
     std::string extra = ",\"tess\":" + std::to_string(opt.tess) +
                         ",\"first\":" + std::to_string(opt.rows.first) + "," +
                         conventionsJson(opt.outputs, opt.hand, opt.joint_order);
-    AtomicFile record(opt.out_dir + "/dataset.json");
+    AtomicFile record(opt.out_dir + "/" + names.dataset());
     if (sampler) {
       record.write(samplerRecordJson(*sampler, sampled, extra));
     } else {
@@ -172,6 +332,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
 
   GenerateReport report;
   report.poses = stats.poses;
+  report.resumed = resumed;
   report.files = stats.files + totals.files;
   report.bytes = stats.bytes + totals.bytes;
   report.clamped = source->clampedCount();
@@ -187,7 +348,8 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
     std::fprintf(notes, "handsynth: clamped %zu values\n", report.clamped);
   if (!stats.input_error.empty())
     throw Error(stats.input_error + " (stopped; the " + std::to_string(stats.poses) +
-                " poses before it are complete and listed in " + opt.out_dir + "/manifest.jsonl)");
+                " poses before it are complete and listed in " + opt.out_dir + "/" +
+                names.manifest() + ")");
   return report;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "host/eval/evaluator_factory.h"
+#include "host/job/run_dir.h"
 #include "host/model/topology.h"
 #include "host/poses/pose_source.h"
 #include "host/poses/sampler.h"
@@ -40,10 +41,15 @@ struct GenerateOptions {
   OutputOptions outputs;
   size_t chunk = 64;  // poses per pipeline chunk, >= 1
   bool quiet = false; // no notice, progress or summary on the log
+  // Runs that survive (issue 11, host/job/run_dir.h): this shard's slice of the poses; continue
+  // the run in out_dir after its last complete pose; or replace the run out_dir holds.
+  ShardSpec shard;
+  bool resume = false, overwrite = false;
 };
 
 struct GenerateReport {
   size_t poses = 0, files = 0, clamped = 0;
+  size_t resumed = 0; // poses an earlier run had completed (--resume), not made again
   size_t rejected_draws = 0, unresolved = 0; // sampling: draws over the penetration threshold
   unsigned long long bytes = 0;
   double seconds = 0;
@@ -53,10 +59,12 @@ struct GenerateReport {
 };
 
 // Runs the job. The options, profile, cameras, back end and first chunk of poses are checked
-// before anything is written; a bad row later stops the run after every chunk before it is
-// complete and listed in the manifest, and then throws. Throws hs::Error (bad input,
-// unwritable output) naming the file, row and column. `log` (may be null) receives the
+// before anything is written; then the output directory is locked for the run and checked for
+// another run's outputs (refused unless resume or overwrite); a bad row later stops the run after
+// every chunk before it is complete and listed in the manifest, and then throws. Throws hs::Error
+// (bad input, unwritable output) naming the file, row and column. `log` (may be null) receives the
 // back-end notice, progress and the clamp count unless quiet.
+// A signal (host/job/interrupt.h) stops it after the chunks in flight, with hs::Interrupted.
 GenerateReport runGenerate(const GenerateOptions& options, std::FILE* log);
 
 } // namespace hs

@@ -1,6 +1,7 @@
 #include "host/job/pipeline.h"
 
 #include "host/eval/posed_mesh.h"
+#include "host/job/interrupt.h"
 #include "host/poses/random_poses.h"
 #include "host/render/raster.h"
 #include "host/util/error.h"
@@ -113,6 +114,7 @@ PipelineStats runPipeline(PipelineInput& in) {
     pose.rig = ch.rigs.empty() ? &in.profile->rig : &ch.rigs[i];
     pose.shape = ch.poses.shape(i);
     pose.time_s = ch.poses.times.empty() ? -1.0 : ch.poses.times[i];
+    pose.source_fields = ch.poses.record_fields.empty() ? nullptr : &ch.poses.record_fields[i];
     pose.dofs_kernel = ch.posed.dofsOf(i);
     pose.ctrl = ch.posed.ctrlOf(i);
     pose.joints = ch.posed.jointsOf(i);
@@ -160,7 +162,11 @@ PipelineStats runPipeline(PipelineInput& in) {
       kChunksInFlight,
       tbb::make_filter<
           void, Chunk*>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> Chunk* {
-        if (input_done) {
+        if (input_done || (in.stop_on_signal && interruptSignal())) {
+          // A signal: no more reading; the chunks in flight finish and are listed.
+          if (!input_done) stats.interrupted = interruptSignal();
+          input_done = true;
+          if (first_chunk) free_chunks.push(first_chunk), first_chunk = nullptr;
           fc.stop();
           return nullptr;
         }

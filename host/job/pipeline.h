@@ -34,6 +34,7 @@ struct PipelineInput {
   std::string out_dir;            // the sinks' output directory (for the summary's byte count)
   size_t chunk = 64;              // poses per chunk
   Progress* progress = nullptr;
+  bool stop_on_signal = true; // stop reading when interruptSignal() (host/job/interrupt.h)
 };
 
 struct PipelineStats {
@@ -43,6 +44,8 @@ struct PipelineStats {
   double read_s = 0, compute_s = 0, write_s = 0, record_s = 0;
   // Set when reading stopped on a bad row: every chunk before it went through.
   std::string input_error;
+  // Set (the signal) when reading stopped on a signal: every chunk read went through.
+  int interrupted = 0;
 };
 
 // Runs every pose of the source through the stages. A failed write (an hs::Error from a sink)

@@ -18,6 +18,9 @@ struct PoseBatch {
   // Optional per-pose data, empty when the source has none (PoseSource::hasShapes / hasTimes):
   std::vector<float> shapes; // count * kShapeDims hand-shape factors (host/model/shape.h)
   std::vector<double> times; // count timestamps, seconds (a sequence's frames)
+  // count extra manifest fields from the source (",\"key\":value..."), or empty: the sampler's
+  // draws per sample
+  std::vector<std::string> record_fields;
   const float* pose(size_t i) const { return values.data() + i * kNumDofs; }
   float* pose(size_t i) { return values.data() + i * kNumDofs; }
   // Pose i's shape factors, or null (the mean shape) when the batch has none.

@@ -447,6 +447,8 @@ public:
     out.ids.assign(n, std::string());
     out.shapes.assign(hasShapes() ? n * kShapeDims : 0, 1.0f);
     out.times.assign(hasTimes() ? n : 0, 0.0);
+    const bool checked = sampler_.checked();
+    out.record_fields.assign(checked ? n : 0, std::string());
     std::vector<SampleInfo> info(n);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i < r.end(); ++i) {
@@ -454,6 +456,11 @@ public:
                                 hasShapes() ? &out.shapes[i * kShapeDims] : nullptr);
         out.ids[i] = info[i].id;
         if (hasTimes()) out.times[i] = info[i].time_s;
+        if (checked) {
+          // Per sample, for the totals of a resumed or merged run (host/job/run_dir.h).
+          out.record_fields[i] = ",\"draws\":" + std::to_string(info[i].attempts);
+          if (info[i].unresolved) out.record_fields[i] += ",\"unresolved\":true";
+        }
       }
     });
     if (totals_)

@@ -90,6 +90,8 @@ public:
   SampleInfo draw(size_t k, float* pose, float* shape = nullptr) const;
 
   const SamplerOptions& options() const { return options_; }
+  // Whether draws are checked for penetration (a check was given and the threshold is > 0).
+  bool checked() const { return check_ && options_.max_penetration_mm > 0; }
   const HandProfile& profile() const { return profile_; }
   // The settings as a JSON object (mode, seed, ranges, coupling, gestures and weights, ...).
   std::string settingsJson() const;

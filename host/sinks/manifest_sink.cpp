@@ -144,7 +144,9 @@ public:
     // The bodies' loops from the rest pose (they are topological; any pose would do).
     const PosedBatch rest = posedMesh(*run.profile, *run.topo, run.profile->rest.data());
     penetration_ = makePenetrationModel(*run.topo, rest.positions.data());
-    file_ = std::make_unique<AppendFile>(run.out_dir + "/manifest.jsonl");
+    const std::string path = run.out_dir + "/" + run.names.manifest();
+    file_ = run.resume_poses > 0 ? std::make_unique<AppendFile>(path, run.resume_manifest_bytes)
+                                 : std::make_unique<AppendFile>(path);
     path_ = file_->path();
   }
 
@@ -174,6 +176,7 @@ public:
       }
       rec += '}';
     }
+    if (pose.source_fields) rec += *pose.source_fields;
     rec += ",\"files\":{";
     for (size_t f = 0; f < files.files.size(); ++f) {
       if (f) rec += ',';

@@ -28,21 +28,38 @@ public:
     run_ = run;
     const Topology& topo = *run.topo;
     std::vector<int32_t> faces(topo.indices.begin(), topo.indices.end());
-    writeNpy(run.out_dir + "/faces.npy", NpyType::kInt32, {topo.triangle_count, 3}, faces.data());
+    const RunNames& n = run.names;
+    writeNpy(run.out_dir + "/" + n.batch("faces"), NpyType::kInt32, {topo.triangle_count, 3},
+             faces.data());
     if (run.hand != HandSide::kRight) { // a left hand's rows: the triangles wound the other way
       std::vector<int32_t> left(topo.indices_mirrored.begin(), topo.indices_mirrored.end());
-      writeNpy(run.out_dir + "/faces_left.npy", NpyType::kInt32, {topo.triangle_count, 3},
+      writeNpy(run.out_dir + "/" + n.batch("faces_left"), NpyType::kInt32, {topo.triangle_count, 3},
                left.data());
     }
     std::vector<int32_t> parts(topo.part_ids.begin(), topo.part_ids.end());
-    writeNpy(run.out_dir + "/part_ids.npy", NpyType::kInt32, {topo.vertex_count}, parts.data());
-    positions_ = std::make_unique<AppendFile>(run.out_dir + "/vertices.npy");
-    normals_ = std::make_unique<AppendFile>(run.out_dir + "/normals.npy");
-    positions_->append(header());
-    normals_->append(header());
+    writeNpy(run.out_dir + "/" + n.batch("part_ids"), NpyType::kInt32, {topo.vertex_count},
+             parts.data());
+    const std::string vertices = run.out_dir + "/" + n.batch("vertices"),
+                      normals = run.out_dir + "/" + n.batch("normals");
+    if (run.resume_poses > 0) {
+      // Resumed: keep the header and the rows of the poses already listed.
+      rows_ = run.resume_poses;
+      const size_t keep = kHeaderBytes + rows_ * rowBytes();
+      positions_ = std::make_unique<AppendFile>(vertices, keep);
+      normals_ = std::make_unique<AppendFile>(normals, keep);
+      positions_->writeAt(0, header().data(), kHeaderBytes);
+      normals_->writeAt(0, header().data(), kHeaderBytes);
+    } else {
+      positions_ = std::make_unique<AppendFile>(vertices);
+      normals_ = std::make_unique<AppendFile>(normals);
+      positions_->append(header());
+      normals_->append(header());
+    }
   }
 
   void writePose(const PoseResult& pose, PoseFiles& files) override {
+    // The merged run's names (a shard's own arrays carry its suffix; `handsynth merge` joins
+    // them into these).
     files.add("vertices", "vertices.npy", false);
     files.add("normals", "normals.npy", false);
     files.add("faces", pose.left ? "faces_left.npy" : "faces.npy", false);
@@ -50,7 +67,7 @@ public:
   }
 
   void appendChunk(const ChunkResult& chunk, const std::vector<PoseFiles>&) override {
-    const size_t bytes = chunk.count * run_.topo->vertex_count * 3 * sizeof(float);
+    const size_t bytes = chunk.count * rowBytes();
     positions_->append(chunk.positions, bytes);
     normals_->append(chunk.normals, bytes);
     rows_ += chunk.count;
@@ -63,12 +80,14 @@ public:
     if (!positions_) return;
     positions_->close();
     normals_->close();
-    for (const char* f : {"vertices.npy", "normals.npy", "faces.npy", "part_ids.npy"})
-      totals.addFile(run_.out_dir + "/" + f);
-    if (run_.hand != HandSide::kRight) totals.addFile(run_.out_dir + "/faces_left.npy");
+    for (const char* f : {"vertices", "normals", "faces", "part_ids"})
+      totals.addFile(run_.out_dir + "/" + run_.names.batch(f));
+    if (run_.hand != HandSide::kRight)
+      totals.addFile(run_.out_dir + "/" + run_.names.batch("faces_left"));
   }
 
 private:
+  size_t rowBytes() const { return run_.topo->vertex_count * 3 * sizeof(float); }
   std::string header() const {
     std::string h = npyHeader(NpyType::kFloat32, {rows_, run_.topo->vertex_count, 3}, kHeaderBytes);
     // Rewritten in place: a longer header would overwrite the first row.

@@ -24,13 +24,34 @@ enum class ViewNeed { kNone = 0, kFirst = 1, kAll = 2 };
 // Which hand a run makes (issue 10): kBoth picks per pose (hs::isLeftHand).
 enum class HandSide { kRight, kLeft, kBoth };
 
+// File names of a run (or of one shard of it) inside its output directory. A shard's manifest,
+// record, lock and batch arrays carry "-shard-IIIII-of-NNNNN" (host/job/run_dir.h); per-pose
+// files have the same names as in a single run.
+struct RunNames {
+  std::string suffix; // "" for a whole run
+  std::string manifest() const { return "manifest" + suffix + ".jsonl"; }
+  std::string record() const { return "run" + suffix + ".json"; }
+  std::string dataset() const { return "dataset" + suffix + ".json"; }
+  std::string lock() const { return ".handsynth" + suffix + ".lock"; }
+  // A batch array: "vertices" -> "vertices<suffix>.npy".
+  std::string batch(const std::string& stem) const { return stem + suffix + ".npy"; }
+  std::string contactSheet() const { return "previews/contact_sheet" + suffix + ".png"; }
+};
+
 struct RunContext {
   std::string out_dir; // existing, writable; files go below it
   HandSide hand = HandSide::kRight;
   std::string joint_order = "mediapipe21"; // of the written keypoints (render/keypoints.h)
   bool shapes = false;    // the poses carry hand shapes (PoseResult::shape), recorded per pose
   bool times = false;     // the poses carry timestamps (PoseResult::time_s), recorded per pose
-  size_t first_index = 0; // global index of the run's first pose (row 0 of batch files)
+  size_t first_index = 0; // global index of the run's first pose (npy_row 0; a shard's too)
+  RunNames names;         // the batch files' names (a shard's carry its suffix)
+  // --resume: the poses an earlier run already completed and listed (first_index ..
+  // first_index + resume_poses - 1, the first resume_manifest_bytes of the manifest); the
+  // sinks keep them and continue after them. shard_first: index of this shard's first pose
+  // (row 0 of its batch arrays); first_index when not sharded.
+  size_t resume_poses = 0, resume_manifest_bytes = 0;
+  size_t shard_first = 0;
   const Topology* topo = nullptr;
   const HandProfile* profile = nullptr;
 };
@@ -43,17 +64,18 @@ struct PoseView {
 
 // One evaluated pose, as the sinks see it (valid during writePose only).
 struct PoseResult {
-  size_t index = 0;         // global 0-based pose index
-  bool left = false;        // a left hand: mesh, joints and cameras mirrored in x (README)
-  std::string name;         // zero-padded index, the stem of every per-pose file
-  std::string id;           // the input's id, else `name`
-  const float* dofs_file;   // kNumDofs values, file units (degrees, mm)
-  const HsRig* rig;         // the hand's rig: the profile's, or shaped (host/model/shape.h)
-  const float* shape;       // kShapeDims factors when the source gives shapes, else null
-  double time_s;            // the pose's timestamp (seconds) when the source has them, else < 0
-  const float* dofs_kernel; // kDofFloatsPerPose values, kernel units
-  const float* ctrl;        // kCtrlFloatsPerPose
-  const float* joints;      // kJointFloatsPerPose, hand space, mm
+  size_t index = 0;       // global 0-based pose index
+  bool left = false;      // a left hand: mesh, joints and cameras mirrored in x (README)
+  std::string name;       // zero-padded index, the stem of every per-pose file
+  std::string id;         // the input's id, else `name`
+  const float* dofs_file; // kNumDofs values, file units (degrees, mm)
+  const HsRig* rig;       // the hand's rig: the profile's, or shaped (host/model/shape.h)
+  const float* shape;     // kShapeDims factors when the source gives shapes, else null
+  double time_s;          // the pose's timestamp (seconds) when the source has them, else < 0
+  const std::string* source_fields; // extra record fields from the source (PoseBatch), or null
+  const float* dofs_kernel;         // kDofFloatsPerPose values, kernel units
+  const float* ctrl;                // kCtrlFloatsPerPose
+  const float* joints;              // kJointFloatsPerPose, hand space, mm
   MeshView mesh;
   std::vector<PoseView> views; // rasterized views, in camera order (see ViewNeed)
 };

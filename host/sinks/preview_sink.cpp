@@ -5,6 +5,7 @@
 #include "host/sinks/sinks.h"
 #include "host/util/file_util.h"
 
+#include <cstdio>
 #include <map>
 #include <mutex>
 
@@ -20,7 +21,17 @@ public:
   void begin(const RunContext& run) override {
     out_dir_ = run.out_dir;
     first_index_ = run.first_index;
+    sheet_name_ = run.names.contactSheet();
     makeDirectories(out_dir_ + "/previews");
+    // A shard's sheet holds the run's first poses only if it has them (`merge` draws the
+    // run's); a resumed run reads back the previews of the poses already listed.
+    for (size_t i = 0; i < run.resume_poses; ++i) {
+      const size_t index = run.shard_first + i;
+      if (index - run.first_index >= sheet_poses_) break;
+      char name[32];
+      std::snprintf(name, sizeof name, "%06zu", index);
+      done_.push_back(readPng(out_dir_ + "/previews/" + name + ".png"));
+    }
   }
   void writePose(const PoseResult& pose, PoseFiles& files) override {
     if (pose.views.empty()) return;
@@ -44,7 +55,7 @@ public:
   }
   void finish(SinkTotals& totals) override {
     if (done_.empty()) return;
-    const std::string path = out_dir_ + "/previews/contact_sheet.png";
+    const std::string path = out_dir_ + "/" + sheet_name_;
     writePng(path, contactSheet(done_, 4));
     totals.addFile(path);
   }
@@ -52,7 +63,7 @@ public:
 private:
   size_t sheet_poses_;
   size_t first_index_ = 0;
-  std::string out_dir_;
+  std::string out_dir_, sheet_name_;
   std::mutex mutex_;
   std::map<size_t, Rgb8Image> sheet_; // written, chunk not yet complete
   std::vector<Rgb8Image> done_;       // in pose order

@@ -96,6 +96,18 @@ AppendFile::AppendFile(std::string path) : path_(std::move(path)) {
   if (fd_ < 0) writeFailed(path_, errno);
 }
 
+AppendFile::AppendFile(std::string path, size_t keep) : path_(std::move(path)) {
+  fd_ = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd_ < 0) writeFailed(path_, errno);
+  struct stat st;
+  if (::fstat(fd_, &st) != 0) writeFailed(path_, errno);
+  if (size_t(st.st_size) < keep)
+    throw Error(path_ + ": shorter (" + std::to_string(st.st_size) + " bytes) than the " +
+                std::to_string(keep) + " bytes to keep");
+  if (::ftruncate(fd_, off_t(keep)) != 0) writeFailed(path_, errno);
+  size_ = keep;
+}
+
 AppendFile::~AppendFile() {
   if (fd_ >= 0) ::close(fd_);
 }

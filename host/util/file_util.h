@@ -53,6 +53,9 @@ private:
 class AppendFile {
 public:
   explicit AppendFile(std::string path);
+  // Continues an existing file after its first `keep` bytes (cutting off the rest): a resumed
+  // run's manifest and batch arrays. Throws hs::Error naming it when it is missing or shorter.
+  AppendFile(std::string path, size_t keep);
   ~AppendFile();
   AppendFile(const AppendFile&) = delete;
   AppendFile& operator=(const AppendFile&) = delete;

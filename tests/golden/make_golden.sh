@@ -16,8 +16,10 @@ run() { # name, args
   # shellcheck disable=SC2086
   "$bin" $args --out "$tmp/out" --quiet
   # Every file's hash but the manifest's, which is kept whole: its numbers are compared to a
-  # tolerance (tests/test_golden.cpp); and not dataset.json, which names the pose file's path.
-  (cd "$tmp/out" && find . -type f ! -name manifest.jsonl ! -name dataset.json | sed 's|^\./||' | LC_ALL=C sort |
+  # tolerance (tests/test_golden.cpp); and not dataset.json or run.json, which name the pose
+  # file's path, nor the (empty) lock file.
+  (cd "$tmp/out" && find . -type f ! -name manifest.jsonl ! -name dataset.json ! -name run.json \
+      ! -name .handsynth.lock | sed 's|^\./||' | LC_ALL=C sort |
     xargs sha256sum) > "$src/tests/golden/$name.sha256"
   cp "$tmp/out/manifest.jsonl" "$src/tests/golden/$name.manifest.jsonl"
 }

@@ -1,0 +1,298 @@
+// Runs that survive (issue 11): one writer per output directory, interruption by a signal (or
+// SIGKILL) then --resume ending byte for byte as an uninterrupted run, refusal of another run's
+// directory and --overwrite leaving nothing stale, shards merged into exactly the single run,
+// and merge refusing missing or duplicated shards. Every comparison is of whole output trees:
+// each file's bytes (the lock files are empty after a run).
+#include "host/job/run_dir.h"
+#include "tests/test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using hs_test::TempDir;
+
+// Every regular file under root (hidden ones too), relative path -> bytes.
+std::map<std::string, std::string> tree(const std::string& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.is_regular_file())
+      out[fs::relative(e.path(), root).string()] = hs_test::readBytes(e.path().string());
+  return out;
+}
+
+// Names where two trees differ (missing on either side, or other bytes).
+std::string treeDifference(const std::string& a, const std::string& b) {
+  const auto ta = tree(a), tb = tree(b);
+  std::string diff;
+  for (const auto& [rel, bytes] : ta) {
+    auto it = tb.find(rel);
+    if (it == tb.end())
+      diff += "only in " + a + ": " + rel + "\n";
+    else if (it->second != bytes)
+      diff += "differs: " + rel + "\n";
+  }
+  for (const auto& [rel, bytes] : tb)
+    if (!ta.count(rel)) diff += "only in " + b + ": " + rel + "\n";
+  return diff;
+}
+
+size_t manifestLines(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return 0;
+  const std::string text = hs_test::readBytes(path);
+  return size_t(std::count(text.begin(), text.end(), '\n'));
+}
+
+// The run every test repeats: 120 poses, meshes as batched npy, EXR maps of two cameras, PNG
+// previews (the contact sheet), small chunks so a signal lands mid-run.
+std::vector<std::string> runArgs(const std::string& poses, const std::string& out) {
+  return {HANDSYNTH_CLI, "generate", "--poses",  poses,       "--out",  out,
+          "--mesh",      "npy",      "--camera", "back,palm", "--size", "96x96",
+          "--preview",   "--chunk",  "8",        "--backend", "tbb",    "--quiet"};
+}
+
+std::string argsText(const std::vector<std::string>& argv) {
+  std::string s;
+  for (size_t i = 1; i < argv.size(); ++i) s += (i > 1 ? " " : "") + argv[i];
+  return s;
+}
+
+// The first n poses of data/poses.csv as a pose file in `dir`.
+std::string posesHead(const TempDir& dir, size_t n) {
+  const std::string path = dir / ("p" + std::to_string(n) + ".csv");
+  std::ifstream in(hs_test::dataFile("poses.csv"));
+  std::ofstream out(path);
+  std::string line;
+  for (size_t i = 0; i <= n && std::getline(in, line); ++i) out << line << '\n';
+  return path;
+}
+
+std::string poses120(const TempDir& dir) {
+  return posesHead(dir, 120);
+}
+
+// Starts the run, waits until its manifest lists at least `lines` poses, sends `sig`, and
+// returns how it ended.
+hs_test::Exit interruptAfter(const std::vector<std::string>& argv, const std::string& log,
+                             const std::string& manifest, size_t lines, int sig) {
+  const pid_t pid = hs_test::spawn(argv, log);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (manifestLines(manifest) < lines && std::chrono::steady_clock::now() < deadline) {
+    int raw = 0;
+    if (::waitpid(pid, &raw, WNOHANG) == pid) {
+      hs_test::Exit e;
+      e.exited = WIFEXITED(raw);
+      e.status = e.exited ? WEXITSTATUS(raw) : -1;
+      return e; // ended before the signal
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ::kill(pid, sig);
+  return hs_test::waitFor(pid);
+}
+
+TEST(Runs, InterruptedBySignalThenResumedIsByteIdenticalToOneRun) {
+  TempDir dir;
+  const std::string poses = poses120(dir);
+  hs_test::CliRun whole = hs_test::runCli(argsText(runArgs(poses, dir / "whole")));
+  ASSERT_EQ(whole.status, 0) << whole.output;
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    SCOPED_TRACE(sig);
+    const std::string out = dir / ("run" + std::to_string(sig));
+    const hs_test::Exit e =
+        interruptAfter(runArgs(poses, out), dir / "log.txt", out + "/manifest.jsonl", 16, sig);
+    const std::string log = hs_test::readBytes(dir / "log.txt");
+    ASSERT_TRUE(e.exited) << "killed by signal " << e.signal << ": " << log;
+    ASSERT_EQ(e.status, 128 + sig) << log; // stopped cleanly, 128 + signal
+    const size_t listed = manifestLines(out + "/manifest.jsonl");
+    EXPECT_GE(listed, 16u);
+    EXPECT_LT(listed, 120u) << "the run finished before the signal; nothing was tested";
+    EXPECT_EQ(listed % 8, 0u); // whole chunks: the ones in flight were finished, then listed
+    EXPECT_FALSE(fs::exists(out + "/dataset.json")); // not complete
+    for (const auto& [rel, bytes] : tree(out)) EXPECT_EQ(rel.find(".tmp."), std::string::npos);
+    // The same command again without --resume refuses; with it, continues.
+    hs_test::CliRun again = hs_test::runCli(argsText(runArgs(poses, out)));
+    EXPECT_EQ(again.status, 1);
+    EXPECT_NE(again.output.find("holds the outputs of another run"), std::string::npos)
+        << again.output;
+    std::vector<std::string> resume = runArgs(poses, out);
+    resume.push_back("--resume");
+    hs_test::CliRun r = hs_test::runCli(argsText(resume));
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(treeDifference(dir / "whole", out), "");
+  }
+}
+
+TEST(Runs, KilledThenResumedIsByteIdenticalAndLeavesNoTemporaries) {
+  TempDir dir;
+  const std::string poses = poses120(dir);
+  ASSERT_EQ(hs_test::runCli(argsText(runArgs(poses, dir / "whole"))).status, 0);
+  const std::string out = dir / "killed";
+  const hs_test::Exit e =
+      interruptAfter(runArgs(poses, out), dir / "log.txt", out + "/manifest.jsonl", 8, SIGKILL);
+  ASSERT_EQ(e.signal, SIGKILL) << hs_test::readBytes(dir / "log.txt");
+  std::vector<std::string> resume = runArgs(poses, out);
+  resume.push_back("--resume");
+  hs_test::CliRun r = hs_test::runCli(argsText(resume));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(treeDifference(dir / "whole", out), "");
+  // Resuming a finished run makes nothing new and changes nothing.
+  hs_test::CliRun done = hs_test::runCli(argsText(resume));
+  ASSERT_EQ(done.status, 0) << done.output;
+  EXPECT_EQ(treeDifference(dir / "whole", out), "");
+}
+
+TEST(Runs, ResumeRefusesAnotherCommandNamingTheDifference) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 16);
+  ASSERT_EQ(hs_test::runCli(argsText(runArgs(poses, dir / "o"))).status, 0);
+  std::vector<std::string> other = runArgs(poses, dir / "o");
+  other.insert(other.end(), {"--tess", "6", "--resume"});
+  hs_test::CliRun r = hs_test::runCli(argsText(other));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("tess: 8 -> 6"), std::string::npos) << r.output;
+}
+
+TEST(Runs, ASecondWriterIsRefusedWhileTheLockIsHeld) {
+  TempDir dir;
+  fs::create_directories(dir / "o");
+  {
+    hs::RunLock held(dir / "o", ".handsynth.lock");
+    hs_test::CliRun r = hs_test::runCli("generate --poses " + hs_test::dataFile("gestures.csv") +
+                                        " --quiet --out " + dir / "o");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_NE(r.output.find("another handsynth run holds"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("pid " + std::to_string(::getpid())), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir / "o/manifest.jsonl"));
+  }
+  // Released: the run goes through.
+  EXPECT_EQ(hs_test::runCli("generate --poses " + hs_test::dataFile("gestures.csv") +
+                            " --quiet --out " + dir / "o")
+                .status,
+            0);
+}
+
+TEST(Runs, OverwriteLeavesNoStaleFile) {
+  TempDir dir;
+  const std::string poses = poses120(dir);
+  // A long run (killed mid-way, leaving files of unlisted poses too), then a shorter one
+  // with --overwrite: the directory must be exactly a fresh short run.
+  const std::string out = dir / "o";
+  interruptAfter(runArgs(poses, out), dir / "log.txt", out + "/manifest.jsonl", 24, SIGKILL);
+  std::vector<std::string> shorter = runArgs(posesHead(dir, 10), out);
+  shorter.push_back("--overwrite");
+  hs_test::CliRun r = hs_test::runCli(argsText(shorter));
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_EQ(hs_test::runCli(argsText(runArgs(posesHead(dir, 10), dir / "fresh"))).status, 0);
+  EXPECT_EQ(treeDifference(dir / "fresh", out), "");
+}
+
+TEST(Runs, ShardsMergedAreTheSingleRunByteForByte) {
+  TempDir dir;
+  const std::string poses = poses120(dir);
+  ASSERT_EQ(hs_test::runCli(argsText(runArgs(poses, dir / "whole"))).status, 0);
+  for (int n : {1, 3, 7}) {
+    SCOPED_TRACE(n);
+    // Shards into one shared directory, and (n = 3) each into its own.
+    const std::string shared = dir / ("shared" + std::to_string(n));
+    std::vector<std::string> own;
+    for (int i = 0; i < n; ++i) {
+      std::vector<std::string> args = runArgs(poses, shared);
+      args.insert(args.end(), {"--shard", std::to_string(i) + "/" + std::to_string(n)});
+      hs_test::CliRun r = hs_test::runCli(argsText(args));
+      ASSERT_EQ(r.status, 0) << r.output;
+      if (n == 3) {
+        own.push_back(dir / ("own" + std::to_string(i)));
+        args = runArgs(poses, own.back());
+        args.insert(args.end(), {"--shard", std::to_string(i) + "/3"});
+        ASSERT_EQ(hs_test::runCli(argsText(args)).status, 0);
+      }
+    }
+    if (n == 1) { // one shard is the run itself
+      EXPECT_EQ(treeDifference(dir / "whole", shared), "");
+      continue;
+    }
+    hs_test::CliRun status = hs_test::runCli("status " + shared);
+    EXPECT_NE(status.output.find("all shards complete"), std::string::npos) << status.output;
+    hs_test::CliRun m = hs_test::runCli("merge " + shared);
+    ASSERT_EQ(m.status, 0) << m.output;
+    EXPECT_EQ(treeDifference(dir / "whole", shared), "");
+    if (n == 3) {
+      hs_test::CliRun m2 = hs_test::runCli("merge --out " + dir / "merged" + " " + own[0] + " " +
+                                           own[1] + " " + own[2]);
+      ASSERT_EQ(m2.status, 0) << m2.output;
+      EXPECT_EQ(treeDifference(dir / "whole", dir / "merged"), "");
+    }
+  }
+}
+
+TEST(Runs, MergeNamesAMissingDuplicatedOrIncompleteShard) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 30);
+  auto shard = [&](const std::string& out, const std::string& spec,
+                   std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = runArgs(poses, out);
+    args.insert(args.end(), {"--shard", spec});
+    args.insert(args.end(), extra.begin(), extra.end());
+    return hs_test::runCli(argsText(args));
+  };
+  ASSERT_EQ(shard(dir / "a", "0/3").status, 0);
+  ASSERT_EQ(shard(dir / "a", "2/3").status, 0);
+  hs_test::CliRun missing = hs_test::runCli("merge " + dir / "a");
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.output.find("shard 1 of 3 is missing"), std::string::npos) << missing.output;
+  hs_test::CliRun st = hs_test::runCli("status " + dir / "a");
+  EXPECT_NE(st.output.find("shard 1/3  not started"), std::string::npos) << st.output;
+  ASSERT_EQ(shard(dir / "b", "2/3").status, 0);
+  hs_test::CliRun twice = hs_test::runCli("merge " + dir / "a" + " " + dir / "b");
+  EXPECT_EQ(twice.status, 1);
+  EXPECT_NE(twice.output.find("shard 2 of 3 found twice"), std::string::npos) << twice.output;
+  // Another run's shard (other tessellation) is refused, naming the difference.
+  ASSERT_EQ(shard(dir / "c", "1/3", {"--tess", "6"}).status, 0);
+  hs_test::CliRun other = hs_test::runCli("merge " + dir / "a" + " " + dir / "c");
+  EXPECT_EQ(other.status, 1);
+  EXPECT_NE(other.output.find("not the same run"), std::string::npos) << other.output;
+  EXPECT_NE(other.output.find("tess"), std::string::npos) << other.output;
+  // Nothing was merged or removed.
+  EXPECT_FALSE(fs::exists(dir / "a/manifest.jsonl"));
+  EXPECT_TRUE(fs::exists(dir / "a/manifest-shard-00000-of-00003.jsonl"));
+}
+
+TEST(Runs, ALogIntoAClosedPipeNeverKillsTheRun) {
+  // stderr into a pipe whose reader is gone: the progress lines fail with EPIPE, the run goes
+  // on (SIGPIPE ignored) and completes.
+  TempDir dir;
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  ::close(fds[0]);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(fds[1], 2);
+    ::dup2(fds[1], 1);
+    const std::string out = dir / "o";
+    const std::string poses = hs_test::dataFile("gestures.csv");
+    ::execl(HANDSYNTH_CLI, HANDSYNTH_CLI, "generate", "--poses", poses.c_str(), "--out",
+            out.c_str(), "--backend", "tbb", (char*)nullptr);
+    ::_exit(127);
+  }
+  ::close(fds[1]);
+  const hs_test::Exit e = hs_test::waitFor(pid);
+  EXPECT_TRUE(e.exited) << "signal " << e.signal;
+  EXPECT_EQ(e.status, 0);
+  EXPECT_EQ(manifestLines(dir / "o/manifest.jsonl"), 13u);
+}
+
+} // namespace
