@@ -133,6 +133,13 @@ if(HANDSYNTH_WITH_TESTS)
   add_dependencies(handsynth_tests handsynth)
   include(GoogleTest)
   gtest_discover_tests(handsynth_tests DISCOVERY_TIMEOUT 60)
+  # A one-node Slurm cluster runs the array recipe (issue 11); skips (77) without slurm-wlm and
+  # munge unless HANDSYNTH_REQUIRE_SLURM=1. Serial: it starts daemons on local ports.
+  add_test(NAME slurm.ArrayJobThenMergeEqualsSingleRun
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/slurm_test.sh $<TARGET_FILE:handsynth>
+                   ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(slurm.ArrayJobThenMergeEqualsSingleRun PROPERTIES SKIP_RETURN_CODE 77
+                       TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
 if(HANDSYNTH_WITH_BENCH)

@@ -152,6 +152,25 @@ BENCHMARK(BM_WriteMapsExr)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
+// zlib levels of zip and zips (issue 11: the default job is bound by the EXR encoder). Args:
+// codec index (2 zips, 3 zip), level 1..9.
+void BM_WriteMapsExrZipLevel(benchmark::State& state) {
+  const hs::ExrCodec codec = kCodecs[state.range(0)];
+  const int level = int(state.range(1));
+  const std::string path = benchDir() + "/level_" + hs::exrCodecName(codec) + ".exr";
+  for (auto _ : state)
+    hs::writeMapsExr(path, benchMaps(), benchCamera(), benchInfo(7), codec, false, level);
+  const double bytes = fileSize(path);
+  state.SetLabel(std::string(hs::exrCodecName(codec)) + " level " + std::to_string(level));
+  state.counters["bytes"] = bytes;
+  state.counters["files/s"] =
+      benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_WriteMapsExrZipLevel)
+    ->ArgsProduct({{2, 3}, {1, 2, 3, 4, 5, 6, 9}})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
+
 // 64 distinct files per iteration, written by oneTBB workers (the generator's pattern).
 void BM_WriteMapsExrParallel64(benchmark::State& state) {
   const hs::ExrCodec codec = kCodecs[state.range(0)];

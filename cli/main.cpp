@@ -313,6 +313,10 @@ int main(int argc, char** argv) {
       });
   generate->add_option("--exr-compression", codec, "EXR codec: none, rle, zips, zip, piz")
       ->check(oneOf({"none", "rle", "zips", "zip", "piz"}));
+  generate
+      ->add_option("--exr-zip-level", gen.outputs.exr_zip_level,
+                   "zlib level of the zip and zips codecs, 1 (fastest) .. 9 (smallest); default 3")
+      ->check(CLI::Range(1, 9));
   generate->add_flag("--float-normals", gen.outputs.float_normals,
                      "Normals as FLOAT (default HALF)");
   generate->add_flag("--geometry-image", gen.outputs.geometry_image,

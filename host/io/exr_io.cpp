@@ -23,6 +23,7 @@
 #include <algorithm>
 #include <cassert>
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <limits>
@@ -155,8 +156,18 @@ const char* exrCodecName(ExrCodec codec) {
   return "?";
 }
 
+namespace {
+
+void checkZipLevel(int level) {
+  if (level < 1 || level > 9)
+    throw Error("EXR zip compression level " + std::to_string(level) + " outside 1..9");
+}
+
+} // namespace
+
 void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
-                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals) {
+                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals, int zip_level) {
+  checkZipLevel(zip_level);
   const int w = maps.width, h = maps.height;
   assert(w > 0 && h > 0);
   const size_t pixels = size_t(w) * size_t(h);
@@ -165,6 +176,7 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
 
   Imf::Header header(w, h);
   header.compression() = toCompression(codec);
+  header.zipCompressionLevel() = zip_level;
   // Image size = data window; no separate width/height attributes.
   header.insert(attrName("fx"), Imf::DoubleAttribute(camera.fx));
   header.insert(attrName("fy"), Imf::DoubleAttribute(camera.fy));
@@ -217,7 +229,9 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
 }
 
 void writeGeometryImageExr(const std::string& path, const Topology& topo, const float* positions,
-                           const float* normals, const ExrPoseInfo& info, ExrCodec codec) {
+                           const float* normals, const ExrPoseInfo& info, ExrCodec codec,
+                           int zip_level) {
+  checkZipLevel(zip_level);
   constexpr int kBlockColumns = 10;
   const int patches = int(topo.patches.size());
   const int block_rows = (patches + kBlockColumns - 1) / kBlockColumns;
@@ -247,6 +261,7 @@ void writeGeometryImageExr(const std::string& path, const Topology& topo, const 
 
   Imf::Header header(w, h);
   header.compression() = toCompression(codec);
+  header.zipCompressionLevel() = zip_level;
   addPoseInfo(header, path, info);
   header.insert(attrName("tess"), Imf::IntAttribute(topo.tess));
   header.insert(attrName("atlas"),

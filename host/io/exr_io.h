@@ -19,6 +19,9 @@ const char* exrCodecName(ExrCodec codec);
 // zip (zlib, 16-scanline blocks) is both faster and smaller than zips (one scanline per block)
 // on 256x256 maps; see bench/bench_exr.cpp and README.
 constexpr ExrCodec kDefaultExrCodec = ExrCodec::kZip;
+// zlib's level for zip and zips (OpenEXR's own default is 4): level 3 writes the default job's
+// maps 1.4-1.75x faster for 5.5% more bytes (README "Benchmarks", issue 11).
+constexpr int kDefaultExrZipLevel = 3;
 
 // What makes a map file self-describing (written as EXR header attributes).
 struct ExrPoseInfo {
@@ -40,8 +43,10 @@ struct ExrPoseInfo {
 //
 // Thread-safe for distinct paths. Sets no process-wide state: the program sets OpenEXR's thread
 // pool and the allocator once (host/job/process.h).
+// zip_level: zlib's level (1..9) for zip and zips.
 void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
-                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals);
+                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals,
+                  int zip_level = kDefaultExrZipLevel);
 
 // The tessellated mesh as an image: each patch's (T+1) x (T+1) grid is one block of pixels;
 // blocks are laid out in a documented atlas (README): patch p at block column p % 10, block row
@@ -50,6 +55,7 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
 // topo.part_ids). Attributes: the ExrPoseInfo ones and units as for the maps, "handsynth:tess"
 // (int) and "handsynth:atlas" (string stating this layout).
 void writeGeometryImageExr(const std::string& path, const Topology& topo, const float* positions,
-                           const float* normals, const ExrPoseInfo& info, ExrCodec codec);
+                           const float* normals, const ExrPoseInfo& info, ExrCodec codec,
+                           int zip_level = kDefaultExrZipLevel);
 
 } // namespace hs

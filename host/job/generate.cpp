@@ -69,6 +69,7 @@ std::string runRecordJson(const GenerateOptions& opt, const HandProfile& profile
                   {"maps", o.maps},
                   {"depth_png16", o.depth_png16},
                   {"exr_codec", exrCodecName(o.exr_codec)},
+                  {"exr_zip_level", o.exr_zip_level},
                   {"float_normals", o.float_normals},
                   {"geometry_image", o.geometry_image},
                   {"preview", o.preview},

@@ -14,7 +14,8 @@ ExrPoseInfo poseInfo(const PoseResult& pose, const RunContext& run) {
 
 class ExrMapsSink final : public OutputSink {
 public:
-  ExrMapsSink(ExrCodec codec, bool float_normals) : codec_(codec), float_normals_(float_normals) {}
+  ExrMapsSink(ExrCodec codec, bool float_normals, int zip_level)
+      : codec_(codec), float_normals_(float_normals), zip_level_(zip_level) {}
 
   ViewNeed views() const override { return ViewNeed::kAll; }
   void begin(const RunContext& run) override {
@@ -27,8 +28,8 @@ public:
       const Camera& cam = *pose.views[v].camera;
       const std::string rel = "maps/" + pose.name + "_" + cam.name + ".exr";
       info.view = cam.name;
-      writeMapsExr(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info, codec_,
-                   float_normals_);
+      writeMapsExr(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info, codec_, float_normals_,
+                   zip_level_);
       files.addViewFile(v, rel);
     }
   }
@@ -36,12 +37,13 @@ public:
 private:
   ExrCodec codec_;
   bool float_normals_;
+  int zip_level_;
   RunContext run_;
 };
 
 class GeometryImageSink final : public OutputSink {
 public:
-  explicit GeometryImageSink(ExrCodec codec) : codec_(codec) {}
+  GeometryImageSink(ExrCodec codec, int zip_level) : codec_(codec), zip_level_(zip_level) {}
 
   void begin(const RunContext& run) override {
     run_ = run;
@@ -50,23 +52,24 @@ public:
   void writePose(const PoseResult& pose, PoseFiles& files) override {
     const std::string rel = "geometry/" + pose.name + ".exr";
     writeGeometryImageExr(run_.out_dir + "/" + rel, *run_.topo, pose.mesh.positions,
-                          pose.mesh.normals, poseInfo(pose, run_), codec_);
+                          pose.mesh.normals, poseInfo(pose, run_), codec_, zip_level_);
     files.add("geometry_image", rel);
   }
 
 private:
   ExrCodec codec_;
+  int zip_level_;
   RunContext run_;
 };
 
 } // namespace
 
-std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals) {
-  return std::make_unique<ExrMapsSink>(codec, float_normals);
+std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals, int zip_level) {
+  return std::make_unique<ExrMapsSink>(codec, float_normals, zip_level);
 }
 
-std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec) {
-  return std::make_unique<GeometryImageSink>(codec);
+std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec, int zip_level) {
+  return std::make_unique<GeometryImageSink>(codec, zip_level);
 }
 
 } // namespace hs

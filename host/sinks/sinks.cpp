@@ -25,8 +25,8 @@ std::vector<std::unique_ptr<OutputSink>> makeSinks(const OutputOptions& o) {
   if (o.mesh == MeshFormat::kObj) sinks.push_back(makeObjSink());
   if (o.mesh == MeshFormat::kNpy) sinks.push_back(makeNpyBatchSink());
   if (o.controlnets) sinks.push_back(makeControlNetSink());
-  if (o.geometry_image) sinks.push_back(makeGeometryImageSink(o.exr_codec));
-  if (o.maps) sinks.push_back(makeExrMapsSink(o.exr_codec, o.float_normals));
+  if (o.geometry_image) sinks.push_back(makeGeometryImageSink(o.exr_codec, o.exr_zip_level));
+  if (o.maps) sinks.push_back(makeExrMapsSink(o.exr_codec, o.float_normals, o.exr_zip_level));
   if (o.depth_png16) sinks.push_back(makeDepthPng16Sink());
   if (o.preview) sinks.push_back(makePreviewSink(o.contact_sheet_poses));
   sinks.push_back(makeManifestSink());

@@ -22,6 +22,7 @@ struct OutputOptions {
   bool maps = true;         // maps/<index>_<camera>.exr
   bool depth_png16 = false; // maps/<index>_<camera>_depth.png (16-bit, kPng16DepthScaleMm)
   ExrCodec exr_codec = kDefaultExrCodec;
+  int exr_zip_level = kDefaultExrZipLevel; // zlib level of zip / zips, 1..9
   bool float_normals = false;
   bool geometry_image = false;
   bool preview = false;
@@ -38,8 +39,8 @@ std::unique_ptr<OutputSink> makePlySink();
 std::unique_ptr<OutputSink> makeObjSink();
 std::unique_ptr<OutputSink> makeNpyBatchSink();
 std::unique_ptr<OutputSink> makeControlNetSink();
-std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec);
-std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals);
+std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec, int zip_level);
+std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals, int zip_level);
 std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses);
 std::unique_ptr<OutputSink> makeDepthPng16Sink();
 std::unique_ptr<OutputSink> makeManifestSink();
