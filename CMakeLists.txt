@@ -45,6 +45,7 @@ set(HANDSYNTH_KERNEL_FILES kernels/hand_model.h kernels/hand_model.cl)
 set(HANDSYNTH_HOST_SOURCES
   host/util/file_util.cpp
   host/util/json_text.cpp
+  host/util/json_read.cpp
   host/util/npy.cpp
   host/model/dofs.cpp
   host/model/profile.cpp

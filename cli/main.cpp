@@ -15,6 +15,7 @@
 #include "host/render/camera.h"
 #include "host/render/section.h"
 #include "host/util/error.h"
+#include "host/util/file_util.h"
 
 #include <CLI/CLI.hpp>
 
@@ -339,12 +340,23 @@ int main(int argc, char** argv) {
       ->add_option("--cl-device", gen.cl_device,
                    "OpenCL device index (see 'handsynth devices'; default "
                    "$HANDSYNTH_CL_DEVICE or 0)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 1023));
   generate->add_flag("--quiet", gen.quiet, "No progress and no summary on stderr");
   std::string shard;
   generate->add_option("--shard", shard,
                        "I/N: make slice I (0-based) of N of the poses, with its own manifest "
                        "and lock; 'slurm': I and N from SLURM_ARRAY_TASK_ID/COUNT");
+  generate
+      ->add_option("--format", gen.rows.format,
+                   "Pose file format: csv or npy (default: from the extension; needed for "
+                   "--poses -, standard input)")
+      ->check(oneOf({"csv", "npy"}));
+  bool fsync_all = false;
+  generate->add_flag("--fsync", fsync_all,
+                     "fsync every file before its rename and its directory after (power-cut "
+                     "safe per pose; slower). Default: the manifest, arrays and records only");
+  generate->add_flag("--allow-duplicate-ids", gen.rows.allow_duplicate_ids,
+                     "Accept CSV rows that share an id (else an error naming both rows)");
   CLI::Option* resume_opt = generate->add_flag(
       "--resume", gen.resume, "Continue the run in --out after its last complete pose");
   generate
@@ -423,7 +435,12 @@ int main(int argc, char** argv) {
   try {
     if (*dofs) return printDofs(dofs_profile);
     if (*info) return printInfo(info_tess, info_profile);
-    if (app.got_subcommand("devices")) return printDevices();
+    if (app.got_subcommand("devices")) {
+      hs::ProcessSettings process(0); // PoCL's environment sanitized before it starts
+      for (const std::string& note : process.notices())
+        std::fprintf(stderr, "handsynth: note: %s\n", note.c_str());
+      return printDevices();
+    }
     if (*section) return writeSections(sec);
     if (*merge) {
       hs::runMerge(merge_dirs, merge_out, stderr);
@@ -440,6 +457,8 @@ int main(int argc, char** argv) {
       samp.sampler.weights = parseWeights(samp_flags.weights);
       samp.sampler.shapes = samp_flags.shapeMode();
       hs::ProcessSettings process(threads);
+      for (const std::string& note : process.notices())
+        std::fprintf(stderr, "handsynth: note: %s\n", note.c_str());
       hs::runSample(samp, stderr);
       return 0;
     }
@@ -464,8 +483,11 @@ int main(int argc, char** argv) {
       gen.height = wh[1];
       gen.outputs.exr_codec = hs::parseExrCodec(codec);
       if (!shard.empty()) gen.shard = hs::parseShard(shard);
+      hs::setFsyncEveryFile(fsync_all);
       // Before any OpenCL or oneTBB work: the thread caps, OpenEXR's pool, the allocator.
       hs::ProcessSettings process(threads);
+      for (const std::string& note : process.notices())
+        std::fprintf(stderr, "handsynth: note: %s\n", note.c_str());
       hs::GenerateReport r = hs::runGenerate(gen, stderr);
       if (!gen.quiet) printSummary(r, gen.out_dir);
       if (!gen.quiet && gen.sample)

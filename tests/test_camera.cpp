@@ -342,7 +342,10 @@ TEST(Camera, JsonFileErrorsNameFileCameraAndField) {
   expectError(j, "camera 0", "height", "integer");
   j = cameraJson(good);
   j["fy"] = 0;
-  expectError(j, "camera 0", "fy", "> 0");
+  expectError(j, "camera 0", "fy", "must be in (0, 1e6]");
+  j = cameraJson(good);
+  j["fx"] = 1e308; // finite in double, garbage in every float projection (issue 12)
+  expectError(j, "camera 0", "fx", "must be in (0, 1e6]");
   j = cameraJson(good);
   j["cx"] = "32";
   expectError(j, "camera 0", "cx", "not a number");
@@ -379,7 +382,7 @@ TEST(Camera, JsonFileErrorsNameFileCameraAndField) {
   writeText(tmp.file("broken.json"), "{\"name\": ");
   const std::string msg = errorOf([&] { hs::loadCameras(tmp.file("broken.json"), 64, 64); });
   EXPECT_NE(msg.find(tmp.file("broken.json")), std::string::npos) << msg;
-  EXPECT_NE(msg.find("invalid JSON"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("not valid JSON"), std::string::npos) << msg;
 }
 
 TEST(Camera, ParseSize) {

@@ -98,7 +98,7 @@ TEST(PoseStream, CsvMatchesReadPosesForEveryChunkSize) {
   EXPECT_EQ(whole.ids[0], "pose_0"); // the BOM is not part of the first id
   EXPECT_EQ(whole.pose(5)[3], defaultProfile().rest[3]);
   for (size_t chunk : kChunks) {
-    auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+    auto stream_source = hs::openPoseFile(path, defaultProfile(), hs::PoseFileOptions());
     hs::PoseSource& stream = *stream_source;
     EXPECT_EQ(stream.totalHint(), rows); // counted in a separate pass (a regular file)
     EXPECT_EQ(stream.name(), path);
@@ -123,7 +123,7 @@ TEST(PoseStream, NpyMatchesReadPosesForEveryChunkSize) {
     hs::PoseBatch whole = hs::readPoses(path, defaultProfile());
     EXPECT_EQ(whole.values, values);
     for (size_t chunk : kChunks) {
-      auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+      auto stream_source = hs::openPoseFile(path, defaultProfile(), hs::PoseFileOptions());
       hs::PoseSource& stream = *stream_source;
       EXPECT_EQ(stream.totalHint(), rows);
       hs::PoseBatch all = readAll(stream, chunk, rows);
@@ -140,7 +140,7 @@ TEST(PoseStream, ChunkMemoryIsBoundedByTheChunk) {
   writeBytes(csv, csvText(sampleValues(rows), rows));
   writeBytes(npy, npyFile(sampleValues(rows), rows, "<f4"));
   for (const std::string& path : {csv, npy}) {
-    auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+    auto stream_source = hs::openPoseFile(path, defaultProfile(), hs::PoseFileOptions());
     hs::PoseSource& stream = *stream_source;
     hs::PoseBatch part;
     size_t total = 0;
@@ -204,10 +204,10 @@ TEST(PoseStream, CsvBadRowInTheMiddle) {
   const std::string want_blank = blank + ": row 150 (line 151): expected 25 fields, found 0";
   EXPECT_EQ(errorOf([&] { hs::readPoses(blank, defaultProfile()); }), want_blank);
   for (size_t chunk : kChunks) {
-    auto stream_source = hs::openPoseFile(bad, defaultProfile(), {false});
+    auto stream_source = hs::openPoseFile(bad, defaultProfile(), hs::PoseFileOptions());
     hs::PoseSource& stream = *stream_source;
     EXPECT_EQ(rowsThenError(stream, chunk, 150, expected), want) << chunk;
-    auto blank_stream_source = hs::openPoseFile(blank, defaultProfile(), {false});
+    auto blank_stream_source = hs::openPoseFile(blank, defaultProfile(), hs::PoseFileOptions());
     hs::PoseSource& blank_stream = *blank_stream_source;
     EXPECT_EQ(rowsThenError(blank_stream, chunk, 150, expected), want_blank) << chunk;
   }
@@ -226,7 +226,7 @@ TEST(PoseStream, EarliestErrorInAChunkWins) {
                if (row == 150) line += "x";
              }));
   for (size_t chunk : kChunks) {
-    auto stream_source = hs::openPoseFile(bad, defaultProfile(), {false});
+    auto stream_source = hs::openPoseFile(bad, defaultProfile(), hs::PoseFileOptions());
     hs::PoseSource& stream = *stream_source;
     std::string msg = rowsThenError(stream, chunk, 140, expected);
     EXPECT_NE(msg.find(bad + ": row 140, column 'index_pip_flex': value 1000 outside"),
@@ -254,7 +254,7 @@ TEST(PoseStream, NpyNonFiniteRowInTheMiddle) {
     std::string want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
     EXPECT_NE(want.find(path + ": row 150, column 21 'rot_x': "), std::string::npos) << want;
     for (size_t chunk : kChunks) {
-      auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+      auto stream_source = hs::openPoseFile(path, defaultProfile(), hs::PoseFileOptions());
       hs::PoseSource& stream = *stream_source;
       EXPECT_EQ(rowsThenError(stream, chunk, 150, expected), want) << chunk;
     }
@@ -271,14 +271,16 @@ TEST(PoseStream, NpyTruncatedOrOversizedFailsAtOpen) {
   EXPECT_NE(want.find(path + ": truncated data: expected 31200 data bytes, found 31195"),
             std::string::npos)
       << want;
-  EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), {false}); }), want);
+  EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), hs::PoseFileOptions()); }),
+            want);
   writeBytes(path, full + "xy");
   want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
   EXPECT_NE(
       want.find(path + ": extra bytes after the data: expected 31200 data bytes, found 31202"),
       std::string::npos)
       << want;
-  EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), {false}); }), want);
+  EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), hs::PoseFileOptions()); }),
+            want);
 }
 
 // A pipe has no size up front: truncation and extra bytes show when the data runs out.
@@ -303,7 +305,7 @@ TEST(PoseStream, NpyFromPipeChecksSizeWhileReading) {
     std::vector<float> got;
     std::string msg;
     try {
-      auto stream_source = hs::openPoseFile(fifo, defaultProfile(), {false});
+      auto stream_source = hs::openPoseFile(fifo, defaultProfile(), hs::PoseFileOptions());
       hs::PoseSource& stream = *stream_source;
       EXPECT_EQ(stream.totalHint(), 300u);
       hs::PoseBatch part;
@@ -339,10 +341,11 @@ TEST(PoseStream, OpenErrorsMatchReadPoses) {
     writeBytes(path, bytes);
     std::string want = errorOf([&] { hs::readPoses(path, defaultProfile()); });
     EXPECT_NE(want.find(path + ": "), std::string::npos) << want;
-    EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), {false}); }), want);
+    EXPECT_EQ(errorOf([&] { hs::openPoseFile(path, defaultProfile(), hs::PoseFileOptions()); }),
+              want);
   }
   std::string missing = dir.file("missing.npy");
-  EXPECT_EQ(errorOf([&] { hs::openPoseFile(missing, defaultProfile(), {false}); }),
+  EXPECT_EQ(errorOf([&] { hs::openPoseFile(missing, defaultProfile(), hs::PoseFileOptions()); }),
             errorOf([&] { hs::readPoses(missing, defaultProfile()); }));
 }
 
@@ -352,7 +355,7 @@ TEST(PoseStream, LongLinesAndNoFinalNewline) {
   std::string path = dir.file("long.csv");
   writeBytes(path, "id,tz\n" + long_id + ",1.5\nb,2");
   for (size_t chunk : kChunks) {
-    auto stream_source = hs::openPoseFile(path, defaultProfile(), {false});
+    auto stream_source = hs::openPoseFile(path, defaultProfile(), hs::PoseFileOptions());
     hs::PoseSource& stream = *stream_source;
     hs::PoseBatch all = readAll(stream, chunk, 2);
     ASSERT_EQ(all.count, 2u);
@@ -377,7 +380,11 @@ TEST(PoseStream, LimitsPerChunkMatchApplyLimits) {
   const size_t want_clamped = hs::applyLimits(clamped, profile, true, path);
   EXPECT_EQ(want_clamped, 8u);
   for (size_t chunk : kChunks) {
-    auto stream_source = hs::openPoseFile(path, profile, {true});
+    auto stream_source = hs::openPoseFile(path, profile, [] {
+      hs::PoseFileOptions o;
+      o.clamp = true;
+      return o;
+    }());
     hs::PoseSource& stream = *stream_source;
     hs::PoseBatch all = readAll(stream, chunk, rows);
     EXPECT_EQ(stream.clampedCount(), want_clamped) << chunk;
@@ -394,7 +401,7 @@ TEST(PoseStream, LimitsPerChunkMatchApplyLimits) {
             std::string::npos)
       << want;
   for (size_t chunk : kChunks) {
-    auto stream_source = hs::openPoseFile(path, profile, {false});
+    auto stream_source = hs::openPoseFile(path, profile, hs::PoseFileOptions());
     hs::PoseSource& stream = *stream_source;
     EXPECT_EQ(rowsThenError(stream, chunk, 150, whole), want) << chunk;
   }

@@ -70,7 +70,7 @@ TEST(Profile, MalformedProfilesNameFileAndKey) {
   std::string e = withChange([](nlohmann::json& j) { j["chains"]["index"].erase("lengths"); });
   EXPECT_NE(e.find("custom.json: chains.index.lengths: missing"), std::string::npos) << e;
   e = withChange([](nlohmann::json& j) { j["chains"]["ring"]["half_width"][2] = -1; });
-  EXPECT_NE(e.find("chains.ring.half_width[2]: must be > 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("chains.ring.half_width[2]: must be in (0, 1000]"), std::string::npos) << e;
   e = withChange([](nlohmann::json& j) { j["chains"]["pinky"] = j["chains"]["little"]; });
   EXPECT_NE(e.find("chains.pinky: unknown chain"), std::string::npos) << e;
   e = withChange([](nlohmann::json& j) { j["limits"]["index_mcp_twist"] = {0, 1}; });

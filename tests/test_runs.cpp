@@ -155,6 +155,30 @@ TEST(Runs, KilledThenResumedIsByteIdenticalAndLeavesNoTemporaries) {
   EXPECT_EQ(treeDifference(dir / "whole", out), "");
 }
 
+TEST(Runs, ASampledRunResumedKeepsItsSamplesAndTotals) {
+  // The sampler's totals in dataset.json (samples, draws rejected for penetration) count the
+  // earlier run's listed samples once, whether the run was cut short or already complete.
+  TempDir dir;
+  auto args = [&](const std::string& out) {
+    return std::vector<std::string>{
+        HANDSYNTH_CLI, "generate", "--sample",  "prior",  "--count", "160",    "--seed",
+        "9",           "--shapes", "sample",    "--mesh", "ply",     "--maps", "none",
+        "--chunk",     "8",        "--backend", "tbb",    "--quiet", "--out",  out};
+  };
+  ASSERT_EQ(hs_test::runCli(argsText(args(dir / "whole"))).status, 0);
+  const std::string out = dir / "cut";
+  const hs_test::Exit e =
+      interruptAfter(args(out), dir / "log.txt", out + "/manifest.jsonl", 16, SIGTERM);
+  ASSERT_TRUE(e.exited) << hs_test::readBytes(dir / "log.txt");
+  std::vector<std::string> resume = args(out);
+  resume.push_back("--resume");
+  for (int round = 0; round < 2; ++round) { // cut short, then already complete
+    hs_test::CliRun r = hs_test::runCli(argsText(resume));
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(treeDifference(dir / "whole", out), "") << "round " << round;
+  }
+}
+
 TEST(Runs, ResumeRefusesAnotherCommandNamingTheDifference) {
   TempDir dir;
   const std::string poses = posesHead(dir, 16);

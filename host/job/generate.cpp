@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cinttypes>
 #include <memory>
+#include <sys/stat.h>
 
 #ifndef HANDSYNTH_VERSION
 #define HANDSYNTH_VERSION "unknown"
@@ -27,6 +28,11 @@
 namespace hs {
 
 namespace {
+
+bool isRegularFile(const std::string& path) {
+  struct stat st;
+  return path != "-" && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
 
 // What the library can check of the options themselves (the CLI checks its flags first).
 void checkOptions(const GenerateOptions& opt) {
@@ -42,6 +48,10 @@ void checkOptions(const GenerateOptions& opt) {
     throw Error("--controlnets: not written for left hands yet (--hand left or both)");
   if (opt.resume && opt.overwrite)
     throw Error("--resume and --overwrite: continue the run, or replace it, not both");
+  if (!opt.sample && !isRegularFile(opt.poses_path) && (opt.resume || opt.shard.sharded()))
+    throw Error(std::string(opt.resume ? "--resume" : "--shard") + ": " + opt.poses_path +
+                " is not a regular file (a pipe or standard input is read once; its poses "
+                "cannot be read again to continue or to split)");
 }
 
 // The run record (<out>/run<suffix>.json): everything that decides the bytes of the outputs, so
@@ -93,8 +103,10 @@ std::string runRecordJson(const GenerateOptions& opt, const HandProfile& profile
   r["range"] = {opt.rows.first, opt.rows.count == SIZE_MAX ? -1 : (long long)opt.rows.count};
   if (sampler)
     r["sampler"] = nlohmann::json::parse(sampler->settingsJson());
-  else
+  else if (isRegularFile(opt.poses_path))
     r["poses"] = {{"path", opt.poses_path}, {"fnv1a64", hex(fileFnv1a64(opt.poses_path))}};
+  else // a pipe is read once: not hashed (and such a run cannot be resumed)
+    r["poses"] = {{"path", opt.poses_path}, {"fnv1a64", "not a regular file"}};
   r["poses_in_run"] = {first, n};
   r["shard"] = {opt.shard.index, opt.shard.count};
   r["slice"] = {lo, hi};
@@ -218,6 +230,15 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   makeDirectories(opt.out_dir);
   const RunNames names = runNames(opt.shard);
   RunLock lock(opt.out_dir, names.lock());
+  {
+    // Every path that can be checked before the first write (a directory named like the
+    // manifest, a file named like a folder).
+    std::vector<std::string> files = {names.manifest(), names.record(), names.dataset()};
+    if (opt.outputs.mesh == MeshFormat::kNpy)
+      for (const char* stem : {"vertices", "normals", "faces", "faces_left", "part_ids"})
+        files.push_back(names.batch(stem));
+    checkOutputPaths(opt.out_dir, files, {"meshes", "maps", "geometry", "previews", "controlnets"});
+  }
   const PriorRun prior = inspectPriorRun(opt.out_dir, names, lo);
   size_t resumed = 0;
   if (prior.any() && opt.resume) {
@@ -256,11 +277,12 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   if (resumed == 0) writeFileAtomic(opt.out_dir + "/" + names.record(), record);
   if (resumed > 0) {
     // Continue after the poses already listed: the same poses, the same files.
+    // The totals: the earlier run's listed samples, not the checking draw of the first chunk.
+    sampled.samples = resumed;
+    sampled.rejected_draws = prior.rejected_draws;
+    sampled.unresolved = prior.unresolved;
     source = openSource(lo + resumed, hi);
     source->next(input.first_chunk, opt.chunk);
-    sampled.rejected_draws += prior.rejected_draws;
-    sampled.unresolved += prior.unresolved;
-    sampled.samples += resumed;
     if (notes)
       std::fprintf(notes, "handsynth: resuming after %zu complete poses of %zu\n", resumed,
                    hi - lo);
@@ -320,7 +342,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
     std::string extra = ",\"tess\":" + std::to_string(opt.tess) +
                         ",\"first\":" + std::to_string(opt.rows.first) + "," +
                         conventionsJson(opt.outputs, opt.hand, opt.joint_order);
-    AtomicFile record(opt.out_dir + "/" + names.dataset());
+    AtomicFile record(opt.out_dir + "/" + names.dataset(), /*sync=*/true);
     if (sampler) {
       record.write(samplerRecordJson(*sampler, sampled, extra));
     } else {

@@ -56,8 +56,16 @@ std::vector<Shard> findShards(const std::vector<std::string>& dirs) {
       s.names = runNames(s.spec);
       s.record_path = dir + "/" + f;
       s.record = json::parse(readFile(s.record_path), nullptr, false);
-      if (s.record.is_discarded() || !s.record.is_object() || !s.record.contains("slice") ||
-          !s.record.contains("poses_in_run"))
+      auto pair = [&](const char* key) {
+        const auto it = s.record.find(key);
+        return it != s.record.end() && it->is_array() && it->size() == 2 &&
+               (*it)[0].is_number_unsigned() && (*it)[1].is_number_unsigned();
+      };
+      if (s.record.is_discarded() || !s.record.is_object() || !pair("slice") ||
+          !pair("poses_in_run") || !s.record.contains("outputs") ||
+          !s.record["outputs"].is_object() ||
+          !s.record["outputs"].value("contact_sheet_poses", json()).is_number_unsigned() ||
+          !s.record["outputs"].value("preview", json()).is_boolean())
         throw Error(s.record_path + ": not a handsynth shard run record");
       s.lo = s.record["slice"][0].get<size_t>();
       s.hi = s.record["slice"][1].get<size_t>();
@@ -181,7 +189,7 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
   MergeReport report;
   report.shards = order.size();
   // The manifest: the shards' records in order; their files moved into `out`.
-  AtomicFile manifest(out_manifest);
+  AtomicFile manifest(out_manifest, /*sync=*/true);
   for (const Shard* s : order) {
     const std::string text = readFile(s->dir + "/" + s->names.manifest());
     const std::string listed = text.substr(0, s->state.complete_bytes);
@@ -254,7 +262,7 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
   run["shard"] = {0, 1};
   run["slice"] = {rec0["poses_in_run"][0],
                   rec0["poses_in_run"][0].get<size_t>() + rec0["poses_in_run"][1].get<size_t>()};
-  AtomicFile run_file(out + "/run.json");
+  AtomicFile run_file(out + "/run.json", /*sync=*/true);
   run_file.write(run.dump(1) + "\n");
   std::string dataset = readFile(order[0]->dir + "/" + order[0]->names.dataset());
   if (rec0.contains("sampler")) {
@@ -265,7 +273,7 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
     dataset = replaceCount(dataset, "rejected_draws", rejected);
     dataset = replaceCount(dataset, "unresolved", unresolved);
   }
-  AtomicFile dataset_file(out + "/dataset.json");
+  AtomicFile dataset_file(out + "/dataset.json", /*sync=*/true);
   dataset_file.write(dataset);
 
   for (auto& a : arrays) a->commit();

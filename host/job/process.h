@@ -5,6 +5,8 @@
 #include <tbb/global_control.h>
 
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace hs {
 
@@ -19,14 +21,20 @@ public:
   //   measured PIZ 5x slower serially, zip/PIZ 4-7x slower with 64 files in parallel); freed
   //   memory stays in the process instead (at most 32 MB of free heap top per arena);
   // - POCL_MAX_PTHREAD_COUNT = threads when threads > 0 (PoCL reads it when its platform is
-  //   first opened, so this must come before any OpenCL call).
+  //   first opened, so this must come before any OpenCL call); before that, inherited
+  //   POCL_MAX_PTHREAD_COUNT / POCL_CPU_MAX_CU_COUNT values that are not thread counts are
+  //   removed (notices()).
   explicit ProcessSettings(int threads);
   ~ProcessSettings();
   ProcessSettings(const ProcessSettings&) = delete;
   ProcessSettings& operator=(const ProcessSettings&) = delete;
+  // What was changed in the inherited environment (PoCL settings that are not valid thread
+  // counts are removed before PoCL reads them), for the log.
+  const std::vector<std::string>& notices() const { return notices_; }
 
 private:
   std::unique_ptr<tbb::global_control> cap_;
+  std::vector<std::string> notices_;
 };
 
 } // namespace hs

@@ -270,6 +270,22 @@ std::string recordDifference(const std::string& old_record, const std::string& n
   return out;
 }
 
+void checkOutputPaths(const std::string& dir, const std::vector<std::string>& files,
+                      const std::vector<std::string>& folders) {
+  std::error_code ec;
+  for (const std::string& f : files) {
+    const fs::path p = fs::path(dir) / f;
+    const fs::file_status st = fs::symlink_status(p, ec);
+    if (fs::exists(st) && !fs::is_regular_file(st))
+      throw Error(p.string() + ": exists and is not a regular file (the run writes it)");
+  }
+  for (const std::string& f : folders) {
+    const fs::path p = fs::path(dir) / f;
+    if (fs::exists(p, ec) && !fs::is_directory(p, ec))
+      throw Error(p.string() + ": exists and is not a directory (the run writes into it)");
+  }
+}
+
 uint64_t fileFnv1a64(const std::string& path) {
   FilePtr f(std::fopen(path.c_str(), "rb"));
   if (!f) throw Error(path + ": cannot read: " + std::strerror(errno));

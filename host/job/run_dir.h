@@ -71,6 +71,12 @@ size_t removeStaleTemporaries(const std::string& dir, const RunNames& names, siz
 // "key: old -> new" lines; empty when they are the same run.
 std::string recordDifference(const std::string& old_record, const std::string& new_record);
 
+// Before anything is written: every file the run will write directly under `dir` must not be
+// a directory (or other non-file), and every folder it writes into must be a directory if it
+// exists. Throws hs::Error naming the path.
+void checkOutputPaths(const std::string& dir, const std::vector<std::string>& files,
+                      const std::vector<std::string>& folders);
+
 // FNV-1a 64 of a file's bytes, streamed (for the run record's input identity).
 uint64_t fileFnv1a64(const std::string& path);
 

@@ -107,7 +107,7 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   const bool shaped = opt.sampler.shapes == ShapeMode::kSample;
   const size_t row_floats = size_t(kNumDofs) + (shaped ? size_t(kShapeDims) : 0);
 
-  AtomicFile out(opt.out);
+  AtomicFile out(opt.out, /*sync=*/true);
   if (csv) {
     std::string header = "id";
     if (sequence) header += ",time_s";
@@ -167,7 +167,7 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   }
   std::string extra;
   if (npy && named) extra = ",\"rows\":[" + rows + "]";
-  AtomicFile record(opt.out + ".json");
+  AtomicFile record(opt.out + ".json", /*sync=*/true);
   record.write(samplerRecordJson(sampler, totals, extra));
   out.commit();
   record.commit();

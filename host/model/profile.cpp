@@ -3,6 +3,7 @@
 #include "host/model/palm.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
+#include "host/util/json_read.h"
 
 #include <nlohmann/json.hpp>
 
@@ -31,6 +32,10 @@ std::string profileDir() {
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
+// Sane ranges (README "Hand profiles"): every number at most kMaxMagnitude in size, every size
+// (lengths, half sizes, caps, palm sizes) in (0, kMaxSize] mm: a float32 hand stays finite.
+constexpr double kMaxMagnitude = 10000;
+constexpr double kMaxSize = 1000;
 
 struct Reader {
   const std::string& origin;
@@ -47,11 +52,12 @@ struct Reader {
     if (!v.is_number()) fail(path, "expected a number");
     double x = v.get<double>();
     if (!std::isfinite(x)) fail(path, "not finite");
+    if (std::fabs(x) > kMaxMagnitude) fail(path, "outside [-10000, 10000]");
     return x;
   }
   double positive(const json& v, const std::string& path) const {
     double x = number(v, path);
-    if (!(x > 0.0)) fail(path, "must be > 0");
+    if (!(x > 0.0 && x <= kMaxSize)) fail(path, "must be in (0, 1000]");
     return x;
   }
   void array(const json& v, size_t n, const std::string& path, double* out, bool pos) const {
@@ -86,19 +92,18 @@ void restFrame(double yaw, double pitch, double roll, float* e, float* n, float*
 
 } // namespace
 
-HandProfile parseProfile(const std::string& json_text, const std::string& origin) {
-  json doc;
-  try {
-    doc = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    throw Error(origin + ": not valid JSON: " + e.what());
-  }
+namespace {
+
+HandProfile parseProfileDocument(const json& doc, const std::string& origin) {
   Reader rd{origin};
   if (!doc.is_object()) rd.fail("(top level)", "expected an object");
 
   HandProfile prof;
   prof.origin = origin;
+  if (doc.contains("name") && !doc["name"].is_string()) rd.fail("name", "expected a string");
   prof.name = doc.value("name", std::string());
+  if (doc.contains("section_from_length") && !doc["section_from_length"].is_boolean())
+    rd.fail("section_from_length", "expected true or false");
   bool paper_sections = doc.value("section_from_length", false);
   // How consecutive bones meet: "paper" (MODEL section 6, the default when absent) or "ball"
   // (volume-keeping rings about each joint centre, kernels/hand_model.h hs_join_ball).
@@ -112,6 +117,7 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
                 joints->dump());
 
   const json& chains = rd.member(doc, "chains", "");
+  if (!chains.is_object()) rd.fail("chains", "expected an object");
   for (auto it = chains.begin(); it != chains.end(); ++it) {
     bool known = false;
     for (const char* c : chainNames()) known |= it.key() == c;
@@ -122,6 +128,7 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
   for (int c = 0; c < HS_NUM_CHAINS; ++c) {
     std::string path = std::string("chains.") + chainNames()[c] + ".";
     const json& ch = rd.member(chains, chainNames()[c], "chains.");
+    if (!ch.is_object()) rd.fail(std::string("chains.") + chainNames()[c], "expected an object");
     double v[4];
     rd.array(rd.member(ch, "base", path), 3, path + "base", v, false);
     setVec(rig.base[c], v);
@@ -132,6 +139,8 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
                                     std::pow(rig.root[c][2] - rig.base[c][2], 2));
     if (!(base_to_root > 1e-3)) rd.fail(path + "root", "must differ from base");
     rd.array(rd.member(ch, "fixed_dorsal", path), 3, path + "fixed_dorsal", v, false);
+    if (!(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) > 1e-6))
+      rd.fail(path + "fixed_dorsal", "must not be the zero vector (it is a direction)");
     setVec(rig.fixed_dorsal[c], v);
     double yaw = rd.number(rd.member(ch, "rest_yaw_deg", path), path + "rest_yaw_deg");
     double pitch = rd.number(rd.member(ch, "rest_pitch_deg", path), path + "rest_pitch_deg");
@@ -236,6 +245,8 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
 
   // Joint limits: every DOF must have one; rest values default to 0.
   const json& limits = rd.member(doc, "limits", "");
+  if (!limits.is_object()) rd.fail("limits", "expected an object");
+  if (doc.contains("rest") && !doc["rest"].is_object()) rd.fail("rest", "expected an object");
   for (auto it = limits.begin(); it != limits.end(); ++it)
     if (findDof(it.key()) < 0) rd.fail("limits." + it.key(), "unknown DOF");
   const json rest = doc.value("rest", json::object());
@@ -253,6 +264,18 @@ HandProfile parseProfile(const std::string& json_text, const std::string& origin
     prof.rest[i] = float(r);
   }
   return prof;
+}
+
+} // namespace
+
+HandProfile parseProfile(const std::string& json_text, const std::string& origin) {
+  const json doc = parseJsonStrict(json_text, origin);
+  try {
+    return parseProfileDocument(doc, origin);
+  } catch (const json::exception& e) {
+    // A type the checks above missed: still bad input in this file, not an internal error.
+    throw Error(origin + ": " + e.what());
+  }
 }
 
 HandProfile loadProfile(const std::string& name_or_path) {

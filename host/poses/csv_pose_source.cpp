@@ -13,6 +13,7 @@
 #include <string_view>
 #include <sys/stat.h>
 #include <system_error>
+#include <unordered_map>
 #include <vector>
 
 namespace hs {
@@ -61,6 +62,39 @@ const char* parseNumber(std::string_view field, float& out) {
   const char* problem = parseNumber(field, v);
   if (!problem) out = float(v);
   return problem;
+}
+
+// Whether `s` is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, at most
+// U+10FFFF).
+bool isValidUtf8(std::string_view s) {
+  for (size_t i = 0; i < s.size();) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    size_t n = 0;
+    uint32_t cp = 0;
+    if (c >= 0xC2 && c <= 0xDF)
+      n = 1, cp = c & 0x1F;
+    else if (c >= 0xE0 && c <= 0xEF)
+      n = 2, cp = c & 0x0F;
+    else if (c >= 0xF0 && c <= 0xF4)
+      n = 3, cp = c & 0x07;
+    else
+      return false; // a continuation byte first, an overlong lead (C0, C1) or past U+10FFFF
+    if (s.size() - i <= n) return false; // cut short
+    for (size_t k = 1; k <= n; ++k) {
+      const unsigned char cc = static_cast<unsigned char>(s[i + k]);
+      if ((cc & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (cc & 0x3F);
+    }
+    if ((n == 2 && cp < 0x800) || (n == 3 && cp < 0x10000) || cp > 0x10FFFF ||
+        (cp >= 0xD800 && cp <= 0xDFFF))
+      return false; // overlong, past U+10FFFF, or a surrogate
+    i += n + 1;
+  }
+  return true;
 }
 
 // Splits one CSV line at commas, into a reused vector (no per-field allocation).
@@ -148,6 +182,7 @@ public:
   CsvPoseSource(const std::string& path, const HandProfile& profile, const PoseFileOptions& options)
       : FilePoseSource(path, profile, options), path_(this->path()), rest_(rest()),
         lines_(file(), this->path()) {
+    allow_duplicate_ids_ = options.allow_duplicate_ids;
     struct stat st;
     if (::fstat(::fileno(file()), &st) == 0 && S_ISREG(st.st_mode)) {
       file_size_ = uint64_t(st.st_size);
@@ -330,6 +365,8 @@ private:
       } else if (column_dof_[k] < 0) {
         if (fields_[k].find('"') != std::string_view::npos)
           problem = "quoted fields are not supported";
+        else if (!isValidUtf8(fields_[k]))
+          problem = "not valid UTF-8 (ids are written into the JSON manifest)";
         else
           id = std::string(fields_[k]);
       } else {
@@ -339,9 +376,20 @@ private:
         out.values.resize(base);
         out.shapes.resize(shape_base);
         std::string what = problem;
-        if (!fields_[k].empty() && std::strcmp(problem, "empty field") != 0)
+        if (!fields_[k].empty() && std::strcmp(problem, "empty field") != 0 &&
+            std::strncmp(problem, "not valid UTF-8", 15) != 0) // never echo invalid bytes
           what += " ('" + std::string(fields_[k]) + "')";
         throw Error(where(line_no_) + ", column '" + column_name_[k] + "': " + what);
+      }
+    }
+    if (!id.empty() && !allow_duplicate_ids_) {
+      // An id names a pose in the manifest: two poses with one id is an error unless asked for.
+      const auto [it, fresh] = first_row_of_id_.emplace(id, rows_);
+      if (!fresh) {
+        out.values.resize(base);
+        out.shapes.resize(shape_base);
+        throw Error(where(line_no_) + ", column 'id': duplicate id '" + id + "' (first at row " +
+                    std::to_string(it->second) + "; --allow-duplicate-ids to accept)");
       }
     }
     out.ids.push_back(std::move(id));
@@ -358,6 +406,8 @@ private:
   std::string_view line_; // the next data line (valid until lines_ moves on)
   bool have_line_ = false;
   bool has_shapes_ = false, has_times_ = false; // a shape_* / the time_s column is present
+  bool allow_duplicate_ids_ = false;
+  std::unordered_map<std::string, size_t> first_row_of_id_; // id -> its 1-based data row
   size_t line_no_ = 0, blanks_ = 0, first_blank_line_ = 0;
   uint64_t file_size_ = 0; // 0 when unknown
   size_t rows_in_file_ = 0;

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <limits>
 #include <string_view>
+#include <unistd.h>
 
 namespace hs {
 
@@ -117,7 +118,15 @@ void truncateBatch(PoseBatch& batch, size_t count) {
 
 FilePoseSource::FilePoseSource(const std::string& path, const HandProfile& profile,
                                const PoseFileOptions& options)
-    : path_(path), rest_(profile.rest), limits_(profile.limits), options_(options) {
+    : path_(path == "-" ? std::string("<stdin>") : path), rest_(profile.rest),
+      limits_(profile.limits), options_(options) {
+  // "-": standard input (a pipe, read once, like any non-regular input).
+  if (path == "-") {
+    const int fd = ::dup(0);
+    file_.reset(fd >= 0 ? ::fdopen(fd, "rb") : nullptr);
+    if (!file_) throwCannotRead(path_, errno);
+    return;
+  }
   file_.reset(std::fopen(path.c_str(), "rb"));
   if (!file_) throwCannotRead(path, errno);
 }
@@ -163,9 +172,12 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
 std::unique_ptr<PoseSource> openPoseFile(const std::string& path, const HandProfile& profile,
                                          const PoseFileOptions& options) {
   std::unique_ptr<FilePoseSource> source;
-  if (endsWithIgnoreCase(path, ".csv"))
+  const std::string& format = options.format;
+  if (path == "-" && format.empty())
+    throw Error("--poses -: give the format of standard input with --format csv|npy");
+  if (format == "csv" || (format.empty() && endsWithIgnoreCase(path, ".csv")))
     source = makeCsvPoseSource(path, profile, options);
-  else if (endsWithIgnoreCase(path, ".npy"))
+  else if (format == "npy" || (format.empty() && endsWithIgnoreCase(path, ".npy")))
     source = makeNpyPoseSource(path, profile, options);
   else
     throw Error(path + ": unknown pose file type (expected a .csv or .npy file)");

@@ -39,18 +39,23 @@ public:
 
 // Rows of a pose file to read, and what to do with values outside the joint limits.
 struct PoseFileOptions {
-  bool clamp = false;      // clamp to the profile's limits (else: error)
-  size_t first = 0;        // 0-based index of the first data row to read
-  size_t count = SIZE_MAX; // rows to read from `first` on (fewer when the file ends first)
+  bool clamp = false;               // clamp to the profile's limits (else: error)
+  size_t first = 0;                 // 0-based index of the first data row to read
+  size_t count = SIZE_MAX;          // rows to read from `first` on (fewer when the file ends first)
+  bool allow_duplicate_ids = false; // two rows with one CSV id: else an error naming both rows
+  std::string format; // "csv" or "npy"; empty: from the file name's extension ("-" needs one)
 };
 
-// Opens a pose file by extension: ".csv" (read line by line) or ".npy" (chunked reads), memory
-// bounded by the chunk, not the file. Rules (README "Pose files"):
+// Opens a pose file by extension, or by options.format: ".csv" (read line by line) or ".npy"
+// (chunked reads), memory bounded by the chunk, not the file. "-" is standard input (format
+// required). Every input is read once, front to back (a pipe or FIFO included; only a regular
+// file's rows are counted up front, for progress). Rules (README "Pose files"):
 //
 // CSV: first line a header of DOF names (any order, any subset) and an optional `id` column;
 // one pose per line; missing DOF columns take the profile's rest value. Errors name the file,
 // the 1-based data row (and file line) and the column: unknown or duplicate column, wrong field
-// count, empty / non-numeric / non-finite field, empty file or header only. Optional columns:
+// count, empty / non-numeric / non-finite field, empty file or header only; an id that is not
+// valid UTF-8, or one that an earlier row has (unless allow_duplicate_ids). Optional columns:
 // `time_s` (a timestamp in seconds, >= 0) and the hand-shape factors `shape_*` (host/model/
 // shape.h; missing ones are 1, each in [0.7, 1.3]).
 // NPY: float32 or float64 little-endian, C order, shape (N, kNumDofs) in canonical column order,

@@ -3,6 +3,7 @@
 
 #include "host/util/error.h"
 #include "host/util/file_util.h"
+#include "host/util/json_read.h"
 
 #include <nlohmann/json.hpp>
 
@@ -20,6 +21,9 @@ using nlohmann::json;
 
 constexpr int kMaxImageSize = 8192;
 constexpr double kRigidTolerance = 1e-4;
+constexpr double kMaxPixels = 1e6;     // focal lengths and principal point
+constexpr double kMaxDistanceMm = 1e6; // camera_from_hand entries
+constexpr size_t kMaxCameraName = 64;  // characters
 
 // Look-at point of every preset: the centre of the axis-aligned bounding box of the default
 // profile's rest mesh at T = 8 without its forearm stub (part id 17: the presets frame the hand
@@ -141,12 +145,21 @@ Camera cameraFromJson(const json& obj, int width, int height, const std::string&
   if (!isSafeName(cam.name))
     throw Error(where + ": field \"name\" = \"" + cam.name +
                 "\" must be non-empty letters, digits, '_', '-' or '.'");
+  // It becomes part of every map's file name (<index>_<name>_depth.png): keep those short.
+  if (cam.name.size() > kMaxCameraName)
+    throw Error(where + ": field \"name\" is " + std::to_string(cam.name.size()) +
+                " characters long (at most " + std::to_string(kMaxCameraName) + ")");
   cam.fx = numberField(obj, "fx", where);
   cam.fy = numberField(obj, "fy", where);
   cam.cx = numberField(obj, "cx", where);
   cam.cy = numberField(obj, "cy", where);
-  if (cam.fx <= 0) throw Error(where + ": field \"fx\" must be > 0");
-  if (cam.fy <= 0) throw Error(where + ": field \"fy\" must be > 0");
+  // Sane ranges (README "Cameras"): a float32 projection of any hand stays finite.
+  if (!(cam.fx > 0 && cam.fx <= kMaxPixels))
+    throw Error(where + ": field \"fx\" must be in (0, 1e6]");
+  if (!(cam.fy > 0 && cam.fy <= kMaxPixels))
+    throw Error(where + ": field \"fy\" must be in (0, 1e6]");
+  if (std::fabs(cam.cx) > kMaxPixels) throw Error(where + ": field \"cx\" must be in [-1e6, 1e6]");
+  if (std::fabs(cam.cy) > kMaxPixels) throw Error(where + ": field \"cy\" must be in [-1e6, 1e6]");
   cam.width = sizeField(obj, "width", width, where);
   cam.height = sizeField(obj, "height", height, where);
   checkImageSize(cam.width, cam.height, where);
@@ -161,6 +174,9 @@ Camera cameraFromJson(const json& obj, int width, int height, const std::string&
       throw Error(where + ": field \"camera_from_hand\" entry " + std::to_string(k) +
                   " is not a finite number");
     cam.camera_from_hand[k] = v.get<double>();
+    if (std::fabs(cam.camera_from_hand[k]) > kMaxDistanceMm)
+      throw Error(where + ": field \"camera_from_hand\" entry " + std::to_string(k) +
+                  " must be in [-1e6, 1e6] (mm)");
   }
   checkRigid(cam.camera_from_hand, where);
   return cam;
@@ -168,12 +184,7 @@ Camera cameraFromJson(const json& obj, int width, int height, const std::string&
 
 std::vector<Camera> loadCameraFile(const std::string& path, int width, int height) {
   const std::string text = readFile(path);
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw Error(path + ": invalid JSON: " + e.what());
-  }
+  const json doc = parseJsonStrict(text, path);
   std::vector<Camera> cams;
   if (doc.is_array()) {
     if (doc.empty()) throw Error(path + ": empty camera list");

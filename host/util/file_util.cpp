@@ -22,7 +22,7 @@ std::atomic<unsigned long> temp_counter{0};
 
 } // namespace
 
-AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
+AtomicFile::AtomicFile(std::string path, bool sync) : path_(std::move(path)), sync_(sync) {
   // O_EXCL: never truncate a file we did not create (a stale temporary from a reused pid).
   const std::string prefix = path_ + ".tmp." + std::to_string(long(getpid())) + ".";
   for (int attempt = 0;; ++attempt) {
@@ -73,6 +73,27 @@ void AtomicFile::rewriteAt(size_t offset, const void* data, size_t size) {
   }
 }
 
+namespace {
+
+std::atomic<bool> g_fsync_every_file{false};
+
+// fsync of the directory holding `path` (a rename is durable once its directory is).
+void syncDirectoryOf(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) writeFailed(dir, errno);
+  const int err = ::fsync(fd) == 0 ? 0 : errno;
+  ::close(fd);
+  if (err && err != EINVAL) writeFailed(dir, err); // EINVAL: a file system without directory sync
+}
+
+} // namespace
+
+void setFsyncEveryFile(bool on) {
+  g_fsync_every_file = on;
+}
+
 void AtomicFile::commit() {
   if (committed_) return;
   // A file that saw any error is never renamed into place (the destructor removes it).
@@ -82,11 +103,14 @@ void AtomicFile::commit() {
   failed_ = true; // until the rename succeeds
   errno = 0;
   if (std::fflush(file_) != 0) writeFailed(path_, errno ? errno : EIO);
+  const bool sync = sync_ || g_fsync_every_file;
+  if (sync && ::fsync(::fileno(file_)) != 0) writeFailed(path_, errno);
   std::FILE* f = file_;
   file_ = nullptr; // fclose releases the stream even when it fails
   errno = 0;
   if (std::fclose(f) != 0) writeFailed(path_, errno ? errno : EIO);
   if (std::rename(temp_path_.c_str(), path_.c_str()) != 0) writeFailed(path_, errno);
+  if (g_fsync_every_file) syncDirectoryOf(path_);
   failed_ = false;
   committed_ = true;
 }
@@ -154,11 +178,17 @@ void AppendFile::close() {
   if (fd_ < 0) return;
   int fd = fd_;
   fd_ = -1;
+  // The manifest and the batch arrays are few and list everything: always on disk at the end.
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    writeFailed(path_, err);
+  }
   if (::close(fd) != 0) writeFailed(path_, errno);
 }
 
 void writeFileAtomic(const std::string& path, const std::string& contents) {
-  AtomicFile file(path);
+  AtomicFile file(path, /*sync=*/true);
   file.write(contents);
   file.commit();
 }

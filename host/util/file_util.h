@@ -22,7 +22,9 @@ using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
 // commit() throws too: a file whose write failed is never renamed into place.
 class AtomicFile {
 public:
-  explicit AtomicFile(std::string path);
+  // sync: fsync the data before the rename (records); every file is synced, and its directory
+  // after the rename, when setFsyncEveryFile(true).
+  explicit AtomicFile(std::string path, bool sync = false);
   ~AtomicFile();
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
@@ -40,7 +42,16 @@ private:
   std::FILE* file_ = nullptr;
   bool committed_ = false;
   bool failed_ = false;
+  bool sync_ = false;
 };
+
+// Durability (README "Outputs"): per-pose files are renamed into place without fsync by default
+// (a power cut may lose the last seconds of them; the manifest then lists files that a resumed
+// run writes again only if they are past its last record), while the manifest and batch arrays
+// are fsynced when closed and the run and dataset records before their rename. With
+// setFsyncEveryFile(true) (`generate --fsync`) every file is fsynced before its rename and its
+// directory after it: slower, but what the manifest lists survives a power cut.
+void setFsyncEveryFile(bool on);
 
 // A file written in place under its final name, in whole records, for outputs that must be
 // readable while a run goes on and after it stops (the manifest, the batched .npy arrays):

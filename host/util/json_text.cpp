@@ -1,17 +1,27 @@
 #include "host/util/json_text.h"
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 
 namespace hs {
 
+// A non-finite number is not JSON: written as null (inputs are validated so that none arises).
 void appendFloat(std::string& out, float v) {
+  if (!std::isfinite(v)) {
+    out += "null";
+    return;
+  }
   char buf[32];
   auto res = std::to_chars(buf, buf + sizeof buf, v);
   out.append(buf, res.ptr);
 }
 
 void appendDouble(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    out += "null";
+    return;
+  }
   char buf[32];
   auto res = std::to_chars(buf, buf + sizeof buf, v);
   out.append(buf, res.ptr);
