@@ -12,6 +12,10 @@ option(HANDSYNTH_WITH_TESTS "Build the GoogleTest suite" ON)
 option(HANDSYNTH_WITH_BENCH "Build the Google Benchmark suite" ON)
 option(HANDSYNTH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 option(HANDSYNTH_WITH_OPENCL "Build the OpenCL evaluator (PoCL); OFF builds the oneTBB-only program" ON)
+# Issue 12: sanitizers for the whole build (e.g. "address,undefined" or "thread"), and the
+# libFuzzer targets of the input readers (clang; tests/fuzz, run by .ci/fuzz).
+set(HANDSYNTH_SANITIZE "" CACHE STRING "Build everything with -fsanitize=<list> (empty: none)")
+option(HANDSYNTH_FUZZ "Build the libFuzzer targets (clang; implies address,undefined)" OFF)
 
 # -fno-math-errno: sqrt without an errno branch, so the evaluation loops vectorize.
 # Determinism: no FMA contraction, so the same expression gives the same bits in every
@@ -19,6 +23,20 @@ option(HANDSYNTH_WITH_OPENCL "Build the OpenCL evaluator (PoCL); OFF builds the 
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-math-errno)
 if(HANDSYNTH_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(HANDSYNTH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HANDSYNTH_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+elseif(HANDSYNTH_SANITIZE)
+  add_compile_options(-fsanitize=${HANDSYNTH_SANITIZE} -fno-omit-frame-pointer)
+  if(HANDSYNTH_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+  add_link_options(-fsanitize=${HANDSYNTH_SANITIZE})
 endif()
 
 find_package(TBB REQUIRED)
@@ -141,6 +159,14 @@ if(HANDSYNTH_WITH_TESTS)
                    ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(slurm.ArrayJobThenMergeEqualsSingleRun PROPERTIES SKIP_RETURN_CODE 77
                        TIMEOUT 600 RUN_SERIAL TRUE)
+endif()
+
+if(HANDSYNTH_FUZZ)
+  foreach(target pose_csv pose_npy profile camera run_record)
+    add_executable(fuzz_${target} tests/fuzz/fuzz_${target}.cpp)
+    target_link_libraries(fuzz_${target} PRIVATE handsynth_core)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()
 
 if(HANDSYNTH_WITH_BENCH)

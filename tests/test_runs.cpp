@@ -263,6 +263,22 @@ TEST(Runs, ShardsMergedAreTheSingleRunByteForByte) {
   }
 }
 
+TEST(Runs, SampledShardsMergedSumTheSamplerTotals) {
+  // dataset.json's samples and draws rejected for penetration are the single run's after merge.
+  TempDir dir;
+  auto args = [&](const std::string& out) {
+    return "generate --sample prior --count 40 --seed 3 --shapes sample --mesh ply --maps none "
+           "--backend tbb --quiet --chunk 8 --out " +
+           out;
+  };
+  ASSERT_EQ(hs_test::runCli(args(dir / "whole")).status, 0);
+  for (int i = 0; i < 3; ++i)
+    ASSERT_EQ(hs_test::runCli(args(dir / "sh") + " --shard " + std::to_string(i) + "/3").status, 0);
+  ASSERT_EQ(hs_test::runCli("merge " + dir / "sh").status, 0);
+  EXPECT_EQ(treeDifference(dir / "whole", dir / "sh"), "");
+  EXPECT_NE(hs_test::readBytes(dir / "sh/dataset.json").find("\"samples\":40,"), std::string::npos);
+}
+
 TEST(Runs, MergeNamesAMissingDuplicatedOrIncompleteShard) {
   TempDir dir;
   const std::string poses = posesHead(dir, 30);

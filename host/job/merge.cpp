@@ -15,7 +15,6 @@
 #include <filesystem>
 #include <map>
 #include <memory>
-#include <regex>
 #include <system_error>
 
 namespace hs {
@@ -36,9 +35,25 @@ struct Shard {
   bool finished = false; // its dataset record exists (written when the shard completed)
 };
 
+// "run-shard-IIIII-of-NNNNN.json" (five digits each) -> I, N.
+bool shardRecordName(const std::string& name, size_t& index, size_t& count) {
+  const std::string head = "run-shard-", mid = "-of-", tail = ".json";
+  if (name.size() != head.size() + 5 + mid.size() + 5 + tail.size()) return false;
+  if (name.compare(0, head.size(), head) != 0 ||
+      name.compare(head.size() + 5, mid.size(), mid) != 0 ||
+      name.compare(name.size() - tail.size(), tail.size(), tail) != 0)
+    return false;
+  const std::string a = name.substr(head.size(), 5),
+                    b = name.substr(head.size() + 5 + mid.size(), 5);
+  for (char c : a + b)
+    if (c < '0' || c > '9') return false;
+  index = std::stoul(a);
+  count = std::stoul(b);
+  return true;
+}
+
 // Every shard run record in the directories (run-shard-IIIII-of-NNNNN.json).
 std::vector<Shard> findShards(const std::vector<std::string>& dirs) {
-  static const std::regex name(R"(run-shard-(\d{5})-of-(\d{5})\.json)");
   std::vector<Shard> shards;
   for (const std::string& dir : dirs) {
     std::error_code ec;
@@ -47,12 +62,12 @@ std::vector<Shard> findShards(const std::vector<std::string>& dirs) {
     for (const auto& e : fs::directory_iterator(dir, ec)) files.push_back(e.path().filename());
     std::sort(files.begin(), files.end());
     for (const std::string& f : files) {
-      std::smatch m;
-      if (!std::regex_match(f, m, name)) continue;
+      size_t index = 0, count = 0;
+      if (!shardRecordName(f, index, count)) continue;
       Shard s;
       s.dir = dir;
-      s.spec.index = std::stoul(m[1]);
-      s.spec.count = std::stoul(m[2]);
+      s.spec.index = index;
+      s.spec.count = count;
       s.names = runNames(s.spec);
       s.record_path = dir + "/" + f;
       s.record = json::parse(readFile(s.record_path), nullptr, false);
@@ -154,9 +169,12 @@ std::vector<std::string> listedFiles(const std::string& manifest_text) {
 // A number field of the dataset record, replaced (the record is written by one function,
 // host/job/sample.cpp samplerRecordJson, so the text is regular).
 std::string replaceCount(const std::string& text, const std::string& key, size_t value) {
-  const std::regex field("\"" + key + "\":[0-9]+");
-  return std::regex_replace(text, field, "\"" + key + "\":" + std::to_string(value),
-                            std::regex_constants::format_first_only);
+  const std::string field = "\"" + key + "\":";
+  const size_t at = text.find(field);
+  if (at == std::string::npos) throw Error("dataset record: no field " + field);
+  size_t end = at + field.size();
+  while (end < text.size() && text[end] >= '0' && text[end] <= '9') ++end;
+  return text.substr(0, at) + field + std::to_string(value) + text.substr(end);
 }
 
 } // namespace

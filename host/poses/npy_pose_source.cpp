@@ -128,6 +128,7 @@ private:
 
   // Reads rows' raw bytes; a short read (a pipe, or a file cut after open) is truncation.
   void readData(void* dst, size_t bytes, PoseBatch& out, size_t good_rows) {
+    if (bytes == 0) return; // an empty range: dst may be null (memcpy must not see it)
     size_t got = std::min(bytes, head_.size() - head_pos_);
     std::memcpy(dst, head_.data() + head_pos_, got);
     head_pos_ += got;
