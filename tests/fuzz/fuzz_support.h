@@ -4,6 +4,8 @@
 // finding.
 #pragma once
 
+#include "host/model/profile.h"
+#include "host/poses/pose_source.h"
 #include "host/util/error.h"
 
 #include <cstddef>
@@ -34,6 +36,25 @@ template <class Fn> void expectOnlyHsErrors(Fn&& fn) {
     fn();
   } catch (const hs::Error&) {
     // bad input, reported: fine
+  }
+}
+
+// A pose file of the given suffix (".csv" or ".npy") read chunk by chunk to its end, with and
+// without clamping.
+inline void readPoseFile(const uint8_t* data, size_t size, const char* suffix) {
+  static const hs::HandProfile profile = hs::loadProfile("default");
+  const std::string path = writeInput(data, size, suffix);
+  for (bool clamp : {false, true}) {
+    expectOnlyHsErrors([&] {
+      hs::PoseFileOptions o;
+      o.clamp = clamp;
+      auto source = hs::openPoseFile(path, profile, o);
+      hs::PoseBatch batch;
+      for (int chunks = 0; chunks < 10000; ++chunks) {
+        source->next(batch, 7);
+        if (batch.count == 0) break;
+      }
+    });
   }
 }
 
