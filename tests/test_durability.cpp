@@ -44,6 +44,7 @@ namespace {
 
 using hs_test::readBytes;
 using hs_test::TempDir;
+using hs_test::waitLimit;
 
 // ---------------------------------------------------------------------------------------------
 // Child processes.
@@ -335,7 +336,7 @@ void killMidRun(const TempDir& tmp, const std::vector<std::string>& extra, size_
   const pid_t pid = spawn(argv, result.log);
   ASSERT_GT(pid, 0);
   const std::string manifest = result.out + "/manifest.jsonl";
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(8);
+  const auto deadline = std::chrono::steady_clock::now() + waitLimit(8);
   bool ready = false, exited = false;
   Exit early;
   while (std::chrono::steady_clock::now() < deadline) {
@@ -359,7 +360,7 @@ void killMidRun(const TempDir& tmp, const std::vector<std::string>& extra, size_
   }
   ASSERT_FALSE(exited) << "the run ended (status " << early.status
                        << ") before the kill; output: " << readBytes(result.log);
-  ASSERT_TRUE(ready) << "manifest did not reach " << min_lines << " lines in 8 s";
+  ASSERT_TRUE(ready) << "manifest did not reach " << min_lines << " lines in time";
   std::string torn;
   result.records = readManifest(manifest, &torn);
   const size_t k = result.records.size();
@@ -430,7 +431,7 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
             log);
   ASSERT_GT(pid, 0);
   const std::string manifest = out + "/manifest.jsonl";
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(8);
+  const auto deadline = std::chrono::steady_clock::now() + waitLimit(8);
   bool writing = false, exited = false;
   while (std::chrono::steady_clock::now() < deadline) {
     struct stat st;
@@ -455,7 +456,7 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
     }
   }
   ASSERT_FALSE(exited) << "the run ended before the kill: " << readBytes(log);
-  ASSERT_TRUE(writing) << "the manifest stayed empty for 8 s";
+  ASSERT_TRUE(writing) << "the manifest stayed empty";
   const size_t bytes = fs::file_size(manifest);
   // One 8000-pose chunk, one write: Linux stops a write to a regular file between pages when
   // SIGKILL arrives, so the append may be torn. What must hold: every complete line is a

@@ -89,7 +89,7 @@ std::string poses120(const TempDir& dir) {
 hs_test::Exit interruptAfter(const std::vector<std::string>& argv, const std::string& log,
                              const std::string& manifest, size_t lines, int sig) {
   const pid_t pid = hs_test::spawn(argv, log);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  const auto deadline = std::chrono::steady_clock::now() + hs_test::waitLimit(30);
   while (manifestLines(manifest) < lines && std::chrono::steady_clock::now() < deadline) {
     int raw = 0;
     if (::waitpid(pid, &raw, WNOHANG) == pid) {

@@ -11,12 +11,14 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fcntl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -64,6 +66,20 @@ public:
 private:
   std::string path_;
 };
+
+// How long a test waits for a child process to reach a point (not a speed assertion: a
+// deadline after which the test gives up). Sanitizer builds run several times slower, so
+// .ci/run scales the waits with HANDSYNTH_TEST_TIME_SCALE (default 1).
+inline std::chrono::steady_clock::duration waitLimit(int seconds) {
+  double scale = 1.0;
+  if (const char* text = std::getenv("HANDSYNTH_TEST_TIME_SCALE")) {
+    char* end = nullptr;
+    const double v = std::strtod(text, &end);
+    if (end != text && *end == '\0' && v >= 1.0 && v <= 100.0) scale = v;
+  }
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(seconds * scale));
+}
 
 // Writes `bytes` to `path` (binary), failing the test if that does not work.
 inline void writeBytes(const std::string& path, const std::string& bytes) {

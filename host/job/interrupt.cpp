@@ -7,10 +7,14 @@ namespace hs {
 
 namespace {
 
-volatile std::sig_atomic_t g_signal = 0;
+// Written by the handler and read by the pipeline's worker threads: a lock-free atomic, which
+// is both async-signal-safe and race-free across threads (a volatile sig_atomic_t is only the
+// former; ThreadSanitizer reported the read from a oneTBB worker).
+std::atomic<int> g_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free atomic");
 
 extern "C" void onStopSignal(int sig) {
-  g_signal = sig;
+  g_signal.store(sig, std::memory_order_relaxed);
 }
 
 } // namespace
@@ -29,11 +33,11 @@ void installInterruptHandlers() {
 }
 
 int interruptSignal() {
-  return int(g_signal);
+  return g_signal.load(std::memory_order_relaxed);
 }
 
 void requestInterrupt(int signal) {
-  g_signal = signal;
+  g_signal.store(signal, std::memory_order_relaxed);
 }
 
 std::string signalName(int signal) {
