@@ -12,6 +12,14 @@ option(HANDSYNTH_WITH_TESTS "Build the GoogleTest suite" ON)
 option(HANDSYNTH_WITH_BENCH "Build the Google Benchmark suite" ON)
 option(HANDSYNTH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 option(HANDSYNTH_WITH_OPENCL "Build the OpenCL evaluator (PoCL); OFF builds the oneTBB-only program" ON)
+# Issue 13: the Python module (python/), built when pybind11 and Python 3 are found.
+option(HANDSYNTH_WITH_PYTHON "Build the Python module when pybind11 is found" ON)
+include(GNUInstallDirs)
+# Where `cmake --install` puts the module: Debian's layout, so that a /usr install (the .deb)
+# is on /usr/bin/python3's path.
+set(HANDSYNTH_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
+    "Install directory of the Python package handsynth, relative to the prefix")
+set(HANDSYNTH_DATA_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/handsynth")
 # Issue 12: sanitizers for the whole build (e.g. "address,undefined" or "thread"), and the
 # libFuzzer targets of the input readers (clang; tests/fuzz, run by .ci/fuzz).
 set(HANDSYNTH_SANITIZE "" CACHE STRING "Build everything with -fsanitize=<list> (empty: none)")
@@ -65,6 +73,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/util/json_text.cpp
   host/util/json_read.cpp
   host/util/npy.cpp
+  host/util/data_dir.cpp
   host/model/dofs.cpp
   host/model/profile.cpp
   host/model/topology.cpp
@@ -75,6 +84,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/poses/npy_pose_source.cpp
   host/poses/random_poses.cpp
   host/poses/sampler.cpp
+  host/poses/array_pose_source.cpp
   host/eval/evaluator_factory.cpp
   host/eval/cpu_evaluators.cpp
   host/eval/posed_mesh.cpp
@@ -97,6 +107,8 @@ set(HANDSYNTH_HOST_SOURCES
   host/sinks/preview_sink.cpp
   host/sinks/png16_sink.cpp
   host/sinks/manifest_sink.cpp
+  host/sinks/pose_annotations.cpp
+  host/sinks/array_sink.cpp
   host/job/process.cpp
   host/job/progress.cpp
   host/job/pipeline.cpp
@@ -105,13 +117,25 @@ set(HANDSYNTH_HOST_SOURCES
   host/job/interrupt.cpp
   host/job/run_dir.cpp
   host/job/merge.cpp
+  host/job/synthesizer.cpp
 )
 add_library(handsynth_core STATIC ${HANDSYNTH_HOST_SOURCES} ${HANDSYNTH_KERNEL_FILES})
 target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handsynth_core PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
   OpenEXR::OpenEXR PNG::PNG)
+# The bundled data: installed beside the program and the module (host/util/data_dir.h), the
+# source tree's data/ for binaries inside this build tree only.
+file(RELATIVE_PATH HANDSYNTH_DATA_FROM_BIN "/prefix/${CMAKE_INSTALL_BINDIR}"
+     "/prefix/${HANDSYNTH_DATA_INSTALL_DIR}")
+file(RELATIVE_PATH HANDSYNTH_DATA_FROM_PYTHON "/prefix/${HANDSYNTH_PYTHON_INSTALL_DIR}/handsynth"
+     "/prefix/${HANDSYNTH_DATA_INSTALL_DIR}")
 target_compile_definitions(handsynth_core PUBLIC
   HANDSYNTH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data" HANDSYNTH_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(handsynth_core PRIVATE
+  HANDSYNTH_BUILD_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+  HANDSYNTH_DATA_FROM_BIN="${HANDSYNTH_DATA_FROM_BIN}"
+  HANDSYNTH_DATA_FROM_PYTHON="${HANDSYNTH_DATA_FROM_PYTHON}")
+target_link_libraries(handsynth_core PUBLIC ${CMAKE_DL_LIBS})
 
 if(HANDSYNTH_WITH_OPENCL)
   set(HANDSYNTH_KERNEL_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.h)
@@ -137,6 +161,47 @@ endif()
 add_executable(handsynth cli/main.cpp)
 target_link_libraries(handsynth PRIVATE handsynth_core CLI11::CLI11)
 
+# The Python module (issue 13): handsynth._handsynth beside the package's .py files in
+# <build>/python/handsynth, so `PYTHONPATH=<build>/python` imports the build's copy. Debian's
+# /usr/bin/python3 by default (a python3 earlier on PATH may lack numpy and torch).
+set(HANDSYNTH_PYTHON_BUILT OFF)
+if(HANDSYNTH_WITH_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3 COMPONENTS Interpreter Development.Module)
+  if(Python_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+  if(Python_FOUND AND pybind11_FOUND)
+    set(HANDSYNTH_PYTHON_BUILT ON)
+    message(STATUS "handsynth: Python module ON (${Python_EXECUTABLE}, pybind11 ${pybind11_VERSION})")
+    # The module is a shared object: the core compiled position-independent (same arithmetic:
+    # outputs unchanged), without semantic interposition (calls stay inlinable).
+    set_target_properties(handsynth_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    target_compile_options(handsynth_core PRIVATE -fno-semantic-interposition)
+    # NO_EXTRAS: no LTO (GCC warns about its serial link step; the core is a static library
+    # compiled without it anyway).
+    pybind11_add_module(_handsynth NO_EXTRAS python/src/module.cpp)
+    set_target_properties(_handsynth PROPERTIES CXX_VISIBILITY_PRESET hidden)
+    target_link_libraries(_handsynth PRIVATE handsynth_core)
+    set(HANDSYNTH_PYTHON_BUILD_DIR ${CMAKE_CURRENT_BINARY_DIR}/python)
+    set_target_properties(_handsynth PROPERTIES
+      LIBRARY_OUTPUT_DIRECTORY ${HANDSYNTH_PYTHON_BUILD_DIR}/handsynth)
+    file(GLOB HANDSYNTH_PYTHON_FILES CONFIGURE_DEPENDS python/handsynth/*.py)
+    add_custom_target(handsynth_python ALL
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${HANDSYNTH_PYTHON_BUILD_DIR}/handsynth
+      COMMAND ${CMAKE_COMMAND} -E copy_if_different ${HANDSYNTH_PYTHON_FILES}
+              ${HANDSYNTH_PYTHON_BUILD_DIR}/handsynth
+      DEPENDS ${HANDSYNTH_PYTHON_FILES}
+      COMMENT "Copying the Python package")
+    add_dependencies(_handsynth handsynth_python)
+  else()
+    message(STATUS "handsynth: Python module OFF (needs python3-dev and pybind11-dev)")
+  endif()
+endif()
+
 if(HANDSYNTH_WITH_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
@@ -159,6 +224,22 @@ if(HANDSYNTH_WITH_TESTS)
                    ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(slurm.ArrayJobThenMergeEqualsSingleRun PROPERTIES SKIP_RETURN_CODE 77
                        TIMEOUT 600 RUN_SERIAL TRUE)
+  if(HANDSYNTH_PYTHON_BUILT)
+    # The Python front end's tests (pytest, tests/python): skip (77) without pytest, numpy or
+    # torch unless HANDSYNTH_REQUIRE_PYTHON=1 (.ci/run sets it).
+    add_test(NAME python.pytest
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/python/run_pytest.sh ${Python_EXECUTABLE}
+                     ${CMAKE_CURRENT_SOURCE_DIR}/tests/python)
+    set_tests_properties(python.pytest PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
+      ENVIRONMENT "PYTHONPATH=${HANDSYNTH_PYTHON_BUILD_DIR};HANDSYNTH_CLI=$<TARGET_FILE:handsynth>;HANDSYNTH_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}")
+  endif()
+  # The installed copy (cmake --install) runs with the source tree's data hidden, and the
+  # .deb (cpack) installs and runs (tests/install_test.sh).
+  add_test(NAME install.InstalledCopyRunsWithoutTheSources
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_test.sh ${CMAKE_CURRENT_BINARY_DIR}
+                   ${CMAKE_CURRENT_SOURCE_DIR} ${HANDSYNTH_PYTHON_BUILT})
+  set_tests_properties(install.InstalledCopyRunsWithoutTheSources PROPERTIES
+                       SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
 
 if(HANDSYNTH_FUZZ)
@@ -175,3 +256,37 @@ if(HANDSYNTH_WITH_BENCH)
   add_executable(handsynth_bench ${HANDSYNTH_BENCH_SOURCES})
   target_link_libraries(handsynth_bench PRIVATE handsynth_core benchmark::benchmark)
 endif()
+
+# Installing (issue 13): the program, its data, the Slurm recipes and the Python package; the
+# installed program and module find the data relative to themselves (host/util/data_dir.h).
+install(TARGETS handsynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY data/profiles DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR})
+install(FILES data/gestures.csv data/poses.csv data/README.md
+        DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR})
+install(FILES data/figures/oblique_camera.json data/figures/palm_camera.json
+              data/figures/side_camera.json
+        DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR}/cameras)
+install(PROGRAMS cli/slurm/handsynth-array.sbatch cli/slurm/handsynth-merge.sbatch
+        DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR}/slurm)
+if(HANDSYNTH_PYTHON_BUILT)
+  install(TARGETS _handsynth LIBRARY DESTINATION ${HANDSYNTH_PYTHON_INSTALL_DIR}/handsynth)
+  install(FILES ${HANDSYNTH_PYTHON_FILES} DESTINATION ${HANDSYNTH_PYTHON_INSTALL_DIR}/handsynth)
+  install(DIRECTORY python/examples DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR}/python)
+endif()
+
+# `cpack -G DEB` (in the build directory): a .deb for Debian 12 that installs to /usr. Its
+# library dependencies come from dpkg-shlibdeps (dpkg-dev); the module's Python ones are
+# declared. Build it with -DHANDSYNTH_NATIVE=OFF for other machines than the build machine.
+set(CPACK_PACKAGE_NAME handsynth)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_CONTACT "handsynth developers <handsynth@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "Synthetic hand poses: NURBS hand meshes, depth, normal and part maps (OpenCL/oneTBB)")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "python3 (>= 3.11), python3 (<< 3.12), python3-numpy")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "pocl-opencl-icd")
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-torch, python3-matplotlib, slurm-client")
+include(CPack)

@@ -14,6 +14,7 @@
 #include "host/model/topology.h"
 #include "host/render/camera.h"
 #include "host/render/section.h"
+#include "host/util/data_dir.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 
@@ -49,6 +50,8 @@ int printInfo(int tess, const std::string& profile_name) {
   std::printf("vertices %zu\n", topo.vertex_count);
   std::printf("faces    %zu\n", topo.triangle_count);
   std::printf("joints   %d (MediaPipe order)\n", HS_NUM_JOINTS);
+  std::printf("data     %s (%s)\n", hs::dataDir().c_str(), hs::dataDirOrigin());
+  std::printf("version  %s\n", HANDSYNTH_VERSION);
   std::printf("\npart id table (0 = background):\n");
   const auto& parts = hs::partNames();
   for (size_t i = 0; i < parts.size(); ++i) std::printf("%3zu  %s\n", i, parts[i].c_str());

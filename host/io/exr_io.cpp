@@ -7,9 +7,11 @@
 #include <Iex.h>
 #include <ImfChannelList.h>
 #include <ImfDoubleAttribute.h>
+#include <ImfFloatAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfIO.h>
+#include <ImfInputFile.h>
 #include <ImfIntAttribute.h>
 #include <ImfMatrixAttribute.h>
 #include <ImfOutputFile.h>
@@ -283,6 +285,77 @@ void writeGeometryImageExr(const std::string& path, const Topology& topo, const 
   fb.insert("part", Imf::Slice(Imf::UINT, base(part.data()), sizeof(uint32_t),
                                sizeof(uint32_t) * size_t(w)));
   writeExr(path, header, fb, h);
+}
+
+ExrImage readExr(const std::string& path) {
+  try {
+    Imf::InputFile in(path.c_str());
+    const Imf::Header& header = in.header();
+    const Imath::Box2i dw = header.dataWindow();
+    ExrImage image;
+    image.width = dw.max.x - dw.min.x + 1;
+    image.height = dw.max.y - dw.min.y + 1;
+    const size_t pixels = size_t(image.width) * size_t(image.height);
+    const size_t w = size_t(image.width);
+    Imf::FrameBuffer frame;
+    for (auto c = header.channels().begin(); c != header.channels().end(); ++c) {
+      ExrChannel ch;
+      ch.name = c.name();
+      switch (c.channel().type) {
+      case Imf::UINT:
+        ch.type = ExrChannel::Type::kUint;
+        ch.uints.resize(pixels);
+        break;
+      case Imf::HALF:
+        ch.type = ExrChannel::Type::kHalf;
+        ch.halves.resize(pixels);
+        break;
+      default:
+        ch.type = ExrChannel::Type::kFloat;
+        ch.floats.resize(pixels);
+        break;
+      }
+      image.channels.push_back(std::move(ch));
+    }
+    // The buffers are final now (no more push_back): point the frame buffer at them.
+    for (ExrChannel& ch : image.channels) {
+      char* base = ch.type == ExrChannel::Type::kUint   ? reinterpret_cast<char*>(ch.uints.data())
+                   : ch.type == ExrChannel::Type::kHalf ? reinterpret_cast<char*>(ch.halves.data())
+                                                        : reinterpret_cast<char*>(ch.floats.data());
+      const size_t size = ch.type == ExrChannel::Type::kHalf ? 2 : 4;
+      const Imf::PixelType type = ch.type == ExrChannel::Type::kUint   ? Imf::UINT
+                                  : ch.type == ExrChannel::Type::kHalf ? Imf::HALF
+                                                                       : Imf::FLOAT;
+      base -= (ptrdiff_t(dw.min.x) + ptrdiff_t(dw.min.y) * ptrdiff_t(w)) * ptrdiff_t(size);
+      frame.insert(ch.name, Imf::Slice(type, base, size, size * w));
+    }
+    in.setFrameBuffer(frame);
+    in.readPixels(dw.min.y, dw.max.y);
+    for (auto a = header.begin(); a != header.end(); ++a) {
+      ExrAttribute attr;
+      attr.name = a.name();
+      const Imf::Attribute& v = a.attribute();
+      if (auto* d = dynamic_cast<const Imf::DoubleAttribute*>(&v)) {
+        attr.kind = ExrAttribute::Kind::kDouble, attr.numbers = {d->value()};
+      } else if (auto* f = dynamic_cast<const Imf::FloatAttribute*>(&v)) {
+        attr.kind = ExrAttribute::Kind::kFloat, attr.numbers = {double(f->value())};
+      } else if (auto* i = dynamic_cast<const Imf::IntAttribute*>(&v)) {
+        attr.kind = ExrAttribute::Kind::kInt, attr.numbers = {double(i->value())};
+      } else if (auto* s = dynamic_cast<const Imf::StringAttribute*>(&v)) {
+        attr.kind = ExrAttribute::Kind::kString, attr.text = s->value();
+      } else if (auto* m = dynamic_cast<const Imf::M44dAttribute*>(&v)) {
+        attr.kind = ExrAttribute::Kind::kMatrix;
+        for (int r = 0; r < 4; ++r)
+          for (int c = 0; c < 4; ++c) attr.numbers.push_back(m->value()[r][c]);
+      } else {
+        attr.kind = ExrAttribute::Kind::kOther, attr.text = v.typeName();
+      }
+      image.attributes.push_back(std::move(attr));
+    }
+    return image;
+  } catch (const std::exception& e) {
+    throw Error(path + ": cannot read as OpenEXR: " + e.what());
+  }
 }
 
 } // namespace hs

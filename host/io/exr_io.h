@@ -5,6 +5,7 @@
 #include "host/render/camera.h"
 #include "host/render/raster.h"
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -57,5 +58,28 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
 void writeGeometryImageExr(const std::string& path, const Topology& topo, const float* positions,
                            const float* normals, const ExrPoseInfo& info, ExrCodec codec,
                            int zip_level = kDefaultExrZipLevel);
+
+// Reading back what the writers wrote (the Python module's reader, tests): every channel by
+// name with its pixel type, and the header attributes of the kinds the writers use. Throws
+// hs::Error naming the file when it cannot be read (OpenEXR exceptions caught).
+struct ExrChannel {
+  std::string name;
+  enum class Type { kUint, kHalf, kFloat } type;
+  std::vector<uint32_t> uints;  // kUint: width x height, row-major
+  std::vector<uint16_t> halves; // kHalf: the raw IEEE half bits
+  std::vector<float> floats;    // kFloat
+};
+struct ExrAttribute {
+  std::string name;
+  enum class Kind { kDouble, kFloat, kInt, kString, kMatrix, kOther } kind;
+  std::vector<double> numbers; // kDouble, kFloat, kInt: one; kMatrix: 16, row by row
+  std::string text;            // kString: the value; kOther: the attribute's type name
+};
+struct ExrImage {
+  int width = 0, height = 0;
+  std::vector<ExrChannel> channels;     // in the file's (alphabetical) order
+  std::vector<ExrAttribute> attributes; // every header attribute
+};
+ExrImage readExr(const std::string& path);
 
 } // namespace hs

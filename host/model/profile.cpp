@@ -1,6 +1,7 @@
 #include "host/model/profile.h"
 
 #include "host/model/palm.h"
+#include "host/util/data_dir.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 #include "host/util/json_read.h"
@@ -22,11 +23,7 @@ const std::array<const char*, HS_NUM_CHAINS>& chainNames() {
 }
 
 std::string profileDir() {
-  // An empty value counts as unset (a shell's `HANDSYNTH_DATA_DIR= cmd` would otherwise send
-  // every lookup to /profiles).
-  const char* dir = std::getenv("HANDSYNTH_DATA_DIR");
-  if (dir && *dir) return std::string(dir) + "/profiles";
-  return std::string(HANDSYNTH_DATA_DIR) + "/profiles";
+  return dataDir() + "/profiles";
 }
 
 namespace {

@@ -31,8 +31,7 @@ struct HandProfile {
 // Chain names in HsRig order: thumb, index, middle, ring, little.
 const std::array<const char*, HS_NUM_CHAINS>& chainNames();
 
-// Directory holding the bundled profiles (data/profiles next to the sources, or
-// $HANDSYNTH_DATA_DIR/profiles when that variable is set).
+// Directory holding the bundled profiles: dataDir() + "/profiles" (host/util/data_dir.h).
 std::string profileDir();
 
 // Load a profile by bundled name ("default", "paper") or by path to a .json file.

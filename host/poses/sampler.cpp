@@ -2,6 +2,7 @@
 
 #include "host/poses/pose_io.h"
 #include "host/poses/random_poses.h"
+#include "host/util/data_dir.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 #include "host/util/hash.h"
@@ -118,7 +119,7 @@ PoseSampler::PoseSampler(const HandProfile& profile, SamplerOptions options, Pen
 
   if (o.mode == SampleMode::kGestures || o.mode == SampleMode::kSequence) {
     std::string path = o.gestures_path;
-    if (path.empty()) path = profileDir() + "/../gestures.csv";
+    if (path.empty()) path = dataDir() + "/gestures.csv";
     gestures_ = readPoses(path, profile_);
     if (gestures_.count == 0) throw Error(path + ": no gestures");
     std::vector<double> w(gestures_.count, o.weights.empty() ? 1.0 : 0.0);

@@ -12,6 +12,7 @@
 #include "host/model/shape.h"
 #include "host/render/keypoints.h"
 #include "host/render/penetration.h"
+#include "host/sinks/pose_annotations.h"
 #include "host/sinks/sinks.h"
 #include "host/util/file_util.h"
 #include "host/util/json_text.h"
@@ -47,8 +48,8 @@ void appendCamera(std::string& out, const Camera& cam) {
 }
 
 void appendView(std::string& out, const PoseView& view, const std::string& file,
-                const std::vector<std::pair<std::string, std::string>>& extra, const float* joints,
-                const double* margins, const JointOrder& order) {
+                const std::vector<std::pair<std::string, std::string>>& extra,
+                const ViewKeypoints& k, const JointOrder& order) {
   const Camera& cam = *view.camera;
   out += "{\"camera\":";
   appendCamera(out, cam);
@@ -61,26 +62,13 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
     appendKey(out, key.c_str());
     appendJsonString(out, path);
   }
-  // The hand's 2-D box in the view: [x0, y0, x1, y1] pixels covered (x1, y1 exclusive), from
-  // the part map without the forearm stub; null when the hand is not in the image.
-  {
-    static const uint32_t forearm =
-        uint32_t(std::find(partNames().begin(), partNames().end(), std::string("forearm")) -
-                 partNames().begin());
-    const RasterMaps& m = *view.maps;
-    int x0 = m.width, y0 = m.height, x1 = -1, y1 = -1;
-    for (int y = 0; y < m.height; ++y)
-      for (int x = 0; x < m.width; ++x)
-        if (const uint32_t p = m.part[size_t(y) * size_t(m.width) + size_t(x)]; p && p != forearm)
-          x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-    out += ",\"bbox\":";
-    if (x1 < 0)
-      out += "null";
-    else
-      out += "[" + std::to_string(x0) + "," + std::to_string(y0) + "," + std::to_string(x1 + 1) +
-             "," + std::to_string(y1 + 1) + "]";
-  }
-  const ViewKeypoints k = projectKeypoints(cam, joints, view.maps->depth.data(), margins);
+  std::array<int, 4> box;
+  out += ",\"bbox\":";
+  if (!handBox(*view.maps, box))
+    out += "null";
+  else
+    out += "[" + std::to_string(box[0]) + "," + std::to_string(box[1]) + "," +
+           std::to_string(box[2]) + "," + std::to_string(box[3]) + "]";
   out += ",\"keypoints_camera\":[";
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     if (j) out += ',';
@@ -125,15 +113,6 @@ void appendPenetration(std::string& out, const Penetration& p) {
     appendJsonString(out, penetrationBodyName(p.outer));
   }
   out += ']';
-}
-
-// A left hand's skeleton for the keypoints and their margins: every point and direction
-// mirrored in x (the section axes' signs do not matter to the margins).
-void mirrorSkeleton(HsSkeleton& sk) {
-  for (HsVec3& j : sk.joint) j.x = -j.x;
-  for (HsBone& b : sk.bone) b.start.x = -b.start.x, b.d.x = -b.d.x, b.n.x = -b.n.x, b.e.x = -b.e.x;
-  sk.origin.x = -sk.origin.x;
-  sk.axis_x.x = -sk.axis_x.x, sk.axis_y.x = -sk.axis_y.x, sk.axis_z.x = -sk.axis_z.x;
 }
 
 class ManifestSink final : public OutputSink {
@@ -183,18 +162,11 @@ public:
       appendKey(rec, files.files[f].key.c_str());
       appendJsonString(rec, files.files[f].path);
     }
-    float keypoints[kJointFloatsPerPose];
-    HsSkeleton sk; // once per pose: the keypoints and every view's margins
-    hs_skeleton(pose.rig, pose.dofs_kernel, &sk);
-    handKeypoints(keypoints, *pose.rig, sk);
-    if (pose.left) {
-      mirrorSkeleton(sk);
-      for (int j = 0; j < HS_NUM_JOINTS; ++j) keypoints[j * 3] = -keypoints[j * 3];
-    }
+    const PoseKeypoints keypoints = poseKeypoints(pose); // and every view's margins
     rec += "},\"keypoints_hand\":[";
     for (int j = 0; j < HS_NUM_JOINTS; ++j) {
       if (j) rec += ',';
-      appendFloats(rec, keypoints + order_[size_t(j)] * 3, 3);
+      appendFloats(rec, keypoints.hand + order_[size_t(j)] * 3, 3);
     }
     rec += ']';
     if (pose.left) {
@@ -214,11 +186,9 @@ public:
       for (size_t v = 0; v < pose.views.size(); ++v) {
         if (v) rec += ',';
         const std::string& file = v < files.view_files.size() ? files.view_files[v] : kNoFile;
-        double margins[HS_NUM_JOINTS];
-        keypointMargins(margins, *pose.rig, sk, *pose.views[v].camera, keypoints);
         appendView(rec, pose.views[v], file,
-                   v < files.view_extra.size() ? files.view_extra[v] : kNoExtra, keypoints, margins,
-                   order_);
+                   v < files.view_extra.size() ? files.view_extra[v] : kNoExtra,
+                   viewKeypoints(keypoints, pose, v), order_);
       }
       rec += ']';
     }

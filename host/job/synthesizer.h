@@ -1,0 +1,84 @@
+// handsynth: the library front end for callers that want arrays, not files (the Python module,
+// python/): meshes and rendered views of poses given in memory, through the same pipeline,
+// evaluators and annotations as `generate` (host/job/pipeline.h), so the numbers are the ones
+// the files hold, bit for bit (tests/python/test_module.py checks it).
+#pragma once
+
+#include "host/eval/evaluator_factory.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/sinks/array_sink.h"
+#include "host/sinks/output_sink.h"
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace hs {
+
+struct SynthesizerOptions {
+  std::string profile = "default"; // bundled name or .json path
+  int tess = kDefaultTess;
+  Backend backend = Backend::kAuto;
+  int cl_device = -1;
+  HandSide hand = HandSide::kRight; // kBoth: per pose, isLeftHand(kBoth, side_seed, index)
+  std::string joint_order = "mediapipe21";
+  bool clamp = false; // clamp out-of-limit values (else an error naming row and column)
+};
+
+// The views of a render call: fixed cameras (a preset, "all", a comma list or a camera file,
+// as --cameras) or `views` sampled ones (as --views, --camera-setup, --fit, --min-pixels,
+// --camera-seed).
+struct ViewOptions {
+  std::string cameras = "back";
+  size_t views = 0; // > 0: sampled cameras
+  std::string setup = "sphere";
+  double fit = 0, min_pixels = 0;
+  uint64_t camera_seed = 0;
+  int width = 256, height = 256;
+};
+
+// Poses of one call: count x kNumDofs floats (file units), optional shapes (count x
+// kShapeDims) and ids; pose i has global index first_index + i (what `generate` calls the pose
+// index: sampled cameras and kBoth's side depend on it).
+struct PoseArrays {
+  const float* poses = nullptr;
+  size_t count = 0;
+  const float* shapes = nullptr;
+  const std::string* ids = nullptr;
+  size_t first_index = 0;
+  uint64_t side_seed = 0; // --hand both: the sampler's seed of a sampled run, else 0
+};
+
+// One Synthesizer serves one call at a time (calls lock it; the parallelism is inside a call);
+// use one per thread to run calls side by side.
+class Synthesizer {
+public:
+  explicit Synthesizer(const SynthesizerOptions& options);
+  ~Synthesizer();
+
+  const HandProfile& profile() const { return profile_; }
+  const Topology& topology() const { return topo_; }
+  const SynthesizerOptions& options() const { return options_; }
+  std::string backendName() const;
+  const std::string& notice() const { return notice_; } // the auto back end's choice
+
+  // Views per pose for `views` (the camera spec checked; hs::Error naming it otherwise).
+  size_t viewCount(const ViewOptions& views) const;
+  // Runs the poses through the pipeline into `targets` (its first, count and views must match
+  // `poses` and `views`; the other pointers choose what is filled). Throws hs::Error on a bad
+  // pose (naming the row and column) or camera spec before anything is filled.
+  void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets);
+
+private:
+  SynthesizerOptions options_;
+  HandProfile profile_;
+  Topology topo_;
+  std::unique_ptr<Evaluator> evaluator_;
+  std::string notice_;
+  std::mutex mutex_;
+};
+
+} // namespace hs

@@ -1,0 +1,44 @@
+// handsynth: the in-memory output: a sink that fills a front end's arrays (the Python module's
+// numpy arrays) instead of writing files, with the same numbers the file sinks write (the
+// annotations come from host/sinks/pose_annotations.h, as the manifest's do).
+#pragma once
+
+#include "host/render/keypoints.h"
+#include "host/sinks/output_sink.h"
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace hs {
+
+// Where pose (first + i) of a run goes: row i of every array; a null pointer is not filled.
+// Arrays are row-major; K = views per pose, V = vertices, J = 21 keypoints (in `order`).
+struct ArrayTargets {
+  size_t first = 0, count = 0;     // global index of row 0; rows
+  size_t views = 0;                // K
+  int width = 0, height = 0;       // of every view
+  JointOrder order{};              // the keypoints' order (jointOrder(name))
+  float* vertices = nullptr;       // count x V x 3, mm (a left hand mirrored, as in the mesh files)
+  float* normals = nullptr;        // count x V x 3
+  uint8_t* left = nullptr;         // count: 1 for a left hand
+  float* keypoints_hand = nullptr; // count x J x 3, mm (the manifest's keypoints_hand)
+  // Views (only when views > 0):
+  float* depth = nullptr;             // count x K x H x W, mm, +infinity background (EXR Z)
+  float* normal_maps = nullptr;       // count x K x H x W x 3, camera space (EXR N.X N.Y N.Z)
+  uint8_t* part = nullptr;            // count x K x H x W, part ids (EXR part), 0 background
+  double* keypoints_camera = nullptr; // count x K x J x 3, mm
+  double* keypoints_2d = nullptr;     // count x K x J x 2, pixels; NaN when not in front
+  uint8_t* visible = nullptr;         // count x K x J
+  double* intrinsics = nullptr;       // count x K x 3 x 3: [[fx 0 cx] [0 fy cy] [0 0 1]]
+  double* extrinsics = nullptr;       // count x K x 4 x 4: camera_from_hand
+  int32_t* bbox = nullptr;            // count x K x 4: x0 y0 x1 y1, or -1 x 4 (not in view)
+  std::vector<std::string>* camera_names = nullptr; // count x K names, filled when not null
+};
+
+// The sink (ViewNeed::kAll when targets.views > 0). Writes only into `targets` (which must
+// outlive it); rows outside [first, first + count) are a logic error.
+std::unique_ptr<OutputSink> makeArraySink(const ArrayTargets& targets);
+
+} // namespace hs

@@ -1,0 +1,32 @@
+// handsynth: the annotations of one evaluated pose, as the manifest records them and the
+// in-memory front ends return them (the Python module): the 21 keypoints in hand space, and per
+// view their camera-space and pixel positions, their visibility and the hand's 2-D box. One
+// implementation for both, so arrays and records hold the same numbers.
+#pragma once
+
+#include "host/model/layout.h"
+#include "host/render/keypoints.h"
+#include "host/render/raster.h"
+#include "host/sinks/output_sink.h"
+
+#include <array>
+
+namespace hs {
+
+// The pose's keypoints (handKeypoints, MediaPipe order) and skeleton, both mirrored in x for a
+// left hand (the section axes' signs do not matter to the margins).
+struct PoseKeypoints {
+  float hand[kJointFloatsPerPose];
+  HsSkeleton skeleton;
+};
+PoseKeypoints poseKeypoints(const PoseResult& pose);
+
+// Keypoints of view `view` of the pose: projected, with the model's per-keypoint visibility
+// margins (keypointMargins) against the view's depth map.
+ViewKeypoints viewKeypoints(const PoseKeypoints& keypoints, const PoseResult& pose, size_t view);
+
+// The hand's 2-D box in a view: [x0, y0, x1, y1] pixels covered (x1, y1 exclusive), from the
+// part map without the forearm stub; false (box untouched) when the hand is not in the image.
+bool handBox(const RasterMaps& maps, std::array<int, 4>& box);
+
+} // namespace hs
