@@ -16,6 +16,9 @@
 #include "host/util/npy.h"
 
 #include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <tbb/parallel_for.h>
 
 #include <filesystem>
@@ -62,6 +65,9 @@ const std::string& posesNpy() {
   static const std::string path = [] {
     std::string p = scratchDir("poses") + ".npy";
     hs::writeNpy(p, hs::NpyType::kFloat32, {kPoses, size_t(HS_NUM_DOFS)}, poses().data());
+    // Removed when the benchmark binary exits (it was left in /tmp before).
+    static const std::string removed_at_exit = p;
+    std::atexit([] { std::remove(removed_at_exit.c_str()); });
     return p;
   }();
   return path;
@@ -88,7 +94,14 @@ void BM_EndToEnd(benchmark::State& state) {
   opt.outputs.mesh = hs::MeshFormat::kPly;
   opt.quiet = true;
   hs::GenerateReport report;
-  for (auto _ : state) report = hs::runGenerate(opt, nullptr);
+  for (auto _ : state) {
+    // Each iteration a fresh directory (since issue 11 a run refuses another run's outputs;
+    // --overwrite would time their removal too).
+    state.PauseTiming();
+    std::filesystem::remove_all(opt.out_dir);
+    state.ResumeTiming();
+    report = hs::runGenerate(opt, nullptr);
+  }
   std::filesystem::remove_all(opt.out_dir);
   setCounters(state, report.files, double(report.bytes));
 }

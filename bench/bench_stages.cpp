@@ -179,6 +179,52 @@ void BM_ReadPosesCsv(benchmark::State& state) {
       benchmark::Counter(double(rows), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// Both stages over T and the batch size (issue 13's report, bench/report.py): one call of
+// `batch` poses (the first of the 1,000), control nets then surfaces, per back end. Thread
+// count: the whole binary runs with HANDSYNTH_BENCH_THREADS (bench_main.cpp; PoCL reads its
+// cap once per process, so report.py runs the binary once per count).
+void BM_Stage(benchmark::State& state, hs::Backend backend, bool surfaces) {
+  const int tess = int(state.range(0));
+  const size_t batch = size_t(state.range(1));
+  hs::Evaluator* eval = evaluator(backend, tess);
+  if (!eval) return state.SkipWithError("no OpenCL device");
+  const hs::Topology& topo = eval->topology();
+  std::vector<float> ctrl(batch * hs::kCtrlFloatsPerPose);
+  std::vector<float> pos(batch * topo.vertex_count * 3), nrm(pos.size());
+  eval->controlNets(ctrl.data(), nullptr, profile().rig, batchDofs().data(), batch);
+  for (auto _ : state) {
+    if (surfaces)
+      eval->surfaces(pos.data(), nrm.data(), ctrl.data(), batch);
+    else
+      eval->controlNets(ctrl.data(), nullptr, profile().rig, batchDofs().data(), batch);
+    benchmark::DoNotOptimize(ctrl.data());
+    benchmark::DoNotOptimize(pos.data());
+  }
+  state.counters["poses/s"] =
+      benchmark::Counter(double(batch), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void stageArgs(benchmark::internal::Benchmark* b) {
+  for (int tess : {4, 8, 16}) b->Args({tess, 64});
+  for (int batch : {1, 16, 256, 1000}) b->Args({8, batch});
+  b->ArgNames({"tess", "batch"})->Unit(benchmark::kMicrosecond)->UseRealTime();
+}
+
+BENCHMARK_CAPTURE(BM_Stage, tbb_controlnets, hs::Backend::kTbb, false)
+    ->Name("Stage/tbb/controlnets")
+    ->Apply(stageArgs);
+BENCHMARK_CAPTURE(BM_Stage, tbb_surfaces, hs::Backend::kTbb, true)
+    ->Name("Stage/tbb/surfaces")
+    ->Apply(stageArgs);
+#ifdef HANDSYNTH_WITH_OPENCL
+BENCHMARK_CAPTURE(BM_Stage, opencl_controlnets, hs::Backend::kOpenCl, false)
+    ->Name("Stage/opencl/controlnets")
+    ->Apply(stageArgs);
+BENCHMARK_CAPTURE(BM_Stage, opencl_surfaces, hs::Backend::kOpenCl, true)
+    ->Name("Stage/opencl/surfaces")
+    ->Apply(stageArgs);
+#endif
+
 BENCHMARK_CAPTURE(BM_ControlNets, serial, hs::Backend::kSerial)
     ->Name("ControlNets/serial")
     ->Unit(benchmark::kMillisecond);

@@ -13,7 +13,9 @@ Both yield the same items, one per view of a pose, a dict of tensors:
     bbox              (4,) int64: x0, y0, x1, y1 (x1, y1 exclusive), -1 when out of view
     index, view       int64: the pose's global index and the view's number
 
-Keypoints are in the run's joint order (the manifest's; for SynthesizedDataset, the
+HandDataset's normals are the files' (HALF by default: float32 holding half-precision values);
+SynthesizedDataset's are the renderer's float32 (the same values rounded to half are the
+file's). Keypoints are in the run's joint order (the manifest's; for SynthesizedDataset, the
 Synthesizer's `joint_order`). Tensors are float32 for training; the exact float64 values are
 in the manifest and in Synthesizer.render's arrays.
 """

@@ -1,0 +1,153 @@
+"""handsynth.torch: HandDataset items against the manifest and the map files; the
+SynthesizedDataset's items against a generated directory of the same samples; workers' sample
+sets disjoint; the same seed, the same stream."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+from torch.utils.data import DataLoader  # noqa: E402
+
+import handsynth  # noqa: E402
+from handsynth.torch import HandDataset, SynthesizedDataset, split_of  # noqa: E402
+
+SAMPLED = ["--sample", "prior", "--seed", "11", "--views", "2", "--camera-seed", "3",
+           "--fit", "0.8", "--size", "48x40", "--tess", "4", "--mesh", "none", "--backend", "tbb",
+           "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def sampled_run(tmp_path_factory):
+    from conftest import run_cli
+    out = tmp_path_factory.mktemp("sampled") / "run"
+    run_cli("generate", *SAMPLED, "--count", "12", "--out", out)
+    return out
+
+
+def _synthesized(length, seed=11, **kw):
+    return SynthesizedDataset(
+        length, seed=seed, mode="prior", synthesizer={"tess": 4, "backend": "tbb"},
+        render={"views": 2, "camera_seed": 3, "fit": 0.8, "size": (48, 40)}, **kw)
+
+
+def _assert_items_equal(a, b, half_normals=False):
+    """Equal items; half_normals: b's normals were stored as HALF (the EXR default), so a's
+    float32 normals are compared rounded to half."""
+    assert a.keys() == b.keys()
+    if half_normals:
+        a = dict(a, normals=a["normals"].half().float())
+    for key in a:
+        assert a[key].dtype == b[key].dtype, key
+        assert torch.equal(torch.nan_to_num(a[key]), torch.nan_to_num(b[key])), key
+        assert torch.equal(torch.isnan(a[key]) if a[key].is_floating_point() else a[key] * 0,
+                           torch.isnan(b[key]) if b[key].is_floating_point() else b[key] * 0), key
+
+
+def test_hand_dataset_items_match_the_manifest_and_maps(sampled_run):
+    data = HandDataset(sampled_run)
+    records = handsynth.read_manifest(sampled_run)
+    assert len(data) == 12 * 2
+    for i in (0, 5, 23):
+        item = data[i]
+        record = records[i // 2]
+        view = record["views"][i % 2]
+        assert int(item["index"]) == record["index"] and int(item["view"]) == i % 2
+        maps = handsynth.read_maps(os.path.join(sampled_run, view["file"]))
+        depth = maps["depth"].copy()
+        depth[np.isinf(depth)] = 0.0
+        assert item["depth"].shape == (1, 40, 48)
+        np.testing.assert_array_equal(item["depth"][0].numpy(), depth)
+        np.testing.assert_array_equal(item["normals"].numpy(),
+                                      np.moveaxis(maps["normals"].astype(np.float32), -1, 0))
+        np.testing.assert_array_equal(item["part"].numpy(), maps["part"].astype(np.int64))
+        kp2 = np.array([[math.nan] * 2 if p is None else p for p in view["keypoints_2d"]],
+                       dtype=np.float32)
+        np.testing.assert_array_equal(item["keypoints_2d"].numpy(), kp2)
+        np.testing.assert_array_equal(item["keypoints_camera"].numpy(),
+                                      np.asarray(view["keypoints_camera"], dtype=np.float32))
+        np.testing.assert_array_equal(item["keypoints_3d"].numpy(),
+                                      np.asarray(record["keypoints_hand"], dtype=np.float32))
+        assert item["visible"].tolist() == view["visible"]
+        assert item["bbox"].tolist() == (view["bbox"] or [-1, -1, -1, -1])
+        np.testing.assert_array_equal(item["extrinsics"].numpy().ravel(),
+                                      np.asarray(view["camera"]["camera_from_hand"], np.float32))
+
+
+def test_splits_are_named_disjoint_deterministic_and_per_pose(sampled_run):
+    splits = {"train": 0.5, "val": 0.25, "test": 0.25}
+    parts = {name: HandDataset(sampled_run, split=name, splits=splits, split_seed=4)
+             for name in splits}
+    seen = [tuple(it) for part in parts.values() for it in part.items]
+    assert sorted(seen) == sorted(HandDataset(sampled_run).items)  # a partition of the items
+    for name, part in parts.items():
+        for index, _ in part.items:
+            assert split_of(index, splits, 4) == name  # by pose: both views together
+    again = HandDataset(sampled_run, split="val", splits=splits, split_seed=4)
+    assert again.items == parts["val"].items
+    # The fractions hold over many poses (the hash is uniform).
+    counts = {name: 0 for name in splits}
+    for index in range(20000):
+        counts[split_of(index, splits, 4)] += 1
+    assert abs(counts["train"] / 20000 - 0.5) < 0.02 and abs(counts["test"] / 20000 - 0.25) < 0.02
+    with pytest.raises(ValueError):
+        HandDataset(sampled_run, split="nope")
+
+
+def test_hand_dataset_with_workers_gives_the_same_batches(sampled_run):
+    data = HandDataset(sampled_run)
+    serial = list(DataLoader(data, batch_size=4, num_workers=0))
+    forked = list(DataLoader(data, batch_size=4, num_workers=2))
+    assert len(serial) == len(forked) == 6
+    for a, b in zip(serial, forked):
+        _assert_items_equal(a, b)
+
+
+def test_synthesized_items_equal_the_generated_directory(sampled_run):
+    from_disk = HandDataset(sampled_run)
+    synthesized = list(_synthesized(24, block=5))
+    assert len(synthesized) == 24
+    for i, item in enumerate(synthesized):
+        _assert_items_equal(item, from_disk[i], half_normals=True)
+
+
+def test_workers_draw_disjoint_samples_and_one_seed_gives_one_stream():
+    data = _synthesized(40, block=3)
+    blocks = [set(range(f, f + c)) for w in range(3) for f, c in data.blocks(w, 3)]
+    union = set().union(*blocks)
+    assert sum(len(b) for b in blocks) == len(union) == 20  # disjoint, every pose once
+    loader = DataLoader(data, batch_size=None, num_workers=2)
+    first = list(loader)
+    indices = [int(it["index"]) * 2 + int(it["view"]) for it in first]
+    assert sorted(indices) == list(range(40))  # no sample twice across the two workers
+    second = list(DataLoader(_synthesized(40, block=3), batch_size=None, num_workers=2))
+    for a, b in zip(first, second):
+        _assert_items_equal(a, b)
+    other = list(DataLoader(_synthesized(40, seed=12, block=3), batch_size=None, num_workers=2))
+    assert not torch.equal(other[0]["keypoints_3d"], first[0]["keypoints_3d"])
+
+
+def test_each_epoch_draws_new_samples():
+    data = _synthesized(8, block=4)
+    epoch0 = sorted(int(it["index"]) for it in data)
+    data.set_epoch(1)
+    epoch1 = sorted(int(it["index"]) for it in data)
+    assert epoch0 == [0, 0, 1, 1, 2, 2, 3, 3] and epoch1 == [4, 4, 5, 5, 6, 6, 7, 7]
+
+
+def test_hand_dataset_reads_shards_side_by_side_and_merged(sampled_run, tmp_path):
+    from conftest import run_cli
+    shards = tmp_path / "shards"
+    for i in range(3):
+        run_cli("generate", *SAMPLED, "--count", "12", "--shard", f"{i}/3", "--out", shards)
+    whole = HandDataset(sampled_run)
+    for directory in (shards, None):
+        if directory is None:
+            run_cli("merge", shards)
+            directory = shards
+        data = HandDataset(directory)
+        assert data.items == whole.items
+        for i in (0, 13, 23):
+            _assert_items_equal(data[i], whole[i])
