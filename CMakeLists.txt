@@ -234,12 +234,16 @@ if(HANDSYNTH_WITH_TESTS)
       ENVIRONMENT "PYTHONPATH=${HANDSYNTH_PYTHON_BUILD_DIR};HANDSYNTH_CLI=$<TARGET_FILE:handsynth>;HANDSYNTH_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}")
   endif()
   # The installed copy (cmake --install) runs with the source tree's data hidden, and the
-  # .deb (cpack) installs and runs (tests/install_test.sh).
-  add_test(NAME install.InstalledCopyRunsWithoutTheSources
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_test.sh ${CMAKE_CURRENT_BINARY_DIR}
-                   ${CMAKE_CURRENT_SOURCE_DIR} ${HANDSYNTH_PYTHON_BUILT})
-  set_tests_properties(install.InstalledCopyRunsWithoutTheSources PROPERTIES
-                       SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+  # .deb (cpack) installs and runs (tests/install_test.sh). Not in sanitized builds: an
+  # installed binary loses the build's RPATH (TSan's would load Debian's uninstrumented
+  # oneTBB), and installing is the same code either way.
+  if(NOT HANDSYNTH_SANITIZE)
+    add_test(NAME install.InstalledCopyRunsWithoutTheSources
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_test.sh ${CMAKE_CURRENT_BINARY_DIR}
+                     ${CMAKE_CURRENT_SOURCE_DIR} ${HANDSYNTH_PYTHON_BUILT})
+    set_tests_properties(install.InstalledCopyRunsWithoutTheSources PROPERTIES
+                         SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+  endif()
 endif()
 
 if(HANDSYNTH_FUZZ)

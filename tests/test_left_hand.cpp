@@ -20,13 +20,6 @@ namespace {
 
 using hs_test::TempDir;
 
-std::vector<nlohmann::json> manifest(const std::string& dir) {
-  std::vector<nlohmann::json> out;
-  std::istringstream in(hs_test::readBytes(dir + "/manifest.jsonl"));
-  for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
-
 TEST(LeftHand, IsTheRightHandMirroredWithOutwardFacesKeypointsAndMirroredViews) {
   TempDir dir;
   const std::string gestures = hs_test::dataFile("gestures.csv");
@@ -36,8 +29,8 @@ TEST(LeftHand, IsTheRightHandMirroredWithOutwardFacesKeypointsAndMirroredViews) 
                         " --camera all --size 128x96 --quiet --out " + dir.file(hand));
     ASSERT_EQ(r.status, 0) << r.output;
   }
-  const std::vector<nlohmann::json> right = manifest(dir.file("right")),
-                                    left = manifest(dir.file("left"));
+  const std::vector<nlohmann::json> right = hs_test::readManifestRecords(dir.file("right")),
+                                    left = hs_test::readManifestRecords(dir.file("left"));
   ASSERT_EQ(right.size(), 13u);
   ASSERT_EQ(left.size(), 13u);
   size_t views = 0, differ = 0, pixels = 0;
@@ -135,7 +128,8 @@ TEST(LeftHand, BothPicksASidePerPoseDeterministically) {
         hs_test::runCli(common + dir.file(run) + (run[0] == 'b' ? " --chunk 7 --threads 1" : ""));
     ASSERT_EQ(r.status, 0) << r.output;
   }
-  const std::vector<nlohmann::json> a = manifest(dir.file("a")), b = manifest(dir.file("b"));
+  const std::vector<nlohmann::json> a = hs_test::readManifestRecords(dir.file("a")),
+                                    b = hs_test::readManifestRecords(dir.file("b"));
   ASSERT_EQ(a.size(), 200u);
   size_t lefts = 0;
   for (size_t i = 0; i < a.size(); ++i) {

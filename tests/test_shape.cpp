@@ -212,13 +212,6 @@ TEST(Shape, SamplerGivesOneShapePerSampleAndPerSequence) {
   EXPECT_TRUE(hs::isMeanShape(a));
 }
 
-std::vector<nlohmann::json> manifest(const std::string& dir) {
-  std::vector<nlohmann::json> out;
-  std::istringstream in(hs_test::readBytes(dir + "/manifest.jsonl"));
-  for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
-
 TEST(Shape, CsvAndNpyShapesGiveTheShapedMeshAndAreRecorded) {
   TempDir dir;
   // Two poses: one with a few factors set (the rest default to 1), one without any.
@@ -254,7 +247,7 @@ TEST(Shape, CsvAndNpyShapesGiveTheShapedMeshAndAreRecorded) {
   EXPECT_EQ(hs_test::readBytes(dir / "csv/vertices.npy"),
             hs_test::readBytes(dir / "npy/vertices.npy"));
 
-  const std::vector<nlohmann::json> m = manifest(dir / "csv");
+  const std::vector<nlohmann::json> m = hs_test::readManifestRecords(dir / "csv");
   ASSERT_EQ(m.size(), 2u);
   EXPECT_FLOAT_EQ(m[0]["shape"]["scale"].get<float>(), 1.1f);
   EXPECT_FLOAT_EQ(m[0]["shape"]["breadth_ring"].get<float>(), 0.95f);
@@ -281,7 +274,7 @@ TEST(Shape, CsvAndNpyShapesGiveTheShapedMeshAndAreRecorded) {
                             " --mesh none --maps none --quiet --out " + dir / "plain")
                 .status,
             0);
-  EXPECT_FALSE(manifest(dir / "plain")[0].contains("shape"));
+  EXPECT_FALSE(hs_test::readManifestRecords(dir / "plain")[0].contains("shape"));
 }
 
 TEST(Shape, OutOfRangeFactorsNameRowAndColumnOrClamp) {
@@ -298,7 +291,8 @@ TEST(Shape, OutOfRangeFactorsNameRowAndColumnOrClamp) {
       hs_test::runCli("generate --poses " + dir / "p.csv" +
                       " --clamp --mesh none --maps none --quiet --out " + dir / "c");
   ASSERT_EQ(c.status, 0) << c.output;
-  EXPECT_FLOAT_EQ(manifest(dir / "c")[1]["shape"]["length_little"].get<float>(), 1.3f);
+  EXPECT_FLOAT_EQ(hs_test::readManifestRecords(dir / "c")[1]["shape"]["length_little"].get<float>(),
+                  1.3f);
   hs_test::writeBytes(dir / "d.csv", "shape_scale,shape_scale\n1,1\n");
   hs_test::CliRun d = hs_test::runCli("generate --poses " + dir / "d.csv" +
                                       " --mesh none --maps none --quiet --out " + dir / "d");
@@ -333,10 +327,10 @@ TEST(Shape, SampledShapesRoundTripThroughThePoseFile) {
   const std::string direct = hs_test::readBytes(dir / "direct/vertices.npy");
   EXPECT_EQ(hs_test::readBytes(dir / "csv/vertices.npy"), direct);
   EXPECT_EQ(hs_test::readBytes(dir / "npy/vertices.npy"), direct);
-  const std::vector<nlohmann::json> m = manifest(dir / "direct");
+  const std::vector<nlohmann::json> m = hs_test::readManifestRecords(dir / "direct");
   ASSERT_EQ(m.size(), 6u);
   EXPECT_NE(m[0]["shape"]["scale"].get<float>(), 1.0f);
-  EXPECT_EQ(m[0]["shape"], manifest(dir / "csv")[0]["shape"]);
+  EXPECT_EQ(m[0]["shape"], hs_test::readManifestRecords(dir / "csv")[0]["shape"]);
 }
 
 } // namespace

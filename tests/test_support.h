@@ -7,6 +7,7 @@
 #include "host/util/error.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -79,6 +80,14 @@ inline std::chrono::steady_clock::duration waitLimit(int seconds) {
   }
   return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(seconds * scale));
+}
+
+// The records of <dir>/manifest.jsonl, one per line (every line must be complete JSON).
+inline std::vector<nlohmann::json> readManifestRecords(const std::string& dir) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(dir + "/manifest.jsonl", std::ios::binary);
+  for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
+  return out;
 }
 
 // Writes `bytes` to `path` (binary), failing the test if that does not work.

@@ -22,6 +22,7 @@ in the manifest and in Synthesizer.render's arrays.
 
 import hashlib
 import math
+import os
 
 import numpy as np
 import torch
@@ -152,6 +153,7 @@ class SynthesizedDataset(IterableDataset):
         self.background_depth = float(background_depth)
         self.epoch = 0
         self._synth = None
+        self._synth_pid = None
         views = int(self.render.get("views", 0))
         if views <= 0:
             views = camera_count(self.render.get("cameras", "back"))
@@ -166,8 +168,11 @@ class SynthesizedDataset(IterableDataset):
         return self.length
 
     def _synthesizer(self):
-        if self._synth is None:
+        # One per process: a Synthesizer inherited through fork (the parent iterated first)
+        # would carry the parent's OpenCL and thread state into the worker.
+        if self._synth is None or self._synth_pid != os.getpid():
             self._synth = Synthesizer(**self.synthesizer)
+            self._synth_pid = os.getpid()
         return self._synth
 
     def blocks(self, worker=0, workers=1):

@@ -151,3 +151,13 @@ def test_hand_dataset_reads_shards_side_by_side_and_merged(sampled_run, tmp_path
         assert data.items == whole.items
         for i in (0, 13, 23):
             _assert_items_equal(data[i], whole[i])
+
+
+def test_a_dataset_iterated_in_the_parent_then_forked_gives_the_same_items():
+    data = _synthesized(8, block=2)
+    in_parent = list(data)  # makes the parent's Synthesizer (and starts oneTBB) before the fork
+    in_workers = sorted(DataLoader(data, batch_size=None, num_workers=2),
+                        key=lambda it: (int(it["index"]), int(it["view"])))
+    assert len(in_workers) == 8
+    for a, b in zip(in_parent, in_workers):
+        _assert_items_equal(a, b)
