@@ -1,9 +1,10 @@
 #!/bin/sh
 # ctest install.InstalledCopyRunsWithoutTheSources (issue 13):
 # 1. `cmake --install` into a temporary prefix; the installed program and Python module run
-#    from another directory with the source tree's data/ hidden (a private mount namespace
-#    mounts an empty tmpfs over it, when unshare is allowed: root in CI), find their data
-#    under the prefix, and fail naming that path when it is gone (never reading the sources).
+#    from another directory with the whole source tree hidden (moved away: a private mount
+#    namespace mounts an empty tmpfs over it, when unshare is allowed: root in CI), find their
+#    data under the prefix, and fail naming that path when it is gone (never reading the
+#    sources).
 # 2. With HANDSYNTH_TEST_DEB=1 (.ci/run; needs root and the archive): `cpack -G DEB`, then
 #    `apt-get install ./handsynth_*.deb` on this machine, the installed /usr/bin/handsynth and
 #    `import handsynth` from /usr/bin/python3 run, and the package is removed again.
@@ -20,8 +21,8 @@ cmake --install "$build" --prefix "$prefix" >"$tmp/install.log"
 cat >"$tmp/inner.sh" <<INNER
 set -eu
 cd "$tmp"
-if [ "\${HIDDEN:-0}" = 1 ] && [ -e "$src/data/profiles/default.json" ]; then
-  echo "FAIL: the source tree's data is still visible" >&2; exit 1
+if [ -n "\${HIDDEN:-}" ] && [ -n "\$(ls -A "\$HIDDEN")" ]; then
+  echo "FAIL: \$HIDDEN is still visible" >&2; exit 1
 fi
 "$prefix/bin/handsynth" info >info.txt
 grep -q "^data     $prefix/share/handsynth (installed)\$" info.txt ||
@@ -49,11 +50,15 @@ fi
 grep -q "$prefix/share/handsynth/profiles/default.json" missing.txt ||
   { echo "FAIL: the message does not name the installed data path:" >&2; cat missing.txt >&2; exit 1; }
 mv "$prefix/share/moved" "$prefix/share/handsynth"
-echo "installed copy: ok (sources hidden: \${HIDDEN:-0})"
+echo "installed copy: ok (hidden: \${HIDDEN:-nothing})"
 INNER
 
 if [ "$(id -u)" = 0 ] && unshare -m true 2>/dev/null; then
-  unshare -m sh -c "mount -t tmpfs tmpfs '$src/data' && HIDDEN=1 sh '$tmp/inner.sh'"
+  case "$tmp/" in
+  "$src"/*) hide="$src/data" ;; # the temporary prefix is inside the sources: hide their data
+  *) hide="$src" ;;
+  esac
+  unshare -m sh -c "mount -t tmpfs tmpfs '$hide' && HIDDEN='$hide' sh '$tmp/inner.sh'"
 else
   echo "note: cannot hide the source tree here (needs root and unshare); checked the rest"
   sh "$tmp/inner.sh"
