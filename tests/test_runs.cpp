@@ -8,12 +8,16 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -333,6 +337,283 @@ TEST(Runs, ALogIntoAClosedPipeNeverKillsTheRun) {
   EXPECT_TRUE(e.exited) << "signal " << e.signal;
   EXPECT_EQ(e.status, 0);
   EXPECT_EQ(manifestLines(dir / "o/manifest.jsonl"), 13u);
+}
+
+// A sampled run of `count` poses (meshes as PLY, no maps), seed `seed`, into `out`; `extra`
+// flags after it.
+std::string sampledRun(const std::string& out, int seed, size_t count = 24,
+                       const std::string& extra = "") {
+  return "generate --sample uniform --count " + std::to_string(count) + " --seed " +
+         std::to_string(seed) + " --mesh ply --maps none --backend tbb --quiet --chunk 8 --out " +
+         out + (extra.empty() ? "" : " " + extra);
+}
+
+TEST(Runs, AnotherShardLayoutNeverTouchesAFinishedRun) {
+  // A directory holding another run, in any shard layout, is refused (nothing changes) unless
+  // --overwrite; shards of the same run share it.
+  TempDir dir;
+  const std::string d = dir / "d", e = dir / "e";
+  ASSERT_EQ(hs_test::runCli(sampledRun(d, 1, 24, "--shard 0/2")).status, 0);
+  ASSERT_EQ(hs_test::runCli(sampledRun(d, 1, 24, "--shard 1/2")).status, 0); // a sibling
+  ASSERT_EQ(hs_test::runCli(sampledRun(e, 1)).status, 0);
+  const auto d_before = tree(d), e_before = tree(e);
+  struct Case {
+    std::string dir, extra;
+    int seed;
+  };
+  for (const Case& c : {Case{d, "", 2}, Case{d, "--shard 0/3", 2}, Case{d, "--shard 0/1", 2},
+                        Case{e, "--shard 0/2", 2}, Case{e, "--shard 0/2", 1},
+                        Case{e, "--shard 1/2 --resume", 1}, Case{d, "--resume", 1}}) {
+    SCOPED_TRACE(c.dir + " " + c.extra + " seed " + std::to_string(c.seed));
+    hs_test::CliRun r = hs_test::runCli(sampledRun(c.dir, c.seed, 24, c.extra));
+    EXPECT_EQ(r.status, 1) << r.output;
+    EXPECT_NE(r.output.find("holds the outputs of another run"), std::string::npos) << r.output;
+  }
+  EXPECT_TRUE(tree(d) == d_before) << "the shards were touched";
+  EXPECT_TRUE(tree(e) == e_before) << "the finished run was touched";
+  // A shard of another run beside a shard: refused too.
+  const std::string f = dir / "f";
+  ASSERT_EQ(hs_test::runCli(sampledRun(f, 1, 24, "--shard 0/2")).status, 0);
+  const auto f_before = tree(f);
+  EXPECT_EQ(hs_test::runCli(sampledRun(f, 2, 24, "--shard 1/2")).status, 1);
+  EXPECT_TRUE(tree(f) == f_before);
+  // --overwrite replaces whatever run is there: the directory is then a fresh run's.
+  hs_test::CliRun o = hs_test::runCli(sampledRun(d, 2, 24, "--overwrite"));
+  ASSERT_EQ(o.status, 0) << o.output;
+  ASSERT_EQ(hs_test::runCli(sampledRun(dir / "fresh", 2)).status, 0);
+  EXPECT_EQ(treeDifference(dir / "fresh", d), "");
+  hs_test::CliRun o2 = hs_test::runCli(sampledRun(e, 2, 24, "--shard 0/2 --overwrite"));
+  ASSERT_EQ(o2.status, 0) << o2.output;
+  ASSERT_EQ(hs_test::runCli(sampledRun(dir / "fresh0", 2, 24, "--shard 0/2")).status, 0);
+  EXPECT_EQ(treeDifference(dir / "fresh0", e), "");
+}
+
+TEST(Runs, OverwriteRemovesExactlyTheOldRunsFiles) {
+  // Files of no run in the folders a run writes into (names starting with digits, another
+  // extension, a batch file's name beside a run without batch files) stay, byte for byte.
+  TempDir dir;
+  const std::string out = dir / "o";
+  auto args = [&](const std::string& o, size_t n) {
+    return "generate --poses " + posesHead(dir, n) + " --mesh ply --camera back --size 64x64 " +
+           "--preview --backend tbb --quiet --chunk 8 --out " + o;
+  };
+  ASSERT_EQ(hs_test::runCli(args(out, 20)).status, 0);
+  const std::map<std::string, std::string> users = {
+      {"maps/20240101_holiday.exr", "a holiday"}, {"previews/000123_mine.png", "mine"},
+      {"maps/999999.exr", "nines"},               {"vertices.npy", "my vertices"},
+      {"meshes/000005.ply.bak", "a backup"},      {"meshes/0000001.ply", "seven digits"},
+      {"meshes/000019_notes.txt", "notes"},       {"manifest.jsonl.old", "old"}};
+  for (const auto& [rel, bytes] : users) hs_test::writeBytes(out + "/" + rel, bytes);
+  hs_test::CliRun r = hs_test::runCli(args(out, 10) + " --overwrite");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const auto& [rel, bytes] : users) {
+    ASSERT_TRUE(fs::exists(out + "/" + rel)) << rel << " was removed";
+    EXPECT_EQ(hs_test::readBytes(out + "/" + rel), bytes) << rel;
+    fs::remove(out + "/" + rel);
+  }
+  ASSERT_EQ(hs_test::runCli(args(dir / "fresh", 10)).status, 0);
+  EXPECT_EQ(treeDifference(dir / "fresh", out), "");
+}
+
+// Three shards of `poses`, each in its own directory under `root` (a0, a1, a2).
+std::vector<std::string> ownShards(const std::string& root, const std::string& poses) {
+  std::vector<std::string> dirs;
+  for (int i = 0; i < 3; ++i) {
+    dirs.push_back(root + "/a" + std::to_string(i));
+    std::vector<std::string> args = runArgs(poses, dirs.back());
+    args.insert(args.end(), {"--shard", std::to_string(i) + "/3"});
+    EXPECT_EQ(hs_test::runCli(argsText(args)).status, 0);
+  }
+  return dirs;
+}
+
+std::string mergeArgs(const std::string& out, const std::vector<std::string>& dirs) {
+  std::string s = "merge --out " + out;
+  for (const std::string& d : dirs) s += " " + d;
+  return s;
+}
+
+// Regular files under the directories (hidden ones too), keyed by directory.
+std::map<std::string, std::string> trees(const std::vector<std::string>& dirs) {
+  std::map<std::string, std::string> all;
+  for (const std::string& d : dirs)
+    for (auto& [rel, bytes] : tree(d)) all[d + "/" + rel] = std::move(bytes);
+  return all;
+}
+
+TEST(Runs, AMergeThatFailsChangesNothingAndTheNextOneSucceeds) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 30);
+  ASSERT_EQ(hs_test::runCli(argsText(runArgs(poses, dir / "whole"))).status, 0);
+  // A truncated array of the last shard is found before any file moves.
+  {
+    const std::vector<std::string> shards = ownShards(dir / "t", poses);
+    const std::string array = shards[2] + "/vertices-shard-00002-of-00003.npy";
+    fs::resize_file(array, fs::file_size(array) - 1000);
+    const auto before = trees(shards);
+    hs_test::CliRun m = hs_test::runCli(mergeArgs(dir / "tm", shards));
+    EXPECT_EQ(m.status, 1);
+    EXPECT_NE(m.output.find("vertices-shard-00002-of-00003.npy: truncated"), std::string::npos)
+        << m.output;
+    EXPECT_TRUE(trees(shards) == before) << "a failed merge changed the shards";
+    EXPECT_FALSE(fs::exists(dir / "tm/manifest.jsonl"));
+  }
+  // A write that fails after the files moved (a file size limit, as a full disk): the files go
+  // back, nothing is left in the merged directory, and the next merge makes the single run.
+  {
+    const std::vector<std::string> shards = ownShards(dir / "f", poses);
+    const auto before = trees(shards);
+    const std::string out = dir / "fm";
+    std::vector<std::string> argv = {"/bin/sh", "-c",
+                                     "trap '' XFSZ; ulimit -f 3000 && exec \"$@\"", "sh",
+                                     HANDSYNTH_CLI, "merge", "--out", out};
+    argv.insert(argv.end(), shards.begin(), shards.end());
+    const hs_test::Exit e = hs_test::waitFor(hs_test::spawn(argv, dir / "f.log"));
+    const std::string log = hs_test::readBytes(dir / "f.log");
+    EXPECT_TRUE(e.exited) << log;
+    EXPECT_EQ(e.status, 1) << log;
+    EXPECT_NE(log.find("nothing changed"), std::string::npos) << log;
+    EXPECT_TRUE(trees(shards) == before) << "a failed merge changed the shards: " << log;
+    for (const auto& [rel, bytes] : tree(out))
+      EXPECT_EQ(rel, ".handsynth.lock") << "left in the merged directory";
+    hs_test::CliRun m = hs_test::runCli(mergeArgs(out, shards));
+    ASSERT_EQ(m.status, 0) << m.output;
+    EXPECT_EQ(treeDifference(dir / "whole", out), "");
+  }
+}
+
+TEST(Runs, AKilledMergeIsFinishedByTheNextOne) {
+  // SIGKILL at a series of moments of a merge (from its start to its end); every time, the
+  // same merge again makes exactly the single run and leaves no shard file behind.
+  TempDir dir;
+  const std::string poses = posesHead(dir, 48);
+  ASSERT_EQ(hs_test::runCli(argsText(runArgs(poses, dir / "whole"))).status, 0);
+  const std::vector<std::string> templ = ownShards(dir / "template", poses);
+  size_t killed = 0;
+  for (int delay_us = 0, round = 0; round < 40; delay_us += 1500 + delay_us / 4, ++round) {
+    SCOPED_TRACE("kill after " + std::to_string(delay_us) + " us");
+    const std::string root = dir / ("r" + std::to_string(round));
+    std::vector<std::string> shards;
+    for (size_t i = 0; i < templ.size(); ++i) {
+      shards.push_back(root + "/a" + std::to_string(i));
+      fs::create_directories(shards.back());
+      fs::copy(templ[i], shards.back(), fs::copy_options::recursive);
+    }
+    const std::string out = root + "/m";
+    std::vector<std::string> argv = {HANDSYNTH_CLI, "merge", "--out", out};
+    argv.insert(argv.end(), shards.begin(), shards.end());
+    const pid_t pid = hs_test::spawn(argv, root + "/log");
+    std::this_thread::sleep_for(std::chrono::microseconds(delay_us));
+    ::kill(pid, SIGKILL);
+    const hs_test::Exit e = hs_test::waitFor(pid);
+    if (e.exited) { // it finished before the kill: later moments are not needed
+      ASSERT_EQ(e.status, 0) << hs_test::readBytes(root + "/log");
+      EXPECT_EQ(treeDifference(dir / "whole", out), "");
+      break;
+    }
+    ++killed;
+    hs_test::CliRun m = hs_test::runCli(mergeArgs(out, shards));
+    ASSERT_EQ(m.status, 0) << m.output;
+    EXPECT_EQ(treeDifference(dir / "whole", out), "");
+    for (const auto& [path, bytes] : trees(shards)) ADD_FAILURE() << "left behind: " << path;
+  }
+  EXPECT_GE(killed, 2u) << "no merge was cut short: nothing was tested";
+  std::printf("merges cut short: %zu\n", killed);
+}
+
+// Starts argv, waits for it, and returns its peak resident memory in KiB (and its exit).
+long peakRssKib(const std::vector<std::string>& argv, const std::string& log, hs_test::Exit* exit) {
+  const pid_t pid = hs_test::spawn(argv, log);
+  int raw = 0;
+  struct rusage usage {};
+  while (::wait4(pid, &raw, 0, &usage) < 0 && errno == EINTR) {
+  }
+  exit->exited = WIFEXITED(raw);
+  exit->status = exit->exited ? WEXITSTATUS(raw) : -1;
+  return usage.ru_maxrss;
+}
+
+std::vector<std::string> words(const std::string& text) {
+  std::vector<std::string> out = {HANDSYNTH_CLI};
+  std::istringstream in(text);
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+
+TEST(Runs, ResumeAndOverwriteReadTheManifestInPieces) {
+  // Memory of --resume and --overwrite does not grow with the manifest: an 80 MB manifest
+  // (8,000 records padded to 10 KB) costs them no more than a fresh run plus 40 MiB.
+  TempDir dir;
+  const size_t listed = 8000;
+  const std::string out = dir / "big";
+  const std::string cmd = sampledRun(out, 5, listed + 8);
+  hs_test::Exit e;
+  const long fresh = peakRssKib(words(sampledRun(dir / "fresh", 5, 16)), dir / "log", &e);
+  ASSERT_EQ(e.status, 0) << hs_test::readBytes(dir / "log");
+  // The run's record, then a manifest of `listed` complete records.
+  const hs_test::Exit cut =
+      interruptAfter(words(cmd), dir / "log", out + "/manifest.jsonl", 8, SIGTERM);
+  ASSERT_TRUE(cut.exited) << hs_test::readBytes(dir / "log");
+  {
+    std::ofstream m(out + "/manifest.jsonl", std::ios::trunc);
+    const std::string pad(10000, 'x');
+    for (size_t i = 0; i < listed; ++i)
+      m << "{\"index\":" << i << ",\"draws\":1,\"pad\":\"" << pad << "\"}\n";
+  }
+  const long resumed = peakRssKib(words(cmd + " --resume"), dir / "log", &e);
+  ASSERT_EQ(e.status, 0) << hs_test::readBytes(dir / "log");
+  EXPECT_EQ(manifestLines(out + "/manifest.jsonl"), listed + 8);
+  EXPECT_LT(resumed, fresh + 40 * 1024) << "KiB; a fresh run: " << fresh;
+  const long overwritten = peakRssKib(words(sampledRun(out, 6, 8) + " --overwrite"), dir / "log", &e);
+  ASSERT_EQ(e.status, 0) << hs_test::readBytes(dir / "log");
+  EXPECT_LT(overwritten, fresh + 40 * 1024) << "KiB; a fresh run: " << fresh;
+}
+
+TEST(Runs, AOneShardRunIsMergedAndReported) {
+  // --shard 0/1 (a one-task array) is the whole run: merge has nothing to do and succeeds,
+  // status reports it; an interrupted whole run reports its progress.
+  TempDir dir;
+  const std::string poses = poses120(dir);
+  std::vector<std::string> one = runArgs(poses, dir / "one");
+  one.insert(one.end(), {"--shard", "0/1"});
+  ASSERT_EQ(hs_test::runCli(argsText(one)).status, 0);
+  const auto before = tree(dir / "one");
+  hs_test::CliRun st = hs_test::runCli("status " + dir / "one");
+  EXPECT_EQ(st.status, 0) << st.output;
+  EXPECT_NE(st.output.find("120 of 120 poses"), std::string::npos) << st.output;
+  EXPECT_NE(st.output.find("complete"), std::string::npos) << st.output;
+  hs_test::CliRun m = hs_test::runCli("merge " + dir / "one");
+  EXPECT_EQ(m.status, 0) << m.output;
+  EXPECT_TRUE(tree(dir / "one") == before);
+  const std::string cut = dir / "cut";
+  const hs_test::Exit e =
+      interruptAfter(runArgs(poses, cut), dir / "log", cut + "/manifest.jsonl", 16, SIGTERM);
+  ASSERT_TRUE(e.exited) << hs_test::readBytes(dir / "log");
+  const size_t done = manifestLines(cut + "/manifest.jsonl");
+  hs_test::CliRun st2 = hs_test::runCli("status " + cut);
+  EXPECT_EQ(st2.status, 0) << st2.output;
+  EXPECT_NE(st2.output.find(std::to_string(done) + " of 120 poses"), std::string::npos)
+      << st2.output;
+  EXPECT_NE(st2.output.find("missing from pose " + std::to_string(done)), std::string::npos)
+      << st2.output;
+  hs_test::CliRun m2 = hs_test::runCli("merge " + cut);
+  EXPECT_EQ(m2.status, 1) << m2.output;
+  EXPECT_NE(m2.output.find("incomplete"), std::string::npos) << m2.output;
+}
+
+TEST(Runs, AResumeRefusalNamesTheChangedNestedField) {
+  TempDir dir;
+  ASSERT_EQ(hs_test::runCli(sampledRun(dir / "o", 1, 8)).status, 0);
+  hs_test::CliRun r = hs_test::runCli(sampledRun(dir / "o", 2, 8, "--resume"));
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("sampler.seed: 1 -> 2"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("\"mode\""), std::string::npos) << "the whole object: " << r.output;
+  hs_test::CliRun r2 = hs_test::runCli(
+      "generate --sample uniform --count 8 --seed 1 --mesh obj --maps none --backend tbb "
+      "--quiet --chunk 8 --resume --out " +
+      dir / "o");
+  EXPECT_EQ(r2.status, 1);
+  EXPECT_NE(r2.output.find("outputs.mesh: 0 -> 1"), std::string::npos) << r2.output;
 }
 
 } // namespace

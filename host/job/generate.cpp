@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cinttypes>
+#include <filesystem>
 #include <memory>
 #include <sys/stat.h>
 
@@ -60,8 +61,8 @@ void checkOptions(const GenerateOptions& opt) {
 // Also the run's poses [first, first + n) and this shard's slice [lo, hi) of them.
 std::string runRecordJson(const GenerateOptions& opt, const HandProfile& profile,
                           const PoseSampler* sampler, const std::string& backend,
-                          const std::string& profile_hash, size_t first, size_t n, size_t lo,
-                          size_t hi) {
+                          const std::string& profile_hash, const RunFileList& files,
+                          size_t first, size_t n, size_t lo, size_t hi) {
   auto hex = [](uint64_t h) {
     char text[32];
     std::snprintf(text, sizeof text, "%016" PRIx64, h);
@@ -110,6 +111,7 @@ std::string runRecordJson(const GenerateOptions& opt, const HandProfile& profile
   r["poses_in_run"] = {first, n};
   r["shard"] = {opt.shard.index, opt.shard.count};
   r["slice"] = {lo, hi};
+  r["files"] = runFilesJson(files);
   return r.dump(1) + "\n";
 }
 
@@ -223,21 +225,69 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   char profile_hash[32];
   std::snprintf(profile_hash, sizeof profile_hash, "%016" PRIx64,
                 fnv1a64(readFile(profile.origin)));
+  const RunNames names = runNames(opt.shard);
+  RunContext run;
+  run.out_dir = opt.out_dir;
+  run.hand = opt.hand;
+  run.joint_order = opt.joint_order;
+  run.names = names;
+  if (cameras) run.view_names = cameras->viewNames();
+  RunFileList listed; // what the sinks write, named in the record
+  {
+    RunContext pattern = run;
+    pattern.names.suffix = "{shard}";
+    for (const auto& sink : sinks) sink->listFiles(pattern, listed);
+  }
   const std::string record = runRecordJson(opt, profile, sampler.get(), eval.evaluator->name(),
-                                           profile_hash, first, n, lo, hi);
+                                           profile_hash, listed, first, n, lo, hi);
+  const RunFiles own = runFilesOf(record, names);
 
+  // Another run in the directory (another shard layout, another run's shards, a whole run
+  // beside shards) is never touched unless --overwrite: then it is removed first. Shards of
+  // this same run (records equal but for the shard) share the directory. Checked before the
+  // lock too, so a refused run leaves nothing behind.
+  const nlohmann::json identity = runIdentity(nlohmann::json::parse(record));
+  auto otherRuns = [&] {
+    std::vector<FoundRun> others;
+    std::error_code ec;
+    if (!std::filesystem::is_directory(opt.out_dir, ec)) return others;
+    for (FoundRun& found : findRuns(opt.out_dir)) {
+      if (found.names.suffix == names.suffix) continue; // this run's names: below
+      const bool sibling =
+          found.record && opt.shard.sharded() && found.shard.count == opt.shard.count &&
+          runIdentity(nlohmann::json::parse(found.record_text, nullptr, false)) == identity;
+      if (!sibling) others.push_back(std::move(found));
+    }
+    if (!others.empty() && !opt.overwrite) {
+      const FoundRun& other = others[0];
+      throw Error(opt.out_dir + ": holds the outputs of another run (" +
+                  (other.record ? other.names.record() : other.names.manifest()) +
+                  (others.size() > 1 ? " and " + std::to_string(others.size() - 1) + " more" : "") +
+                  "); --overwrite replaces them");
+    }
+    return others;
+  };
+  otherRuns();
   // The directory: one writer (the lock), and what an earlier run left in it.
   makeDirectories(opt.out_dir);
-  const RunNames names = runNames(opt.shard);
   RunLock lock(opt.out_dir, names.lock());
+  const std::vector<FoundRun> others = otherRuns();
   {
     // Every path that can be checked before the first write (a directory named like the
     // manifest, a file named like a folder).
     std::vector<std::string> files = {names.manifest(), names.record(), names.dataset()};
-    if (opt.outputs.mesh == MeshFormat::kNpy)
-      for (const char* stem : {"vertices", "normals", "faces", "faces_left", "part_ids"})
-        files.push_back(names.batch(stem));
-    checkOutputPaths(opt.out_dir, files, {"meshes", "maps", "geometry", "previews", "controlnets"});
+    std::vector<std::string> folders;
+    for (const std::string& f : own.batch)
+      (f.find('/') == std::string::npos ? files : folders).push_back(f);
+    for (std::string& f : folders) f.resize(f.rfind('/'));
+    for (const std::string& p : own.per_pose)
+      if (p.find('/') != std::string::npos) folders.push_back(p.substr(0, p.rfind('/')));
+    checkOutputPaths(opt.out_dir, files, folders);
+  }
+  for (const FoundRun& other : others) {
+    RunLock other_lock(opt.out_dir, other.names.lock()); // not while it runs
+    removeRunOutputs(opt.out_dir, runFilesOf(other.record_text, other.names));
+    std::remove((opt.out_dir + "/" + other.names.lock()).c_str()); // its lock, held here
   }
   const PriorRun prior = inspectPriorRun(opt.out_dir, names, lo);
   size_t resumed = 0;
@@ -251,18 +301,8 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
                   names.record() + "):\n" + diff + "run the same command, or --overwrite");
     resumed = std::min(prior.complete, hi - lo);
   } else if (prior.any() && opt.overwrite) {
-    // The old run's poses: every index for a whole run (no other run shares the directory),
-    // else this shard's slice and the old record's.
-    size_t old_lo = 0, old_hi = SIZE_MAX;
-    if (opt.shard.sharded()) {
-      old_lo = lo, old_hi = hi;
-      const nlohmann::json old = nlohmann::json::parse(prior.record_text, nullptr, false);
-      if (old.is_object() && old.contains("slice") && old["slice"].size() == 2) {
-        old_lo = std::min(old_lo, old["slice"][0].get<size_t>());
-        old_hi = std::max(old_hi, old["slice"][1].get<size_t>());
-      }
-    }
-    removeRunOutputs(opt.out_dir, names, old_lo, old_hi);
+    // Exactly the old run's files: what its manifest lists and its record names.
+    removeRunOutputs(opt.out_dir, runFilesOf(prior.record_text, names));
   } else if (prior.any()) {
     throw Error(opt.out_dir + ": holds the outputs of another run (" +
                 (prior.manifest
@@ -270,8 +310,7 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
                      : names.record()) +
                 "); --overwrite replaces them, --resume continues that run");
   }
-  const size_t stale = removeStaleTemporaries(opt.out_dir, names, opt.shard.sharded() ? lo : 0,
-                                              opt.shard.sharded() ? hi : SIZE_MAX);
+  const size_t stale = removeStaleTemporaries(opt.out_dir, own);
   if (notes && stale)
     std::fprintf(notes, "handsynth: removed %zu temporary files of a killed run\n", stale);
   if (resumed == 0) writeFileAtomic(opt.out_dir + "/" + names.record(), record);
@@ -289,14 +328,9 @@ GenerateReport runGenerate(const GenerateOptions& opt, std::FILE* log) {
   }
   input.source = source.get();
 
-  RunContext run;
-  run.out_dir = opt.out_dir;
-  run.hand = opt.hand;
-  run.joint_order = opt.joint_order;
   run.shapes = source->hasShapes();
   run.times = source->hasTimes();
   run.first_index = first;
-  run.names = names;
   run.resume_poses = resumed;
   run.resume_manifest_bytes = resumed ? prior.complete_bytes : 0;
   run.shard_first = lo;

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -13,6 +14,7 @@
 #include <ctime>
 #include <fcntl.h>
 #include <filesystem>
+#include <map>
 #include <string_view>
 #include <sys/file.h>
 #include <system_error>
@@ -34,15 +36,14 @@ size_t parseIndex(const std::string& text, const std::string& what) {
   return size_t(v);
 }
 
-// The folders per-pose files go into (host/sinks).
-const char* const kPoseFolders[] = {"meshes", "maps", "geometry", "previews", "controlnets"};
-
-// The pose index a per-pose file's name starts with (at least 6 digits), or SIZE_MAX.
-size_t indexOfName(const std::string& name) {
-  size_t digits = 0;
-  while (digits < name.size() && name[digits] >= '0' && name[digits] <= '9') ++digits;
-  if (digits < 6 || digits > 18) return SIZE_MAX;
-  return size_t(std::strtoull(name.substr(0, digits).c_str(), nullptr, 10));
+// The pose index of a stem written as a run writes it ("%06zu": at least 6 digits, no
+// leading zero beyond those), or SIZE_MAX.
+size_t indexOfStem(std::string_view stem) {
+  if (stem.size() < 6 || stem.size() > 19) return SIZE_MAX;
+  for (char c : stem)
+    if (c < '0' || c > '9') return SIZE_MAX;
+  if (stem.size() > 6 && stem[0] == '0') return SIZE_MAX;
+  return size_t(std::strtoull(std::string(stem).c_str(), nullptr, 10));
 }
 
 bool isTemporary(const std::string& name, std::string* target) {
@@ -62,13 +63,6 @@ void removeFile(const fs::path& p) {
   std::error_code ec;
   fs::remove(p, ec);
   if (ec) throw Error(p.string() + ": cannot remove: " + ec.message());
-}
-
-// This run's batch and bookkeeping files (not its lock).
-std::vector<std::string> batchFiles(const RunNames& names) {
-  return {names.manifest(),          names.record(),          names.dataset(),
-          names.batch("vertices"),   names.batch("normals"),  names.batch("faces"),
-          names.batch("faces_left"), names.batch("part_ids"), names.contactSheet()};
 }
 
 } // namespace
@@ -151,6 +145,141 @@ RunLock::~RunLock() {
   ::close(fd_);
 }
 
+bool RunFiles::owns(const std::string& rel) const {
+  if (rel == names.manifest() || rel == names.record() || rel == names.dataset()) return true;
+  for (const std::string& f : batch)
+    if (rel == f) return true;
+  for (const std::string& pattern : per_pose) {
+    const size_t at = pattern.find("{pose}");
+    if (at == std::string::npos) continue;
+    const size_t tail = pattern.size() - at - 6;
+    if (rel.size() < at + tail + 6 || rel.compare(0, at, pattern, 0, at) != 0 ||
+        rel.compare(rel.size() - tail, tail, pattern, at + 6, tail) != 0)
+      continue;
+    const size_t index =
+        indexOfStem(std::string_view(rel).substr(at, rel.size() - at - tail));
+    if (index != SIZE_MAX && index >= lo && index < hi) return true;
+  }
+  return false;
+}
+
+nlohmann::json runFilesJson(const RunFileList& list) {
+  return {{"per_pose", list.per_pose}, {"batch", list.batch}};
+}
+
+RunFiles runFilesOf(const std::string& record_text, const RunNames& names) {
+  RunFiles files;
+  files.names = names;
+  const nlohmann::json r = nlohmann::json::parse(record_text, nullptr, false);
+  if (r.is_discarded() || !r.is_object()) return files;
+  const auto slice = r.find("slice");
+  if (slice != r.end() && slice->is_array() && slice->size() == 2 &&
+      (*slice)[0].is_number_unsigned() && (*slice)[1].is_number_unsigned()) {
+    files.lo = (*slice)[0].get<size_t>();
+    files.hi = (*slice)[1].get<size_t>();
+  }
+  const auto list = r.find("files");
+  if (list == r.end() || !list->is_object()) return files;
+  auto strings = [&](const char* key, std::vector<std::string>& out) {
+    const auto it = list->find(key);
+    if (it == list->end() || !it->is_array()) return;
+    for (const nlohmann::json& v : *it) {
+      if (!v.is_string()) continue;
+      std::string name = v.get<std::string>();
+      // Never a path leaving the directory.
+      if (name.empty() || name[0] == '/' || name.find("..") != std::string::npos) continue;
+      const size_t at = name.find("{shard}");
+      if (at != std::string::npos) name.replace(at, 7, names.suffix);
+      out.push_back(std::move(name));
+    }
+  };
+  strings("per_pose", files.per_pose);
+  strings("batch", files.batch);
+  return files;
+}
+
+std::vector<FoundRun> findRuns(const std::string& dir) {
+  // name -> run, by its suffix.
+  std::map<std::string, FoundRun> runs;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    for (const auto& [stem, ext] : {std::pair<std::string, std::string>{"run", ".json"},
+                                    std::pair<std::string, std::string>{"manifest", ".jsonl"}}) {
+      if (name.size() < stem.size() + ext.size() || name.compare(0, stem.size(), stem) != 0 ||
+          name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
+        continue;
+      const std::string suffix =
+          name.substr(stem.size(), name.size() - stem.size() - ext.size());
+      ShardSpec shard;
+      if (!suffix.empty()) {
+        // "-shard-IIIII-of-NNNNN"
+        if (suffix.size() != 21 || suffix.compare(0, 7, "-shard-") != 0 ||
+            suffix.compare(12, 4, "-of-") != 0)
+          continue;
+        const std::string i = suffix.substr(7, 5), n = suffix.substr(16, 5);
+        if ((i + n).find_first_not_of("0123456789") != std::string::npos) continue;
+        shard.index = std::stoul(i);
+        shard.count = std::stoul(n);
+        if (runNames(shard).suffix != suffix) continue; // e.g. shard 3 of 2
+      }
+      FoundRun& run = runs[suffix];
+      run.shard = shard;
+      run.names.suffix = suffix;
+      if (stem == "run") {
+        run.record = entry.is_regular_file(ec);
+        if (run.record) run.record_text = readFile(entry.path().string());
+      } else {
+        run.manifest = true;
+      }
+    }
+  }
+  std::vector<FoundRun> out;
+  for (auto& [suffix, run] : runs)
+    if (run.record || run.manifest) out.push_back(std::move(run));
+  return out;
+}
+
+nlohmann::json runIdentity(nlohmann::json record) {
+  if (record.is_object()) {
+    record.erase("shard");
+    record.erase("slice");
+  }
+  return record;
+}
+
+size_t forEachLine(const std::string& path, const std::function<bool(std::string_view)>& fn) {
+  FilePtr f(std::fopen(path.c_str(), "rb"));
+  if (!f) throw Error(path + ": cannot read: " + std::strerror(errno));
+  std::string line; // the current line's start, carried over pieces
+  std::vector<char> buf(size_t(1) << 16);
+  size_t accepted = 0;
+  for (size_t n; (n = std::fread(buf.data(), 1, buf.size(), f.get())) > 0;) {
+    size_t pos = 0;
+    while (pos < n) {
+      const char* nl = static_cast<const char*>(std::memchr(buf.data() + pos, '\n', n - pos));
+      if (!nl) {
+        line.append(buf.data() + pos, n - pos);
+        break;
+      }
+      const size_t end = size_t(nl - buf.data());
+      std::string_view view;
+      if (line.empty()) {
+        view = std::string_view(buf.data() + pos, end - pos);
+      } else {
+        line.append(buf.data() + pos, end - pos);
+        view = line;
+      }
+      if (!fn(view)) return accepted;
+      accepted += view.size() + 1;
+      line.clear();
+      pos = end + 1;
+    }
+  }
+  if (std::ferror(f.get())) throw Error(path + ": cannot read: " + std::strerror(errno));
+  return accepted;
+}
+
 PriorRun inspectPriorRun(const std::string& dir, const RunNames& names, size_t first) {
   PriorRun prior;
   const std::string record = dir + "/" + names.record(), manifest = dir + "/" + names.manifest();
@@ -159,16 +288,11 @@ PriorRun inspectPriorRun(const std::string& dir, const RunNames& names, size_t f
   prior.manifest = fs::exists(manifest, ec);
   if (prior.record) prior.record_text = readFile(record);
   if (!prior.manifest) return prior;
-  const std::string text = readFile(manifest);
-  size_t pos = 0;
-  while (pos < text.size()) {
-    const size_t nl = text.find('\n', pos);
-    if (nl == std::string::npos) break; // a torn last line
-    const nlohmann::json rec =
-        nlohmann::json::parse(std::string_view(text).substr(pos, nl - pos), nullptr, false);
+  prior.complete_bytes = forEachLine(manifest, [&](std::string_view line) {
+    const nlohmann::json rec = nlohmann::json::parse(line, nullptr, false);
     if (rec.is_discarded() || !rec.is_object() || !rec.contains("index") ||
         !rec["index"].is_number_unsigned() || rec["index"].get<size_t>() != first + prior.complete)
-      break;
+      return false;
     if (rec.contains("draws") && rec["draws"].is_number_unsigned()) {
       const size_t draws = rec["draws"].get<size_t>();
       const bool unresolved = rec.value("unresolved", false);
@@ -176,97 +300,125 @@ PriorRun inspectPriorRun(const std::string& dir, const RunNames& names, size_t f
       prior.unresolved += unresolved;
     }
     ++prior.complete;
-    pos = nl + 1;
-    prior.complete_bytes = pos;
-  }
+    return true;
+  });
   return prior;
 }
 
-void removeRunOutputs(const std::string& dir, const RunNames& names, size_t lo, size_t hi) {
-  // The files the old manifest lists (whatever their names).
-  const std::string manifest = dir + "/" + names.manifest();
-  std::error_code ec;
-  if (fs::is_regular_file(manifest, ec)) {
-    const std::string text = readFile(manifest);
-    size_t pos = 0;
-    while (pos < text.size()) {
-      size_t nl = text.find('\n', pos);
-      if (nl == std::string::npos) nl = text.size();
-      const nlohmann::json rec =
-          nlohmann::json::parse(std::string_view(text).substr(pos, nl - pos), nullptr, false);
-      pos = nl + 1;
-      if (rec.is_discarded() || !rec.is_object()) continue;
-      auto drop = [&](const nlohmann::json& v) {
-        if (!v.is_string()) return;
-        const std::string rel = v.get<std::string>();
-        // Listed per-pose files live in the pose folders; never anything outside `dir`.
-        if (rel.empty() || rel[0] == '/' || rel.find("..") != std::string::npos ||
-            rel.find('/') == std::string::npos)
-          return;
-        removeFile(dir + "/" + rel);
-      };
-      if (rec.contains("files") && rec["files"].is_object())
-        for (const auto& [key, value] : rec["files"].items()) drop(value);
-      if (rec.contains("views") && rec["views"].is_array())
-        for (const nlohmann::json& view : rec["views"])
-          if (view.is_object())
-            for (const char* key : {"file", "depth_png16"})
-              if (view.contains(key)) drop(view[key]);
-    }
-  }
-  // Per-pose files of this run's poses that no manifest lists (a chunk cut short).
-  for (const char* folder : kPoseFolders) {
-    const fs::path sub = fs::path(dir) / folder;
-    if (!fs::is_directory(sub, ec)) continue;
-    for (const auto& entry : fs::directory_iterator(sub, ec)) {
-      const std::string name = entry.path().filename().string();
-      const size_t index = indexOfName(name);
-      if (index >= lo && index < hi && entry.is_regular_file(ec)) removeFile(entry.path());
-    }
-  }
-  for (const std::string& f : batchFiles(names))
-    if (fs::exists(fs::path(dir) / f, ec)) removeFile(fs::path(dir) / f);
-  removeStaleTemporaries(dir, names, lo, hi);
+std::vector<std::string> listedFiles(const nlohmann::json& rec) {
+  std::vector<std::string> out;
+  if (!rec.is_object()) return out;
+  auto add = [&](const nlohmann::json& v) {
+    if (!v.is_string()) return;
+    const std::string rel = v.get<std::string>();
+    // Listed per-pose files live in the pose folders (batch files are listed by their bare
+    // names, and are the record's); never anything outside the directory.
+    if (rel.empty() || rel[0] == '/' || rel.find("..") != std::string::npos ||
+        rel.find('/') == std::string::npos)
+      return;
+    out.push_back(rel);
+  };
+  const auto files = rec.find("files");
+  if (files != rec.end() && files->is_object())
+    for (const auto& [key, value] : files->items()) add(value);
+  const auto views = rec.find("views");
+  if (views != rec.end() && views->is_array())
+    for (const nlohmann::json& view : *views)
+      if (view.is_object())
+        for (const auto& [key, value] : view.items())
+          if (key == "file" || key == "depth_png16" ||
+              (key.size() > 5 && key.compare(key.size() - 5, 5, "_file") == 0))
+            add(value);
+  return out;
 }
 
-size_t removeStaleTemporaries(const std::string& dir, const RunNames& names, size_t lo, size_t hi) {
-  const std::vector<std::string> own = batchFiles(names); // paths relative to dir
+namespace {
+
+// The folders a run's files are in ("" for the directory itself).
+std::vector<std::string> foldersOf(const RunFiles& run) {
+  std::vector<std::string> folders = {""};
+  for (const std::vector<std::string>* list : {&run.per_pose, &run.batch})
+    for (const std::string& name : *list) {
+      const size_t slash = name.rfind('/', name.find("{pose}"));
+      const std::string folder = slash == std::string::npos ? "" : name.substr(0, slash);
+      if (std::find(folders.begin(), folders.end(), folder) == folders.end())
+        folders.push_back(folder);
+    }
+  return folders;
+}
+
+// Removes the run's files (or only their temporaries); returns how many.
+size_t sweep(const std::string& dir, const RunFiles& run, bool temporaries_only) {
   size_t removed = 0;
   std::error_code ec;
-  auto sweep = [&](const std::string& folder) { // "" for dir itself
+  for (const std::string& folder : foldersOf(run)) {
     const fs::path path = folder.empty() ? fs::path(dir) : fs::path(dir) / folder;
-    if (!fs::is_directory(path, ec)) return;
+    if (!fs::is_directory(path, ec)) continue;
+    std::vector<fs::path> doomed;
     for (const auto& entry : fs::directory_iterator(path, ec)) {
-      std::string target;
       const std::string name = entry.path().filename().string();
-      if (!isTemporary(name, &target) || !entry.is_regular_file(ec)) continue;
-      const std::string rel = folder.empty() ? target : folder + "/" + target;
-      const size_t index = indexOfName(target);
-      bool mine = !folder.empty() && index >= lo && index < hi;
-      for (const std::string& f : own) mine |= f == rel;
-      if (!mine) continue; // another shard's, or not ours at all
-      removeFile(entry.path());
-      ++removed;
+      std::string target;
+      const bool temporary = isTemporary(name, &target);
+      if (temporaries_only && !temporary) continue;
+      const std::string rel = (folder.empty() ? "" : folder + "/") + (temporary ? target : name);
+      if (run.owns(rel) && entry.is_regular_file(ec)) doomed.push_back(entry.path());
     }
-  };
-  sweep("");
-  for (const char* folder : kPoseFolders) sweep(folder);
+    for (const fs::path& p : doomed) removeFile(p);
+    removed += doomed.size();
+  }
   return removed;
 }
+
+} // namespace
+
+void removeRunOutputs(const std::string& dir, const RunFiles& run) {
+  std::error_code ec;
+  // The files the old manifest lists (whatever their names).
+  const std::string manifest = dir + "/" + run.names.manifest();
+  if (fs::is_regular_file(manifest, ec))
+    forEachLine(manifest, [&](std::string_view line) {
+      const nlohmann::json rec = nlohmann::json::parse(line, nullptr, false);
+      for (const std::string& rel : listedFiles(rec)) removeFile(fs::path(dir) / rel);
+      return true;
+    });
+  // The files the record names: per-pose files of its poses, listed or not (a chunk cut
+  // short), its batch and bookkeeping files, and their temporaries.
+  sweep(dir, run, false);
+}
+
+size_t removeStaleTemporaries(const std::string& dir, const RunFiles& run) {
+  return sweep(dir, run, true);
+}
+
+namespace {
+
+void differences(const nlohmann::json& a, const nlohmann::json& b, const std::string& path,
+                 std::string& out) {
+  if (a.is_object() && b.is_object()) {
+    for (const auto& [key, value] : b.items()) {
+      const std::string name = path.empty() ? key : path + "." + key;
+      const auto it = a.find(key);
+      if (it == a.end())
+        out += "  " + name + ": (none) -> " + value.dump() + "\n";
+      else
+        differences(*it, value, name, out);
+    }
+    for (const auto& [key, value] : a.items())
+      if (!b.contains(key))
+        out += "  " + (path.empty() ? key : path + "." + key) + ": " + value.dump() + " -> (none)\n";
+    return;
+  }
+  if (a != b) out += "  " + path + ": " + a.dump() + " -> " + b.dump() + "\n";
+}
+
+} // namespace
 
 std::string recordDifference(const std::string& old_record, const std::string& new_record) {
   const nlohmann::json a = nlohmann::json::parse(old_record, nullptr, false),
                        b = nlohmann::json::parse(new_record, nullptr, false);
   if (a.is_discarded() || !a.is_object()) return "the old run record is not a JSON object";
   std::string out;
-  for (const auto& [key, value] : b.items()) {
-    const auto it = a.find(key);
-    const std::string was = it == a.end() ? std::string("(none)") : it->dump();
-    if (it == a.end() || *it != value)
-      out += "  " + key + ": " + was + " -> " + value.dump() + "\n";
-  }
-  for (const auto& [key, value] : a.items())
-    if (!b.contains(key)) out += "  " + key + ": " + value.dump() + " -> (none)\n";
+  differences(a, b, "", out);
   return out;
 }
 

@@ -1,4 +1,4 @@
-// handsynth: one run's claim on its output directory (issue 11): the names of its batch files
+// handsynth: one run's claim on its output directory: the names of its batch files
 // (a shard's carry its suffix), the advisory lock held for the run, the run record that says
 // which run the directory holds, and what an earlier run left there (its complete poses, for
 // --resume; its files, for --overwrite; temporaries of a killed run, always cleaned).
@@ -8,6 +8,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -43,6 +46,45 @@ private:
   int fd_ = -1;
 };
 
+// A run's files as its run record names them (the sinks' RunFileList, host/sinks/output_sink.h)
+// and the poses they are for: what the run may have written into its directory, so what
+// --overwrite removes and which temporaries are its own. Nothing else in the directory is.
+struct RunFiles {
+  RunNames names;                    // its manifest, records (and lock)
+  std::vector<std::string> per_pose; // patterns with "{pose}" for the pose's stem
+  std::vector<std::string> batch;    // file names, its shard suffix applied
+  size_t lo = 0, hi = 0;             // its poses [lo, hi)
+  // Whether `rel` (relative to the directory) is one of these files: its manifest or a record,
+  // a batch file, or a per-pose pattern filled with the stem of a pose in [lo, hi).
+  bool owns(const std::string& rel) const;
+};
+
+// The record's "files" object: the sinks' lists, batch names written with "{shard}" where the
+// shard suffix goes (so the shards of one run have equal records but for their slice).
+nlohmann::json runFilesJson(const RunFileList& list);
+// The files a record names for a run under `names`; poses from its "slice". A record without
+// "files" (or not a JSON object) names only the bookkeeping files.
+RunFiles runFilesOf(const std::string& record_text, const RunNames& names);
+
+// A run found in a directory by its bookkeeping names: run<suffix>.json and/or
+// manifest<suffix>.jsonl, suffix "" or "-shard-IIIII-of-NNNNN".
+struct FoundRun {
+  ShardSpec shard;
+  RunNames names;
+  bool record = false, manifest = false;
+  std::string record_text; // when record
+};
+// Every run record or manifest in `dir`, in name order.
+std::vector<FoundRun> findRuns(const std::string& dir);
+
+// The record without what differs between the shards of one run (shard, slice).
+nlohmann::json runIdentity(nlohmann::json record);
+
+// Calls fn(line) for each complete ('\n'-terminated) line of the file, in order, reading it
+// in pieces (memory bounded by the longest line), until fn returns false. Returns the bytes of
+// the lines fn accepted. Throws hs::Error naming the file when it cannot be read.
+size_t forEachLine(const std::string& path, const std::function<bool(std::string_view)>& fn);
+
 // What an earlier run left in the directory under these names.
 struct PriorRun {
   bool record = false;   // its run record exists
@@ -54,21 +96,25 @@ struct PriorRun {
   size_t rejected_draws = 0, unresolved = 0;
   bool any() const { return record || manifest; }
 };
-// Reads <dir>/<names.record()> and <dir>/<names.manifest()>; `first` is the index the run's
-// first pose has. Throws hs::Error naming the file when it cannot be read.
+// Reads <dir>/<names.record()> and streams <dir>/<names.manifest()>; `first` is the index the
+// run's first pose has. Throws hs::Error naming the file when it cannot be read.
 PriorRun inspectPriorRun(const std::string& dir, const RunNames& names, size_t first);
 
-// --overwrite: removes what an earlier run under these names wrote: the files its manifest
-// lists, every per-pose file (name starting with its index) of poses [lo, hi) in the output
-// folders, its batch arrays, manifest, record and run record. Other shards' files stay.
-void removeRunOutputs(const std::string& dir, const RunNames& names, size_t lo, size_t hi);
+// The per-pose files a manifest record lists (its "files" and each view's files), relative
+// to the output directory; never a path leaving it.
+std::vector<std::string> listedFiles(const nlohmann::json& record);
 
-// Temporaries (<file>.tmp.<pid>.<n>) of a killed run: those of poses [lo, hi) and of this run's
-// batch files. Returns how many were removed.
-size_t removeStaleTemporaries(const std::string& dir, const RunNames& names, size_t lo, size_t hi);
+// --overwrite: removes what an earlier run wrote: the files its manifest lists, the files its
+// record names (RunFiles::owns: per-pose files of its poses, batch files), its manifest and
+// records, and its temporaries. Nothing else: another shard's files and a user's files stay.
+void removeRunOutputs(const std::string& dir, const RunFiles& run);
 
-// The top-level keys whose values differ between two run records (JSON objects), as
-// "key: old -> new" lines; empty when they are the same run.
+// Temporaries (<file>.tmp.<pid>.<n>) of a killed run: those of files the run owns. Returns how
+// many were removed.
+size_t removeStaleTemporaries(const std::string& dir, const RunFiles& run);
+
+// The values that differ between two run records (JSON objects), as "key: old -> new" lines,
+// nested keys named by their path ("sampler.seed: 1 -> 2"); empty when they are the same run.
 std::string recordDifference(const std::string& old_record, const std::string& new_record);
 
 // Before anything is written: every file the run will write directly under `dir` must not be

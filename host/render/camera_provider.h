@@ -6,6 +6,7 @@
 #include "kernels/hand_model.h"
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 namespace hs {
@@ -20,6 +21,8 @@ public:
                           std::vector<Camera>& out) const = 0;
   // Every pose has this many views (manifest and file layout rely on it); >= 1.
   virtual size_t viewsPerPose() const = 0;
+  // The views' camera names, the same for every pose (file names use them).
+  virtual std::vector<std::string> viewNames() const = 0;
 };
 
 // The same cameras for every pose (the presets, a camera file).
@@ -30,6 +33,11 @@ public:
     out = cameras_;
   }
   size_t viewsPerPose() const override { return cameras_.size(); }
+  std::vector<std::string> viewNames() const override {
+    std::vector<std::string> names;
+    for (const Camera& cam : cameras_) names.push_back(cam.name);
+    return names;
+  }
 
 private:
   std::vector<Camera> cameras_;

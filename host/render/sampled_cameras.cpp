@@ -45,7 +45,17 @@ uint64_t stream(int draw, size_t view, uint64_t purpose) {
   return (uint64_t(draw) << 32) | (uint64_t(view) << 8) | purpose;
 }
 
+std::string viewName(const std::string& setup, size_t v) {
+  return setup + "_" + std::to_string(v);
+}
+
 } // namespace
+
+std::vector<std::string> SampledCameras::viewNames() const {
+  std::vector<std::string> names;
+  for (size_t v = 0; v < options_.views; ++v) names.push_back(viewName(options_.setup, v));
+  return names;
+}
 
 const std::vector<std::string>& SampledCameras::setupNames() {
   static const std::vector<std::string> names = {"sphere", "egocentric", "desk", "third-person"};
@@ -124,9 +134,7 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units, cons
           {c * right[0] + sn * down[0], c * right[1] + sn * down[1], c * right[2] + sn * down[2]});
       const V3 y = cross(z, x);
       cam = Camera{};
-      char name[64];
-      std::snprintf(name, sizeof name, "%s_%zu", o.setup.c_str(), v);
-      cam.name = name;
+      cam.name = viewName(o.setup, v);
       cam.width = o.width;
       cam.height = o.height;
       const V3 rows[3] = {x, y, z};

@@ -37,6 +37,7 @@ public:
   void camerasFor(size_t index, const float* pose_file_units, const HsRig& rig,
                   std::vector<Camera>& out) const override;
   size_t viewsPerPose() const override { return options_.views; }
+  std::vector<std::string> viewNames() const override;
 
   struct Sector {
     double az_lo, az_hi, el_lo, el_hi, dist_lo, dist_hi; // degrees, mm

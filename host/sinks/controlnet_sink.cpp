@@ -8,14 +8,21 @@ namespace hs {
 
 namespace {
 
+std::string controlNetFile(const std::string& stem) {
+  return "controlnets/" + stem + ".json";
+}
+
 class ControlNetSink final : public OutputSink {
 public:
+  void listFiles(const RunContext&, RunFileList& out) const override {
+    out.per_pose.push_back(controlNetFile("{pose}"));
+  }
   void begin(const RunContext& run) override {
     run_ = run;
     makeDirectories(run.out_dir + "/controlnets");
   }
   void writePose(const PoseResult& pose, PoseFiles& files) override {
-    const std::string rel = "controlnets/" + pose.name + ".json";
+    const std::string rel = controlNetFile(pose.name);
     writeFileAtomic(run_.out_dir + "/" + rel,
                     controlNetJson(*run_.topo, *pose.rig, pose.dofs_kernel, pose.ctrl));
     files.add("controlnet", rel);

@@ -8,6 +8,14 @@ namespace hs {
 
 namespace {
 
+// The file of one view of a pose, and of a pose's geometry image ({pose} patterns: the stem).
+std::string mapFile(const std::string& stem, const std::string& view) {
+  return "maps/" + stem + "_" + view + ".exr";
+}
+std::string geometryFile(const std::string& stem) {
+  return "geometry/" + stem + ".exr";
+}
+
 ExrPoseInfo poseInfo(const PoseResult& pose, const RunContext& run) {
   return ExrPoseInfo{pose.index, pose.id, run.profile->name, ""};
 }
@@ -18,6 +26,9 @@ public:
       : codec_(codec), float_normals_(float_normals), zip_level_(zip_level) {}
 
   ViewNeed views() const override { return ViewNeed::kAll; }
+  void listFiles(const RunContext& run, RunFileList& out) const override {
+    for (const std::string& view : run.view_names) out.per_pose.push_back(mapFile("{pose}", view));
+  }
   void begin(const RunContext& run) override {
     run_ = run;
     makeDirectories(run.out_dir + "/maps");
@@ -26,7 +37,7 @@ public:
     ExrPoseInfo info = poseInfo(pose, run_);
     for (size_t v = 0; v < pose.views.size(); ++v) {
       const Camera& cam = *pose.views[v].camera;
-      const std::string rel = "maps/" + pose.name + "_" + cam.name + ".exr";
+      const std::string rel = mapFile(pose.name, cam.name);
       info.view = cam.name;
       writeMapsExr(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info, codec_, float_normals_,
                    zip_level_);
@@ -45,12 +56,15 @@ class GeometryImageSink final : public OutputSink {
 public:
   GeometryImageSink(ExrCodec codec, int zip_level) : codec_(codec), zip_level_(zip_level) {}
 
+  void listFiles(const RunContext&, RunFileList& out) const override {
+    out.per_pose.push_back(geometryFile("{pose}"));
+  }
   void begin(const RunContext& run) override {
     run_ = run;
     makeDirectories(run.out_dir + "/geometry");
   }
   void writePose(const PoseResult& pose, PoseFiles& files) override {
-    const std::string rel = "geometry/" + pose.name + ".exr";
+    const std::string rel = geometryFile(pose.name);
     writeGeometryImageExr(run_.out_dir + "/" + rel, *run_.topo, pose.mesh.positions,
                           pose.mesh.normals, poseInfo(pose, run_), codec_, zip_level_);
     files.add("geometry_image", rel);

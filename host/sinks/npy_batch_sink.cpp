@@ -24,6 +24,11 @@ constexpr size_t kHeaderBytes = 128; // room for any row count; rewritten in pla
 
 class NpyBatchSink final : public OutputSink {
 public:
+  void listFiles(const RunContext& run, RunFileList& out) const override {
+    for (const char* f : {"vertices", "normals", "faces", "part_ids"})
+      out.batch.push_back(run.names.batch(f));
+    if (run.hand != HandSide::kRight) out.batch.push_back(run.names.batch("faces_left"));
+  }
   void begin(const RunContext& run) override {
     run_ = run;
     const Topology& topo = *run.topo;

@@ -52,6 +52,7 @@ struct RunContext {
   // (row 0 of its batch arrays); first_index when not sharded.
   size_t resume_poses = 0, resume_manifest_bytes = 0;
   size_t shard_first = 0;
+  std::vector<std::string> view_names; // the cameras' names, in view order (empty: no views)
   const Topology* topo = nullptr;
   const HandProfile* profile = nullptr;
 };
@@ -113,6 +114,15 @@ struct ChunkResult {
   const float* normals;        // count x V x 3
 };
 
+// The files a sink writes in a run, named for the run record (host/job/run_dir.h), so that
+// --overwrite and the cleaning of temporaries touch exactly them and nothing else in the
+// directory. Per-pose files are patterns relative to the output directory in which "{pose}"
+// stands for the pose's stem (PoseResult::name); batch files are names relative to it.
+struct RunFileList {
+  std::vector<std::string> per_pose;
+  std::vector<std::string> batch;
+};
+
 // Files and bytes a sink wrote outside writePose (batch files), for the run's summary.
 struct SinkTotals {
   size_t files = 0;
@@ -125,6 +135,12 @@ public:
   virtual ~OutputSink() = default;
 
   virtual ViewNeed views() const { return ViewNeed::kNone; }
+  // Every file this sink would write in `run` (its names, hand and view_names are set), into
+  // `out`: per-pose patterns for each view name the sink writes, batch files under run.names.
+  virtual void listFiles(const RunContext& run, RunFileList& out) const {
+    (void)run;
+    (void)out;
+  }
   // Before the first pose (after every input was checked): directories, streamed files.
   virtual void begin(const RunContext& run) { (void)run; }
   // One pose; called from many threads at once for different poses. Per-pose files are written

@@ -13,9 +13,16 @@ namespace hs {
 
 namespace {
 
+std::string depthFile(const std::string& stem, const std::string& view) {
+  return "maps/" + stem + "_" + view + "_depth.png";
+}
+
 class DepthPng16Sink final : public OutputSink {
 public:
   ViewNeed views() const override { return ViewNeed::kAll; }
+  void listFiles(const RunContext& run, RunFileList& out) const override {
+    for (const std::string& view : run.view_names) out.per_pose.push_back(depthFile("{pose}", view));
+  }
   void begin(const RunContext& run) override {
     run_ = run;
     makeDirectories(run.out_dir + "/maps");
@@ -33,7 +40,7 @@ public:
       image.height = maps.height;
       image.pixels.resize(maps.depth.size());
       for (size_t p = 0; p < maps.depth.size(); ++p) image.pixels[p] = depthUnits(maps.depth[p]);
-      const std::string rel = "maps/" + pose.name + "_" + pose.views[v].camera->name + "_depth.png";
+      const std::string rel = depthFile(pose.name, pose.views[v].camera->name);
       writePng16(run_.out_dir + "/" + rel, image);
       files.addViewFile(v, "depth_png16", rel);
     }

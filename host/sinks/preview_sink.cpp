@@ -13,11 +13,20 @@ namespace hs {
 
 namespace {
 
+std::string previewFile(const std::string& stem) {
+  return "previews/" + stem + ".png";
+}
+
 class PreviewSink final : public OutputSink {
 public:
   explicit PreviewSink(size_t sheet_poses) : sheet_poses_(sheet_poses) {}
 
   ViewNeed views() const override { return ViewNeed::kFirst; }
+  void listFiles(const RunContext& run, RunFileList& out) const override {
+    if (run.view_names.empty()) return;
+    out.per_pose.push_back(previewFile("{pose}"));
+    out.batch.push_back(run.names.contactSheet());
+  }
   void begin(const RunContext& run) override {
     out_dir_ = run.out_dir;
     first_index_ = run.first_index;
@@ -36,7 +45,7 @@ public:
   void writePose(const PoseResult& pose, PoseFiles& files) override {
     if (pose.views.empty()) return;
     Rgb8Image img = previewImage(*pose.views[0].maps);
-    const std::string rel = "previews/" + pose.name + ".png";
+    const std::string rel = previewFile(pose.name);
     writePng(out_dir_ + "/" + rel, img);
     files.add("preview", rel);
     if (pose.index - first_index_ < sheet_poses_) { // the run's first poses (a range too)
