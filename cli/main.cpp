@@ -300,9 +300,18 @@ int main(int argc, char** argv) {
       ->check(oneOf({"ply", "obj", "npy", "none"}));
   generate
       ->add_option("--maps", maps,
-                   "Maps: exr (default: depth, normals, parts), png16 (16-bit depth in mm), "
-                   "exr,png16, or none")
-      ->check(oneOf({"exr", "png16", "exr,png16", "png16,exr", "none"}));
+                   "Maps, a comma list: exr (default: depth, normals, parts), png16 (16-bit "
+                   "depth in mm), depth-exr (the depth alone as channel Y, for OpenCV and other "
+                   "image readers); or none")
+      ->check([](const std::string& text) {
+        try {
+          hs::OutputOptions scratch;
+          hs::parseMapFormats(text, scratch);
+          return std::string();
+        } catch (const hs::Error& e) {
+          return std::string(e.what());
+        }
+      });
   generate->add_option("--camera", gen.cameras,
                        "Camera preset (back, palm, thumb, little, tips), 'all', a comma list, or "
                        "a camera JSON file");
@@ -327,6 +336,9 @@ int main(int argc, char** argv) {
                      "Also write the mesh as an EXR geometry image per pose");
   generate->add_flag("--preview", gen.outputs.preview,
                      "Also write PNG previews and a contact sheet");
+  generate->add_flag("--preview-keypoints", gen.outputs.preview_keypoints,
+                     "Also write a PNG preview of every view with the 2-D keypoints and skeleton "
+                     "drawn (visible: filled, occluded: hollow)");
   generate->add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")
       ->check(CLI::Range(0, 1024));
   generate->add_option("--chunk", gen.chunk, "Poses per pipeline chunk (1..65536, default 64)")
@@ -479,8 +491,7 @@ int main(int argc, char** argv) {
       }
       gen.outputs.mesh = hs::parseMeshFormat(mesh_format);
       gen.backend = hs::parseBackend(backend);
-      gen.outputs.maps = maps.find("exr") != std::string::npos;
-      gen.outputs.depth_png16 = maps.find("png16") != std::string::npos;
+      hs::parseMapFormats(maps, gen.outputs);
       std::array<int, 2> wh = hs::parseSize(size);
       gen.width = wh[0];
       gen.height = wh[1];

@@ -8,6 +8,7 @@
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
 #include "tests/exr_test_support.h"
+#include "tests/test_support.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -96,6 +97,53 @@ TEST(Annotations, KeypointsProjectAndVisibilityFollowsDepthMap) {
   EXPECT_GT(visible, 0u);
   EXPECT_GT(hidden, 0u);
   fs::remove_all(dir);
+}
+
+// A keypoints-only data set: whatever maps are written (none, none with a preview of the first
+// view), every record lists every view with its camera, 2-D keypoints, visibility and box,
+// the same as the run that writes EXR maps (whose visibility the test above checks against
+// the written depth): sampled views and preset cameras.
+TEST(Annotations, EveryViewIsRecordedWhateverMapsAreWritten) {
+  hs_test::TempDir dir;
+  const std::string gestures = hs_test::dataFile("gestures.csv");
+  const struct {
+    const char* name;
+    std::string cameras;
+    size_t views;
+  } cases[] = {{"sampled", "--views 2 --camera-seed 5", 2}, {"presets", "--camera all", 5}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::string base = "generate --poses " + gestures + " --mesh none --size 96x80 " +
+                             c.cameras + " --quiet --out " + dir.file(c.name);
+    const struct {
+      const char* suffix;
+      const char* args;
+    } runs[] = {
+        {"_exr", " --maps exr"}, {"_none", " --maps none"}, {"_preview", " --maps none --preview"}};
+    for (const auto& r : runs) {
+      const hs_test::CliRun run = hs_test::runCli(base + r.suffix + r.args);
+      ASSERT_EQ(run.status, 0) << run.output;
+    }
+    const std::vector<nlohmann::json> ref = hs_test::readManifestRecords(dir.file(c.name) + "_exr");
+    ASSERT_EQ(ref.size(), 13u);
+    for (const char* suffix : {"_none", "_preview"}) {
+      SCOPED_TRACE(suffix);
+      const std::vector<nlohmann::json> got =
+          hs_test::readManifestRecords(dir.file(c.name) + suffix);
+      ASSERT_EQ(got.size(), ref.size());
+      for (size_t i = 0; i < ref.size(); ++i) {
+        ASSERT_EQ(ref[i]["views"].size(), c.views);
+        ASSERT_TRUE(got[i].contains("views")) << "pose " << i;
+        ASSERT_EQ(got[i]["views"].size(), c.views) << "pose " << i;
+        for (size_t v = 0; v < c.views; ++v) {
+          const nlohmann::json &a = ref[i]["views"][v], &b = got[i]["views"][v];
+          EXPECT_FALSE(b.contains("file"));
+          for (const char* key : {"camera", "bbox", "keypoints_camera", "keypoints_2d", "visible"})
+            EXPECT_EQ(b[key], a[key]) << "pose " << i << " view " << v << " " << key;
+        }
+      }
+    }
+  }
 }
 
 } // namespace

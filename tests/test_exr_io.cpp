@@ -258,6 +258,41 @@ TEST_F(Exr, EveryCodecIsLossless) {
   EXPECT_EQ(listing(dir_).size(), 10u); // no temporaries left
 }
 
+TEST_F(Exr, DepthOnlyFileHoldsZAsChannelY) {
+  const hs::RasterMaps maps = testMaps(64, 48);
+  const hs::Camera cam = testCamera();
+  for (int k = 0; k < 5; ++k) {
+    SCOPED_TRACE(kCodecNames[k]);
+    const std::string file = path(std::string(kCodecNames[k]) + "_depth.exr");
+    hs::writeDepthExr(file, maps, cam, testInfo(), kAllCodecs[k]);
+    Imf::InputFile in(file.c_str());
+    const Imf::Header& header = in.header();
+    EXPECT_EQ(channelTypes(header), (std::map<std::string, Imf::PixelType>{{"Y", Imf::FLOAT}}));
+    EXPECT_EQ(header.compression(), kCompressions[k]);
+    const Imath::Box2i dw = header.dataWindow();
+    ASSERT_EQ(dw.max.x + 1, maps.width);
+    ASSERT_EQ(dw.max.y + 1, maps.height);
+    std::vector<float> y(maps.depth.size());
+    Imf::FrameBuffer fb;
+    fb.insert("Y",
+              Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(y.data()), 4, 4 * size_t(maps.width)));
+    in.setFrameBuffer(fb);
+    in.readPixels(dw.min.y, dw.max.y);
+    size_t bad = 0;
+    for (size_t i = 0; i < y.size(); ++i) bad += bits(y[i]) != bits(maps.depth[i]);
+    EXPECT_EQ(bad, 0u);
+    EXPECT_EQ(attr<double>(header, "handsynth:fx"), cam.fx);
+    EXPECT_EQ(attr<double>(header, "handsynth:cy"), cam.cy);
+    const Imath::M44d& m = attr<Imath::M44d>(header, "handsynth:camera_from_hand");
+    EXPECT_EQ(m[1][3], cam.camera_from_hand[7]);
+    EXPECT_EQ(attr<int>(header, "handsynth:pose_index"), int(testInfo().pose_index));
+    EXPECT_EQ(attr<std::string>(header, "handsynth:view"), testInfo().view);
+    EXPECT_EQ(attr<std::string>(header, "handsynth:units"), "mm");
+    EXPECT_TRUE(header.find("handsynth:normals") == header.end());
+  }
+  EXPECT_EQ(listing(dir_).size(), 5u); // no temporaries left
+}
+
 TEST_F(Exr, OverwritesAnExistingFile) {
   hs::RasterMaps maps = testMaps();
   const std::string file = path("maps.exr");

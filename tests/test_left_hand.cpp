@@ -2,6 +2,7 @@
 // hand-space x. Checked against the right hand's own outputs reflected here: PLY vertices and
 // normals, faces wound the other way (so the mesh is still closed and outward), part ids,
 // keypoints, penetration; and the maps: each view is the mirror image of the right hand's.
+#include "host/io/exr_io.h"
 #include "host/io/mesh_io.h"
 #include "host/model/topology.h"
 #include "tests/exr_test_support.h"
@@ -12,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -115,6 +117,86 @@ TEST(LeftHand, IsTheRightHandMirroredWithOutwardFacesKeypointsAndMirroredViews) 
               differ, pixels);
   EXPECT_EQ(views, 13u * 5u);
   EXPECT_LT(double(differ), 0.01 * double(pixels));
+}
+
+// Every view of a left hand is the right hand's view mirrored, pixel for pixel and bit for bit:
+// depth and part at (W-1-x, y) equal the right's at (x, y), normals with their camera x
+// negated, the camera mirrored (hs::mirroredCamera); over sampled views (principal points off
+// the image centre) and the presets.
+TEST(LeftHand, EveryViewIsTheRightViewMirroredExactly) {
+  TempDir dir;
+  const struct {
+    const char* name;
+    std::string args;
+    size_t views;
+  } cases[] = {
+      {"sampled", "--sample prior --count 24 --seed 11 --views 3 --camera-seed 4 --size 96x80", 3},
+      {"presets", "--poses " + hs_test::dataFile("gestures.csv") + " --camera all --size 80x64",
+       5}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    for (const char* hand : {"right", "left"}) {
+      const hs_test::CliRun r =
+          hs_test::runCli("generate " + c.args + " --hand " + hand + " --mesh none --quiet --out " +
+                          dir.file(std::string(c.name) + "_" + hand));
+      ASSERT_EQ(r.status, 0) << r.output;
+    }
+    const std::vector<nlohmann::json> right = hs_test::readManifestRecords(
+                                          dir.file(std::string(c.name) + "_right")),
+                                      left = hs_test::readManifestRecords(
+                                          dir.file(std::string(c.name) + "_left"));
+    ASSERT_EQ(left.size(), right.size());
+    ASSERT_GE(right.size(), 13u);
+    size_t views = 0, pixels = 0, differ = 0;
+    for (size_t i = 0; i < right.size(); ++i) {
+      ASSERT_EQ(left[i]["dofs"], right[i]["dofs"]) << i;
+      ASSERT_EQ(right[i]["views"].size(), c.views);
+      for (size_t v = 0; v < c.views; ++v) {
+        const nlohmann::json &vr = right[i]["views"][v], &vl = left[i]["views"][v];
+        const hs::ExrImage a =
+            hs::readExr(dir.file(std::string(c.name) + "_right/") + vr["file"].get<std::string>());
+        const hs::ExrImage b =
+            hs::readExr(dir.file(std::string(c.name) + "_left/") + vl["file"].get<std::string>());
+        ASSERT_EQ(a.width, b.width);
+        ASSERT_EQ(a.height, b.height);
+        ASSERT_EQ(a.channels.size(), 5u);
+        ASSERT_EQ(b.channels.size(), 5u);
+        // Channels in the file's order: N.X N.Y N.Z Z part.
+        const std::vector<float>& za = a.channels[3].floats;
+        const std::vector<float>& zb = b.channels[3].floats;
+        ASSERT_EQ(a.channels[3].name, "Z");
+        ASSERT_EQ(a.channels[0].name, "N.X");
+        const size_t w = size_t(a.width);
+        for (size_t y = 0; y < size_t(a.height); ++y)
+          for (size_t x = 0; x < w; ++x) {
+            const size_t p = y * w + x, q = y * w + (w - 1 - x);
+            if (std::isfinite(za[p]) || std::isfinite(zb[q])) ++pixels;
+            bool same = std::memcmp(&za[p], &zb[q], sizeof(float)) == 0 &&
+                        a.channels[4].uints[p] == b.channels[4].uints[q];
+            // Half bits: x negated (the sign bit flipped, a zero stays +0), y and z equal.
+            const uint16_t nxa = a.channels[0].halves[p], nxb = b.channels[0].halves[q];
+            same = same && ((nxa & 0x7fff) == 0 ? (nxb & 0x7fff) == 0 : nxb == (nxa ^ 0x8000));
+            for (size_t k = 1; k < 3; ++k)
+              same = same && a.channels[k].halves[p] == b.channels[k].halves[q];
+            differ += !same;
+          }
+        // The camera: the right one mirrored.
+        const nlohmann::json &ca = vr["camera"], &cb = vl["camera"];
+        EXPECT_EQ(cb["cx"].get<double>(), ca["width"].get<double>() - ca["cx"].get<double>());
+        for (size_t k = 0; k < 16; ++k) {
+          const size_t row = k / 4, col = k % 4;
+          const double sign = (row == 0) != (col == 0) ? -1.0 : 1.0;
+          EXPECT_EQ(cb["camera_from_hand"][k].get<double>(),
+                    sign * ca["camera_from_hand"][k].get<double>());
+        }
+        ++views;
+      }
+    }
+    std::printf("  %s: %zu views, %zu of %zu hand pixels differ from the mirrored right view\n",
+                c.name, views, differ, pixels);
+    EXPECT_GT(pixels, views * 100);
+    EXPECT_EQ(differ, 0u);
+  }
 }
 
 // --hand both: a per-pose choice that depends only on the pose's index (and the sampler's

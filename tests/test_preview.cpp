@@ -1,3 +1,4 @@
+#include "host/io/exr_io.h"
 #include "host/io/png.h"
 #include "host/render/preview.h"
 #include "host/render/raster.h"
@@ -5,10 +6,12 @@
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -221,6 +224,112 @@ TEST(Preview, WritePngFailureNamesPathAndLeavesNoTemporary) {
   msg = errorOf([&] { hs::writePng(dir.file("empty.png"), hs::Rgb8Image{}); });
   EXPECT_NE(msg.find(dir.file("empty.png") + ": cannot write PNG: "), std::string::npos) << msg;
   EXPECT_EQ(dir.entries(), std::vector<std::string>{"taken.png"});
+}
+
+// Keypoints over a preview: bones white, visible keypoints filled red, occluded hollow cyan
+// rings of radius 3 (pixel centres within 3 px; a ring only those more than 2 px away), the
+// same on both halves, clipped to each half, nothing for a keypoint behind the camera.
+TEST(Preview, KeypointsDrawnOnBothHalves) {
+  constexpr Rgb kGrey = {40, 40, 40}, kWhite = {255, 255, 255}, kRed = {255, 48, 48},
+                kCyan = {64, 224, 255};
+  const int w = 40, h = 30;
+  hs::Rgb8Image img;
+  img.width = 2 * w;
+  img.height = h;
+  img.pixels.assign(size_t(img.width) * size_t(h) * 3, 40);
+  hs::ViewKeypoints k{};
+  k.in_front.fill(false);
+  k.visible.fill(false);
+  auto set = [&](size_t j, double u, double v, bool visible) {
+    k.pixel[j] = {u, v};
+    k.in_front[j] = true;
+    k.visible[j] = visible;
+  };
+  set(0, 10.5, 10.5, true);  // the wrist, visible
+  set(1, 30.5, 10.5, false); // the thumb's base, occluded: bone 0-1 along row 10
+  set(2, 1e9, -1e9, true);   // far outside: its bone from 1 clipped away
+  set(5, 20.5, 25.5, true);  // index base; bone 0-5 to it
+  k.pixel[6] = {5.5, 5.5};   // index PIP behind the camera (in_front false): nothing drawn
+  set(20, 39.5, 5.5, true);  // the little tip at the right edge (its bone's other end hidden)
+  hs::drawKeypoints(img, k);
+  for (int half = 0; half < 2; ++half) {
+    SCOPED_TRACE(half);
+    const int o = half * w;
+    EXPECT_EQ(pixel(img, o + 10, 10), kRed);
+    EXPECT_EQ(pixel(img, o + 10, 13), kRed);   // 3 px below the centre
+    EXPECT_EQ(pixel(img, o + 10, 14), kGrey);  // 4 px
+    EXPECT_EQ(pixel(img, o + 20, 10), kWhite); // the bone 0-1
+    EXPECT_EQ(pixel(img, o + 33, 10), kCyan);  // the ring, 3 px right of the centre
+    EXPECT_EQ(pixel(img, o + 30, 13), kCyan);
+    EXPECT_EQ(pixel(img, o + 30, 12), kGrey); // inside the ring: hollow
+    EXPECT_EQ(pixel(img, o + 20, 25), kRed);
+    EXPECT_EQ(pixel(img, o + 15, 17), kWhite); // halfway along 0-5: (15.5, 18) -> row 17 or 18
+    EXPECT_EQ(pixel(img, o + 5, 5), kGrey);    // behind the camera
+    EXPECT_EQ(pixel(img, o + 39, 5), kRed);
+  }
+  EXPECT_EQ(pixel(img, w + 1, 5), kGrey); // the left half's dot at its edge does not spill
+  EXPECT_EQ(pixel(img, w + 0, 5), kGrey);
+}
+
+// generate --preview-keypoints: a preview of every view with its keypoints drawn, named in the
+// view's record (preview_keypoints); equal to previewImage of the view's maps (FLOAT normals
+// read back) with drawKeypoints of the manifest's keypoints; the first view's plain preview and
+// the contact sheet keep their bytes.
+TEST(Preview, KeypointPreviewsOfEveryView) {
+  TempDir dir;
+  const std::string args = "generate --poses " + hs_test::dataFile("gestures.csv") +
+                           " --views 2 --camera-seed 2 --float-normals --mesh none --size 64x48 "
+                           "--preview --quiet --out ";
+  ASSERT_EQ(hs_test::runCli(args + dir.file("plain")).status, 0);
+  const hs_test::CliRun r = hs_test::runCli(args + dir.file("kp") + " --preview-keypoints");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::vector<nlohmann::json> records = hs_test::readManifestRecords(dir.file("kp"));
+  ASSERT_EQ(records.size(), 13u);
+  size_t hidden = 0, shown = 0;
+  for (const nlohmann::json& rec : records) {
+    const std::string first = rec["files"]["preview"];
+    EXPECT_EQ(readBytes(dir.file("kp/") + first), readBytes(dir.file("plain/") + first));
+    ASSERT_EQ(rec["views"].size(), 2u);
+    for (const nlohmann::json& view : rec["views"]) {
+      const std::string name = view["preview_keypoints"];
+      char expected_name[96];
+      std::snprintf(expected_name, sizeof expected_name, "previews/%06zu_%s_keypoints.png",
+                    rec["index"].get<size_t>(), view["camera"]["name"].get<std::string>().c_str());
+      EXPECT_EQ(name, expected_name);
+      const hs::ExrImage exr = hs::readExr(dir.file("kp/") + view["file"].get<std::string>());
+      hs::RasterMaps maps;
+      maps.width = exr.width;
+      maps.height = exr.height;
+      const size_t pixels = size_t(exr.width) * size_t(exr.height);
+      maps.normal.resize(3 * pixels);
+      for (const hs::ExrChannel& c : exr.channels) {
+        if (c.name == "Z") maps.depth = c.floats;
+        if (c.name == "part") maps.part = c.uints;
+        for (size_t a = 0; a < 3; ++a)
+          if (c.name == std::string("N.") + "XYZ"[a])
+            for (size_t p = 0; p < pixels; ++p) maps.normal[3 * p + a] = c.floats[p];
+      }
+      hs::ViewKeypoints k{};
+      for (size_t j = 0; j < 21; ++j) {
+        const nlohmann::json& p = view["keypoints_2d"][j];
+        k.in_front[j] = !p.is_null();
+        if (!p.is_null()) k.pixel[j] = {p[0].get<double>(), p[1].get<double>()};
+        k.visible[j] = view["visible"][j].get<bool>();
+        hidden += !k.visible[j];
+        shown += k.visible[j];
+      }
+      hs::Rgb8Image want = hs::previewImage(maps);
+      hs::drawKeypoints(want, k);
+      const hs::Rgb8Image got = hs::readPng(dir.file("kp/") + name);
+      ASSERT_EQ(got.width, want.width);
+      ASSERT_EQ(got.height, want.height);
+      EXPECT_TRUE(got.pixels == want.pixels) << name;
+    }
+  }
+  EXPECT_GT(hidden, 0u);
+  EXPECT_GT(shown, 0u);
+  EXPECT_EQ(readBytes(dir.file("kp/previews/contact_sheet.png")),
+            readBytes(dir.file("plain/previews/contact_sheet.png")));
 }
 
 } // namespace

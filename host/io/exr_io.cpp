@@ -165,17 +165,10 @@ void checkZipLevel(int level) {
     throw Error("EXR zip compression level " + std::to_string(level) + " outside 1..9");
 }
 
-} // namespace
-
-void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
-                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals, int zip_level) {
-  checkZipLevel(zip_level);
-  const int w = maps.width, h = maps.height;
-  assert(w > 0 && h > 0);
-  const size_t pixels = size_t(w) * size_t(h);
-  assert(maps.depth.size() == pixels && maps.part.size() == pixels &&
-         maps.normal.size() == 3 * pixels);
-
+// A view's header: the codec, the camera (handsynth:fx fy cx cy camera_from_hand), the pose and
+// the depth's description.
+Imf::Header viewHeader(const std::string& path, int w, int h, const Camera& camera,
+                       const ExrPoseInfo& info, ExrCodec codec, int zip_level) {
   Imf::Header header(w, h);
   header.compression() = toCompression(codec);
   header.zipCompressionLevel() = zip_level;
@@ -194,6 +187,21 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
   addPoseInfo(header, path, info);
   header.insert(attrName("depth"),
                 Imf::StringAttribute("camera-space z along the optical axis, +inf background"));
+  return header;
+}
+
+} // namespace
+
+void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
+                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals, int zip_level) {
+  checkZipLevel(zip_level);
+  const int w = maps.width, h = maps.height;
+  assert(w > 0 && h > 0);
+  const size_t pixels = size_t(w) * size_t(h);
+  assert(maps.depth.size() == pixels && maps.part.size() == pixels &&
+         maps.normal.size() == 3 * pixels);
+
+  Imf::Header header = viewHeader(path, w, h, camera, info, codec, zip_level);
   header.insert(attrName("normals"),
                 Imf::StringAttribute("unit, camera space: x right, y down, z forward"));
   Imf::addComments(header, "handsynth depth/normal/part map");
@@ -228,6 +236,21 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
   }
   writeExr(path, header, fb, h);
   trimScratch(half_normals);
+}
+
+void writeDepthExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
+                   const ExrPoseInfo& info, ExrCodec codec, int zip_level) {
+  checkZipLevel(zip_level);
+  const int w = maps.width, h = maps.height;
+  assert(w > 0 && h > 0 && maps.depth.size() == size_t(w) * size_t(h));
+  Imf::Header header = viewHeader(path, w, h, camera, info, codec, zip_level);
+  Imf::addComments(header, "handsynth depth map: channel Y holds the Z of the view's map file");
+  // Y: the one channel name general readers (OpenCV, image viewers) take as a grey image.
+  header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+  Imf::FrameBuffer fb;
+  fb.insert("Y", Imf::Slice(Imf::FLOAT, base(maps.depth.data()), sizeof(float),
+                            sizeof(float) * size_t(w)));
+  writeExr(path, header, fb, h);
 }
 
 void writeGeometryImageExr(const std::string& path, const Topology& topo, const float* positions,

@@ -49,6 +49,12 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
                   const ExrPoseInfo& info, ExrCodec codec, bool float_normals,
                   int zip_level = kDefaultExrZipLevel);
 
+// The depth alone, for readers that know only colour and grey channels (OpenCV's imread keeps
+// R, G, B, A and Y and leaves others out): one FLOAT channel Y holding the maps' Z bit for bit
+// (mm, +inf background), with writeMapsExr's header attributes except handsynth:normals.
+void writeDepthExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
+                   const ExrPoseInfo& info, ExrCodec codec, int zip_level = kDefaultExrZipLevel);
+
 // The tessellated mesh as an image: each patch's (T+1) x (T+1) grid is one block of pixels;
 // blocks are laid out in a documented atlas (README): patch p at block column p % 10, block row
 // p / 10, i.e. image width 10 (T+1), height 6 (T+1); pixel (x, y) inside a block = grid column b

@@ -85,6 +85,9 @@ std::string runRecordJson(const GenerateOptions& opt, const HandProfile& profile
                   {"preview", o.preview},
                   {"contact_sheet_poses", o.contact_sheet_poses},
                   {"controlnets", o.controlnets}};
+  // Outputs added later are recorded only when on, so earlier runs' records stay comparable.
+  if (o.depth_exr) r["outputs"]["depth_exr"] = true;
+  if (o.preview_keypoints) r["outputs"]["preview_keypoints"] = true;
   r["size"] = {opt.width, opt.height};
   if (opt.views > 0) {
     r["cameras"] = {{"views", opt.views},
@@ -137,6 +140,10 @@ std::string conventionsJson(const OutputOptions& outputs, HandSide hand,
                            "camera space: p_camera = camera_from_hand * p_hand");
   text("depth", "z-depth along the optical axis in mm (not the distance to the camera centre)");
   text("depth_background", "EXR Z: +infinity; 16-bit PNG: 0");
+  if (outputs.depth_exr)
+    text("depth_exr", "maps/<index>_<camera>_depth.exr (the view's depth_exr): one FLOAT channel "
+                      "Y equal to the map file's Z (mm, +infinity background), for image "
+                      "readers that take only R, G, B, A or Y (OpenCV)");
   appendKey(s, "depth_png16_scale_mm");
   appendDouble(s, outputs.depth_png16 ? kPng16DepthScaleMm : 0.0);
   s += ',';

@@ -54,6 +54,7 @@ struct ViewScratch {
   std::vector<Camera> cameras;
   std::vector<RasterMaps> maps;
   RasterScratch raster;
+  std::vector<float> right_positions, right_normals; // a left pose's right hand
 };
 
 constexpr uint64_t kSideStream = 0x5349444500000000ull; // "SIDE": apart from the sampler's
@@ -71,6 +72,23 @@ void mirrorPose(PosedBatch& posed, size_t i, const Topology& topo) {
   negateEvery(posed.normals.data() + i * topo.vertex_count * 3, topo.vertex_count, 3);
   negateEvery(posed.joints.data() + i * kJointFloatsPerPose, size_t(HS_NUM_JOINTS), 3);
   negateEvery(posed.ctrl.data() + i * kCtrlFloatsPerPose, kCtrlFloatsPerPose / 4, 4);
+}
+
+// A view of the right hand -> the same view of its mirror image, the left hand seen by the
+// mirrored camera (hs::mirroredCamera): columns reversed, normals' camera x negated (0 - x keeps
+// the background's +0).
+void mirrorMaps(RasterMaps& m) {
+  const size_t w = size_t(m.width);
+  for (size_t y = 0; y < size_t(m.height); ++y) {
+    float* depth = m.depth.data() + y * w;
+    uint32_t* part = m.part.data() + y * w;
+    float* normal = m.normal.data() + y * w * 3;
+    std::reverse(depth, depth + w);
+    std::reverse(part, part + w);
+    for (size_t a = 0, b = w - 1; a < b; ++a, --b)
+      std::swap_ranges(normal + a * 3, normal + a * 3 + 3, normal + b * 3);
+    for (size_t x = 0; x < w; ++x) normal[x * 3] = 0.0f - normal[x * 3];
+  }
 }
 
 } // namespace
@@ -125,8 +143,6 @@ PipelineStats runPipeline(PipelineInput& in) {
     if (need != ViewNeed::kNone) {
       ViewScratch& vs = view_scratch.local();
       in.cameras->camerasFor(pose.index, pose.dofs_file, *pose.rig, vs.cameras);
-      if (pose.left)
-        for (Camera& cam : vs.cameras) cam = mirroredCamera(cam);
       if (vs.cameras.size() != in.cameras->viewsPerPose() || vs.cameras.empty())
         throw std::logic_error("camera provider: pose " + std::to_string(pose.index) + " has " +
                                std::to_string(vs.cameras.size()) + " views, expected " +
@@ -134,12 +150,30 @@ PipelineStats runPipeline(PipelineInput& in) {
       const size_t n =
           need == ViewNeed::kAll ? vs.cameras.size() : std::min<size_t>(1, vs.cameras.size());
       if (vs.maps.size() < n) vs.maps.resize(n);
-      for (size_t v = 0; v < n; ++v) {
-        rasterize(vs.maps[v], vs.raster, vs.cameras[v], pose.mesh.positions, pose.mesh.normals,
-                  pose.mesh.vertex_count, pose.mesh.indices, pose.mesh.triangle_count,
-                  pose.mesh.part_ids);
-        pose.views.push_back({&vs.cameras[v], &vs.maps[v]});
+      // A left hand's views are its right hand's, mirrored (README "Left hands"): rasterizing
+      // the mirrored mesh directly would differ at pixel centres on edges (the top-left fill
+      // rule mirrored is another rule) and in the rounding of u = W - (fx x / z + cx).
+      const float* positions = pose.mesh.positions;
+      const float* normals = pose.mesh.normals;
+      const uint32_t* indices = pose.mesh.indices;
+      if (pose.left) {
+        const size_t floats = pose.mesh.vertex_count * 3;
+        vs.right_positions.assign(positions, positions + floats);
+        vs.right_normals.assign(normals, normals + floats);
+        negateEvery(vs.right_positions.data(), pose.mesh.vertex_count, 3);
+        negateEvery(vs.right_normals.data(), pose.mesh.vertex_count, 3);
+        positions = vs.right_positions.data();
+        normals = vs.right_normals.data();
+        indices = topo.indices.data();
       }
+      for (size_t v = 0; v < n; ++v) {
+        rasterize(vs.maps[v], vs.raster, vs.cameras[v], positions, normals, pose.mesh.vertex_count,
+                  indices, pose.mesh.triangle_count, pose.mesh.part_ids);
+        if (pose.left) mirrorMaps(vs.maps[v]);
+      }
+      if (pose.left)
+        for (Camera& cam : vs.cameras) cam = mirroredCamera(cam);
+      for (size_t v = 0; v < n; ++v) pose.views.push_back({&vs.cameras[v], &vs.maps[v]});
     }
     PoseFiles& files = ch.files[i];
     files = PoseFiles();

@@ -63,7 +63,79 @@ Rgb shadeNormal(const float* n) {
   return c;
 }
 
+constexpr Rgb kBone = {255, 255, 255};
+constexpr Rgb kVisible = {255, 48, 48};
+constexpr Rgb kOccluded = {64, 224, 255};
+
+// MediaPipe's 21 keypoints: 0 wrist, then thumb 1-4, index 5-8, middle 9-12, ring 13-16,
+// little 17-20, each from its base to its tip.
+constexpr std::array<std::array<int, 2>, 23> kBones = {{
+    {0, 1},  {1, 2},   {2, 3},   {3, 4},   {0, 5},  {5, 6},   {6, 7},   {7, 8},
+    {0, 9},  {9, 10},  {10, 11}, {11, 12}, {0, 13}, {13, 14}, {14, 15}, {15, 16},
+    {0, 17}, {17, 18}, {18, 19}, {19, 20}, {5, 9},  {9, 13},  {13, 17},
+}};
+
+// One half of a preview: a w x h window at column x0 of the image.
+struct Panel {
+  Rgb8Image& image;
+  int x0, w, h;
+  void set(int x, int y, const Rgb& c) {
+    if (x < 0 || y < 0 || x >= w || y >= h) return;
+    put(image.pixels, size_t(y) * size_t(image.width) + size_t(x0 + x), c);
+  }
+};
+
+// The segment a-b (pixel coordinates: pixel (i, j) covers [i, i+1) x [j, j+1)) clipped to the
+// panel (Liang-Barsky), then one pixel per step along its longer axis.
+void drawLine(Panel& p, std::array<double, 2> a, std::array<double, 2> b, const Rgb& c) {
+  double t0 = 0, t1 = 1;
+  const double d[2] = {b[0] - a[0], b[1] - a[1]};
+  const double lo[2] = {0, 0}, hi[2] = {double(p.w), double(p.h)};
+  for (int k = 0; k < 2; ++k) {
+    if (d[k] == 0) {
+      if (a[k] < lo[k] || a[k] >= hi[k]) return;
+      continue;
+    }
+    double ta = (lo[k] - a[k]) / d[k], tb = (hi[k] - a[k]) / d[k];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return;
+  }
+  const std::array<double, 2> s = {a[0] + t0 * d[0], a[1] + t0 * d[1]};
+  const double len = (t1 - t0) * std::max(std::fabs(d[0]), std::fabs(d[1]));
+  const int steps = int(std::ceil(len));
+  for (int i = 0; i <= steps; ++i) {
+    const double t = steps ? (t1 - t0) * double(i) / double(steps) : 0.0;
+    p.set(int(std::floor(s[0] + t * d[0])), int(std::floor(s[1] + t * d[1])), c);
+  }
+}
+
+// Pixels whose centres lie within kKeypointDotPx of (u, v); a ring keeps only the outer pixel.
+void drawDot(Panel& p, std::array<double, 2> at, bool filled, const Rgb& c) {
+  const int r = kKeypointDotPx;
+  const int cx = int(std::floor(at[0])), cy = int(std::floor(at[1]));
+  for (int y = cy - r - 1; y <= cy + r + 1; ++y)
+    for (int x = cx - r - 1; x <= cx + r + 1; ++x) {
+      const double dist = std::hypot(double(x) + 0.5 - at[0], double(y) + 0.5 - at[1]);
+      if (dist <= double(r) && (filled || dist > double(r) - 1.0)) p.set(x, y, c);
+    }
+}
+
 } // namespace
+
+void drawKeypoints(Rgb8Image& preview, const ViewKeypoints& k) {
+  const int w = preview.width / 2;
+  for (int half = 0; half < 2; ++half) {
+    Panel panel{preview, half * w, w, preview.height};
+    for (const auto& [a, b] : kBones)
+      if (k.in_front[size_t(a)] && k.in_front[size_t(b)])
+        drawLine(panel, k.pixel[size_t(a)], k.pixel[size_t(b)], kBone);
+    for (size_t j = 0; j < k.pixel.size(); ++j)
+      if (k.in_front[j])
+        drawDot(panel, k.pixel[j], k.visible[j], k.visible[j] ? kVisible : kOccluded);
+  }
+}
 
 Rgb8Image previewImage(const RasterMaps& maps) {
   const int w = maps.width, h = maps.height;

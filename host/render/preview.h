@@ -2,6 +2,7 @@
 // (composition only; PNG coding is host/io/png.h).
 #pragma once
 
+#include "host/render/keypoints.h"
 #include "host/render/raster.h"
 
 #include <string>
@@ -19,6 +20,15 @@ struct Rgb8Image {
 // normal as colour), right the depth as a colour ramp normalized to the foreground's own min/max
 // depth; background dark grey. Output width 2 * maps.width, height maps.height.
 Rgb8Image previewImage(const RasterMaps& maps);
+
+// The view's 2-D keypoints (MediaPipe order, as projectKeypoints returns them) drawn over a
+// previewImage, the same on both halves (each preview.width / 2 wide): the skeleton's bones
+// (wrist to each finger's base, along each finger, across the knuckles) as white 1-pixel lines,
+// then each keypoint as a disc of radius kKeypointDotPx: filled red when visible, a hollow
+// cyan ring when occluded. Keypoints behind the camera, and bones with such an end, are not
+// drawn; whatever falls outside a half is clipped to it.
+constexpr int kKeypointDotPx = 3;
+void drawKeypoints(Rgb8Image& preview, const ViewKeypoints& keypoints);
 
 // Contact sheet: images (all the same size) in a grid `columns` wide: image k at
 // x = (k % cols) (w + 2), y = (k / cols) (h + 2) with cols = min(columns, count); 2-pixel black

@@ -1,4 +1,5 @@
-// The EXR outputs (host/io/exr_io.h): maps/<index>_<camera>.exr per rasterized view, and
+// The EXR outputs (host/io/exr_io.h): maps/<index>_<camera>.exr per rasterized view,
+// maps/<index>_<camera>_depth.exr (the depth alone, channel Y, for general image readers) and
 // geometry/<index>.exr, the mesh as a geometry image.
 #include "host/io/exr_io.h"
 #include "host/sinks/sinks.h"
@@ -41,6 +42,32 @@ private:
   RunContext run_;
 };
 
+class DepthExrSink final : public OutputSink {
+public:
+  DepthExrSink(ExrCodec codec, int zip_level) : codec_(codec), zip_level_(zip_level) {}
+
+  ViewNeed views() const override { return ViewNeed::kAll; }
+  void begin(const RunContext& run) override {
+    run_ = run;
+    makeDirectories(run.out_dir + "/maps");
+  }
+  void writePose(const PoseResult& pose, PoseFiles& files) override {
+    ExrPoseInfo info = poseInfo(pose, run_);
+    for (size_t v = 0; v < pose.views.size(); ++v) {
+      const Camera& cam = *pose.views[v].camera;
+      const std::string rel = "maps/" + pose.name + "_" + cam.name + "_depth.exr";
+      info.view = cam.name;
+      writeDepthExr(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info, codec_, zip_level_);
+      files.addViewFile(v, "depth_exr", rel);
+    }
+  }
+
+private:
+  ExrCodec codec_;
+  int zip_level_;
+  RunContext run_;
+};
+
 class GeometryImageSink final : public OutputSink {
 public:
   GeometryImageSink(ExrCodec codec, int zip_level) : codec_(codec), zip_level_(zip_level) {}
@@ -66,6 +93,10 @@ private:
 
 std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals, int zip_level) {
   return std::make_unique<ExrMapsSink>(codec, float_normals, zip_level);
+}
+
+std::unique_ptr<OutputSink> makeDepthExrSink(ExrCodec codec, int zip_level) {
+  return std::make_unique<DepthExrSink>(codec, zip_level);
 }
 
 std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec, int zip_level) {

@@ -117,6 +117,9 @@ void appendPenetration(std::string& out, const Penetration& p) {
 
 class ManifestSink final : public OutputSink {
 public:
+  // Every view's camera, keypoints, visibility (against its depth map) and box are recorded
+  // whatever else is written: a keypoints-only data set (no map files) has them too.
+  ViewNeed views() const override { return ViewNeed::kAll; }
   void begin(const RunContext& run) override {
     run_ = run;
     order_ = jointOrder(run.joint_order);

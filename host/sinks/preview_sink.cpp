@@ -1,7 +1,11 @@
 // previews/<index>.png (the first camera's view, host/render/preview.h) and, for the first
-// poses, previews/contact_sheet.png.
+// poses, previews/contact_sheet.png; with keypoints, previews/<index>_<camera>_keypoints.png
+// for every view, its 2-D keypoints and skeleton drawn (listed per view as
+// "preview_keypoints"). The plain first-view preview stays what `merge` builds the contact
+// sheet from.
 #include "host/io/png.h"
 #include "host/render/preview.h"
+#include "host/sinks/pose_annotations.h"
 #include "host/sinks/sinks.h"
 #include "host/util/file_util.h"
 
@@ -15,9 +19,10 @@ namespace {
 
 class PreviewSink final : public OutputSink {
 public:
-  explicit PreviewSink(size_t sheet_poses) : sheet_poses_(sheet_poses) {}
+  PreviewSink(size_t sheet_poses, bool first_view, bool keypoints)
+      : sheet_poses_(sheet_poses), first_view_(first_view), keypoints_(keypoints) {}
 
-  ViewNeed views() const override { return ViewNeed::kFirst; }
+  ViewNeed views() const override { return keypoints_ ? ViewNeed::kAll : ViewNeed::kFirst; }
   void begin(const RunContext& run) override {
     out_dir_ = run.out_dir;
     first_index_ = run.first_index;
@@ -25,7 +30,7 @@ public:
     makeDirectories(out_dir_ + "/previews");
     // A shard's sheet holds the run's first poses only if it has them (`merge` draws the
     // run's); a resumed run reads back the previews of the poses already listed.
-    for (size_t i = 0; i < run.resume_poses; ++i) {
+    for (size_t i = 0; first_view_ && i < run.resume_poses; ++i) {
       const size_t index = run.shard_first + i;
       if (index - run.first_index >= sheet_poses_) break;
       char name[32];
@@ -35,6 +40,18 @@ public:
   }
   void writePose(const PoseResult& pose, PoseFiles& files) override {
     if (pose.views.empty()) return;
+    if (keypoints_) {
+      const PoseKeypoints keypoints = poseKeypoints(pose);
+      for (size_t v = 0; v < pose.views.size(); ++v) {
+        Rgb8Image img = previewImage(*pose.views[v].maps);
+        drawKeypoints(img, viewKeypoints(keypoints, pose, v));
+        const std::string rel =
+            "previews/" + pose.name + "_" + pose.views[v].camera->name + "_keypoints.png";
+        writePng(out_dir_ + "/" + rel, img);
+        files.addViewFile(v, "preview_keypoints", rel);
+      }
+    }
+    if (!first_view_) return;
     Rgb8Image img = previewImage(*pose.views[0].maps);
     const std::string rel = "previews/" + pose.name + ".png";
     writePng(out_dir_ + "/" + rel, img);
@@ -62,6 +79,7 @@ public:
 
 private:
   size_t sheet_poses_;
+  bool first_view_, keypoints_; // previews/<index>.png and the sheet; the keypoint previews
   size_t first_index_ = 0;
   std::string out_dir_, sheet_name_;
   std::mutex mutex_;
@@ -71,8 +89,9 @@ private:
 
 } // namespace
 
-std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses) {
-  return std::make_unique<PreviewSink>(contact_sheet_poses);
+std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses, bool first_view,
+                                            bool keypoints) {
+  return std::make_unique<PreviewSink>(contact_sheet_poses, first_view, keypoints);
 }
 
 } // namespace hs

@@ -13,6 +13,26 @@ MeshFormat parseMeshFormat(const std::string& name) {
   throw Error("unknown mesh format '" + name + "' (ply, obj, npy, none)");
 }
 
+void parseMapFormats(const std::string& list, OutputOptions& o) {
+  o.maps = o.depth_png16 = o.depth_exr = false;
+  if (list == "none") return;
+  const std::string valid = " (a comma list of exr, png16, depth-exr; or none)";
+  size_t start = 0;
+  while (true) {
+    const size_t comma = list.find(',', start);
+    const std::string item = list.substr(start, comma == std::string::npos ? comma : comma - start);
+    bool* flag = item == "exr"         ? &o.maps
+                 : item == "png16"     ? &o.depth_png16
+                 : item == "depth-exr" ? &o.depth_exr
+                                       : nullptr;
+    if (!flag) throw Error("unknown map format '" + item + "' in '" + list + "'" + valid);
+    if (*flag) throw Error("map format '" + item + "' twice in '" + list + "'" + valid);
+    *flag = true;
+    if (comma == std::string::npos) return;
+    start = comma + 1;
+  }
+}
+
 void SinkTotals::addFile(const std::string& path) {
   bytes += fileSizeOrZero(path);
   ++files;
@@ -28,7 +48,9 @@ std::vector<std::unique_ptr<OutputSink>> makeSinks(const OutputOptions& o) {
   if (o.geometry_image) sinks.push_back(makeGeometryImageSink(o.exr_codec, o.exr_zip_level));
   if (o.maps) sinks.push_back(makeExrMapsSink(o.exr_codec, o.float_normals, o.exr_zip_level));
   if (o.depth_png16) sinks.push_back(makeDepthPng16Sink());
-  if (o.preview) sinks.push_back(makePreviewSink(o.contact_sheet_poses));
+  if (o.depth_exr) sinks.push_back(makeDepthExrSink(o.exr_codec, o.exr_zip_level));
+  if (o.preview || o.preview_keypoints)
+    sinks.push_back(makePreviewSink(o.contact_sheet_poses, o.preview, o.preview_keypoints));
   sinks.push_back(makeManifestSink());
   return sinks;
 }

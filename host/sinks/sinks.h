@@ -21,14 +21,20 @@ struct OutputOptions {
   MeshFormat mesh = MeshFormat::kPly;
   bool maps = true;         // maps/<index>_<camera>.exr
   bool depth_png16 = false; // maps/<index>_<camera>_depth.png (16-bit, kPng16DepthScaleMm)
+  bool depth_exr = false;   // maps/<index>_<camera>_depth.exr (the depth alone, channel Y)
   ExrCodec exr_codec = kDefaultExrCodec;
   int exr_zip_level = kDefaultExrZipLevel; // zlib level of zip / zips, 1..9
   bool float_normals = false;
   bool geometry_image = false;
-  bool preview = false;
+  bool preview = false;            // previews/<index>.png, the first view
+  bool preview_keypoints = false;  // previews/<index>_<camera>_keypoints.png, every view
   size_t contact_sheet_poses = 16; // first poses on previews/contact_sheet.png
   bool controlnets = false;
 };
+
+// `--maps`: "none", or a comma list of "exr", "png16", "depth-exr" (each at most once) ->
+// maps, depth_png16, depth_exr. Throws hs::Error naming the value otherwise.
+void parseMapFormats(const std::string& list, OutputOptions& options);
 
 // The sinks `options` asks for, in the order they run; the manifest is always last (it lists
 // what the others wrote).
@@ -41,7 +47,9 @@ std::unique_ptr<OutputSink> makeNpyBatchSink();
 std::unique_ptr<OutputSink> makeControlNetSink();
 std::unique_ptr<OutputSink> makeGeometryImageSink(ExrCodec codec, int zip_level);
 std::unique_ptr<OutputSink> makeExrMapsSink(ExrCodec codec, bool float_normals, int zip_level);
-std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses);
+std::unique_ptr<OutputSink> makeDepthExrSink(ExrCodec codec, int zip_level);
+std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses, bool first_view,
+                                            bool keypoints);
 std::unique_ptr<OutputSink> makeDepthPng16Sink();
 std::unique_ptr<OutputSink> makeManifestSink();
 

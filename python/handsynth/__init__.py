@@ -26,6 +26,7 @@ from . import _handsynth
 from ._handsynth import Error, Synthesizer, read_exr, set_num_threads
 from .readers import (
     read_batch,
+    read_depth_exr,
     read_depth_png16,
     read_manifest,
     read_maps,
@@ -57,6 +58,7 @@ __all__ = [
     "set_num_threads",
     "read_exr",
     "read_maps",
+    "read_depth_exr",
     "read_depth_png16",
     "read_manifest",
     "read_batch",

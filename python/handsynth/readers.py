@@ -5,6 +5,7 @@
 - read_maps(path): an EXR map file by channel name: depth Z, normals N.X N.Y N.Z, part, with
   the camera and pose attributes.
 - read_depth_png16(path): the 16-bit PNG depth as millimetres.
+- read_depth_exr(path): the depth-only EXR (channel Y) as millimetres.
 - read_batch(out_dir, stem): a batched .npy array (vertices, normals, faces, ...).
 - read_run_record(out_dir): dataset.json / run.json.
 
@@ -86,6 +87,15 @@ def read_maps(path):
         if key.startswith(_PREFIX) and key[len(_PREFIX):] not in out:
             out[key[len(_PREFIX):]] = value
     return out
+
+
+def read_depth_exr(path):
+    """The depth-only EXR (maps/<index>_<camera>_depth.exr, ``maps="depth-exr"``): its one
+    channel Y, float32 millimetres, +inf background; the same values as read_maps' depth."""
+    image = _handsynth.read_exr(os.fspath(path))
+    if "Y" not in image["channels"]:
+        raise ValueError(f"{path}: no channel Y (not a handsynth depth-only EXR)")
+    return image["channels"]["Y"]
 
 
 def read_depth_png16(path):

@@ -13,6 +13,12 @@ Both yield the same items, one per view of a pose, a dict of tensors:
     bbox              (4,) int64: x0, y0, x1, y1 (x1, y1 exclusive), -1 when out of view
     index, view       int64: the pose's global index and the view's number
 
+HandDataset serves what the directory holds: every key above from EXR maps; from depth files
+only (no EXR maps: the depth-only EXR, else the 16-bit PNG, in its 1 mm steps), depth
+without normals and part; from a run that
+wrote no maps, the keypoint items: every key but depth, normals and part (the manifest has
+each view's camera, keypoints, visibility and box whatever maps were written).
+
 HandDataset's normals are the files' (HALF by default: float32 holding half-precision values);
 SynthesizedDataset's are the renderer's float32 (the same values rounded to half are the
 file's). Keypoints are in the run's joint order (the manifest's; for SynthesizedDataset, the
@@ -53,13 +59,17 @@ def split_of(index, splits=None, seed=0):
 
 def _item(depth, normals, part, kp2, kpc, kp3, visible, intrinsics, extrinsics, bbox, index,
           view, background_depth):
-    depth = np.array(depth, dtype=np.float32, copy=True)
-    depth[~np.isfinite(depth)] = background_depth
-    return {
-        "depth": torch.from_numpy(depth)[None],
-        "normals": torch.from_numpy(np.ascontiguousarray(
-            np.moveaxis(np.asarray(normals, dtype=np.float32), -1, 0))),
-        "part": torch.from_numpy(np.asarray(part, dtype=np.int64)),
+    item = {}
+    if depth is not None:
+        depth = np.array(depth, dtype=np.float32, copy=True)
+        depth[~np.isfinite(depth)] = background_depth
+        item["depth"] = torch.from_numpy(depth)[None]
+    if normals is not None:
+        item["normals"] = torch.from_numpy(np.ascontiguousarray(
+            np.moveaxis(np.asarray(normals, dtype=np.float32), -1, 0)))
+    if part is not None:
+        item["part"] = torch.from_numpy(np.asarray(part, dtype=np.int64))
+    item.update({
         "keypoints_2d": torch.from_numpy(np.asarray(kp2, dtype=np.float32)),
         "keypoints_camera": torch.from_numpy(np.asarray(kpc, dtype=np.float32)),
         "keypoints_3d": torch.from_numpy(np.asarray(kp3, dtype=np.float32)),
@@ -69,17 +79,30 @@ def _item(depth, normals, part, kp2, kpc, kp3, visible, intrinsics, extrinsics, 
         "bbox": torch.from_numpy(np.asarray(bbox, dtype=np.int64)),
         "index": torch.tensor(index, dtype=torch.int64),
         "view": torch.tensor(view, dtype=torch.int64),
-    }
+    })
+    return item
+
+
+# Where HandDataset's items take their maps from, best first: a view key of the manifest and
+# what it gives.
+_MAP_SOURCES = (("file", "exr"), ("depth_exr", "depth-exr"), ("depth_png16", "png16"))
 
 
 class HandDataset(Dataset):
-    """A map-style dataset over a directory ``handsynth generate`` wrote (EXR maps; merged
-    shards, or the shards' manifests side by side, included).
+    """A map-style dataset over a directory ``handsynth generate`` wrote (merged shards, or the
+    shards' manifests side by side, included).
 
     split: None (every pose) or a name of `splits` ({name: fraction}, default train 0.8, val
     0.1, test 0.1), assigned per pose by split_of(index, splits, split_seed). views: None
     (every view) or a list of view numbers. Only the manifest is read here; each item opens
-    and closes its EXR file, so the dataset is safe to use with num_workers > 0.
+    and closes its map file, so the dataset is safe to use with num_workers > 0.
+
+    `maps` says what the items hold, from the best source every view has: "exr" (EXR maps:
+    depth, normals, part), "depth-exr" or "png16" (the depth alone, as a one-channel EXR or a
+    16-bit PNG in mm: depth without normals or part) or
+    "none" (no map files: keypoints, cameras and boxes only). A directory whose records have no
+    views (written before every run recorded them) raises ValueError rather than giving 0
+    items.
     """
 
     def __init__(self, out_dir, split=None, splits=None, split_seed=0, views=None,
@@ -90,18 +113,23 @@ class HandDataset(Dataset):
         if split is not None and split not in self.splits:
             raise ValueError(f"split {split!r}: not one of {sorted(self.splits)}")
         records = readers.read_manifest(out_dir)
+        if records and not any(record.get("views") for record in records):
+            raise ValueError(f"{out_dir}: the manifest's records have no views (no cameras, "
+                             "keypoints or boxes per view): nothing to serve")
+        all_views = [view for record in records for view in record.get("views", [])]
+        self.maps = "none"
+        for key, name in _MAP_SOURCES:
+            if all_views and all(key in view for view in all_views):
+                self.maps = name
+                break
         self.items = []
         self.records = {}
         for record in records:
             if split is not None and split_of(record["index"], self.splits, split_seed) != split:
                 continue
-            record_views = record.get("views", [])
-            for v, view in enumerate(record_views):
+            for v in range(len(record.get("views", []))):
                 if views is not None and v not in views:
                     continue
-                if "file" not in view:
-                    raise ValueError(f"{out_dir}: pose {record['index']} has no map file "
-                                     "(generate with --maps exr)")
                 self.items.append((record["index"], v))
             self.records[record["index"]] = record
 
@@ -112,15 +140,22 @@ class HandDataset(Dataset):
         index, v = self.items[i]
         record = self.records[index]
         view = record["views"][v]
-        maps = readers.read_maps(f"{self.out_dir}/{view['file']}")
+        depth = normals = part = None
+        if self.maps == "exr":
+            maps = readers.read_maps(f"{self.out_dir}/{view['file']}")
+            depth, normals, part = maps["depth"], maps["normals"], maps["part"]
+        elif self.maps == "depth-exr":
+            depth = readers.read_depth_exr(f"{self.out_dir}/{view['depth_exr']}")
+        elif self.maps == "png16":
+            depth = readers.read_depth_png16(f"{self.out_dir}/{view['depth_png16']}")
         cam = view["camera"]
         intrinsics = [[cam["fx"], 0, cam["cx"]], [0, cam["fy"], cam["cy"]], [0, 0, 1]]
         extrinsics = np.asarray(cam["camera_from_hand"], dtype=np.float64).reshape(4, 4)
         kp2 = [[math.nan, math.nan] if p is None else p for p in view["keypoints_2d"]]
         bbox = view["bbox"] if view["bbox"] is not None else [-1, -1, -1, -1]
-        return _item(maps["depth"], maps["normals"], maps["part"], kp2,
-                     view["keypoints_camera"], record["keypoints_hand"], view["visible"],
-                     intrinsics, extrinsics, bbox, index, v, self.background_depth)
+        return _item(depth, normals, part, kp2, view["keypoints_camera"],
+                     record["keypoints_hand"], view["visible"], intrinsics, extrinsics, bbox,
+                     index, v, self.background_depth)
 
 
 class SynthesizedDataset(IterableDataset):

@@ -2,6 +2,7 @@
 SynthesizedDataset's items against a generated directory of the same samples; workers' sample
 sets disjoint; the same seed, the same stream."""
 
+import json
 import math
 import os
 
@@ -161,3 +162,56 @@ def test_a_dataset_iterated_in_the_parent_then_forked_gives_the_same_items():
     assert len(in_workers) == 8
     for a, b in zip(in_parent, in_workers):
         _assert_items_equal(a, b)
+
+
+def _kp2(view):
+    return np.array([[math.nan] * 2 if p is None else p for p in view["keypoints_2d"]],
+                    dtype=np.float32)
+
+
+@pytest.mark.parametrize("maps", ["none", "png16", "depth-exr"])
+def test_hand_dataset_serves_runs_without_exr_maps(sampled_run, tmp_path, maps):
+    """A keypoints-only run (maps none) gives keypoint items, a depth-only run (16-bit PNG or
+    the depth-only EXR) depth items; both without normals and part, each view of the EXR run's
+    keypoints, cameras and boxes."""
+    from conftest import run_cli
+    out = tmp_path / maps
+    run_cli("generate", *SAMPLED, "--count", "12", "--maps", maps, "--out", out)
+    data = HandDataset(out, background_depth=-1.0)
+    whole = HandDataset(sampled_run, background_depth=-1.0)
+    assert data.maps == maps and whole.maps == "exr"
+    assert len(data) == len(whole) == 12 * 2
+    keys = {"depth"} if maps != "none" else set()
+    records = handsynth.read_manifest(out)
+    for i in range(len(data)):
+        item, full = data[i], whole[i]
+        assert set(item) == set(full) - {"depth", "normals", "part"} | keys
+        for key in set(item) - {"depth"}:
+            assert torch.equal(torch.nan_to_num(item[key]), torch.nan_to_num(full[key])), key
+        view = records[i // 2]["views"][i % 2]
+        np.testing.assert_array_equal(item["keypoints_2d"].numpy(), _kp2(view))
+        if maps == "none":
+            continue
+        assert item["depth"].shape == full["depth"].shape
+        background = full["depth"] == -1.0
+        assert torch.equal(item["depth"] == -1.0, background)
+        if maps == "png16":  # whole millimetres: within 0.5 mm of the EXR's depth
+            assert float((item["depth"] - full["depth"]).abs().max()) <= 0.5
+        else:
+            assert torch.equal(item["depth"], full["depth"])
+    batch = next(iter(DataLoader(data, batch_size=4)))
+    assert batch["keypoints_2d"].shape == (4, 21, 2)
+
+
+def test_hand_dataset_refuses_records_without_views(sampled_run, tmp_path):
+    """Records without views (nothing per view to serve) raise instead of giving 0 items."""
+    out = tmp_path / "old"
+    out.mkdir()
+    with open(os.path.join(sampled_run, "manifest.jsonl")) as f:
+        lines = [json.loads(line) for line in f]
+    with open(out / "manifest.jsonl", "w") as f:
+        for record in lines:
+            record.pop("views")
+            f.write(json.dumps(record) + "\n")
+    with pytest.raises(ValueError, match="no views"):
+        HandDataset(out)
