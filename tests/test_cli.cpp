@@ -260,6 +260,15 @@ TEST(Cli, BadOptionsAndPaths) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("stl"), std::string::npos) << r.output;
 
+  // --maps: a comma list of known formats, each once, or none alone.
+  for (const char* maps : {"exr,foo", "exrs", "exr,exr", "none,exr", "exr,"}) {
+    r = run("generate --poses " + data("gestures.csv") + " --out " + (tmp / "o") + " --maps " +
+            maps);
+    EXPECT_EQ(r.status, 1) << maps;
+    EXPECT_NE(r.output.find("map format"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(tmp / "o")) << maps;
+  }
+
   r = run("generate --poses " + data("gestures.csv") + " --out " + (tmp / "o") + " --tess 0");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("--tess"), std::string::npos) << r.output;

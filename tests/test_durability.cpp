@@ -269,6 +269,7 @@ void expectRecordsComplete(const std::vector<nlohmann::json>& records, const std
     }
     if (rec.contains("views"))
       for (const auto& view : rec["views"]) {
+        if (!view.contains("file")) continue; // --maps none: the view is recorded, no file
         const std::string rel = view["file"].get<std::string>();
         EXPECT_EQ(perPoseFileProblem(out, rel, vertices), "") << "record " << i << " " << rel;
       }
@@ -425,10 +426,10 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
   const std::string poses = writeBigPoseFile(tmp, times);
   const size_t total = bigPoseCount(times);
   const std::string out = tmp / "out", log = tmp / "log.txt";
-  const pid_t pid =
-      spawn({HANDSYNTH_CLI, "generate", "--poses", poses, "--out", out, "--tess", "2", "--mesh",
-             "none", "--maps", "none", "--chunk", "65536", "--quiet", "--backend", "tbb"},
-            log);
+  const pid_t pid = spawn({HANDSYNTH_CLI, "generate", "--poses", poses, "--out", out, "--tess", "2",
+                           "--mesh", "none", "--maps", "none", "--size", "16x16", "--chunk",
+                           "65536", "--quiet", "--backend", "tbb"},
+                          log);
   ASSERT_GT(pid, 0);
   const std::string manifest = out + "/manifest.jsonl";
   const auto deadline = std::chrono::steady_clock::now() + waitLimit(8);
