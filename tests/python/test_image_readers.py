@@ -1,6 +1,7 @@
 """The map files in the image readers people use: OpenCV (python3-opencv) reads the depth-only
-EXR (maps="depth-exr": channel Y) as the depth, equal to the Z channel handsynth's reader gives;
-on the default map file (channels Z, N.X N.Y N.Z, part) it returns zeros, as the README says."""
+EXR (maps="depth-exr": channel Y) as the depth, equal to the Z channel handsynth's reader gives,
+and the 16-bit PNG as its uint16 millimetres; on the default map file (channels Z, N.X N.Y N.Z,
+part) it returns zeros, as the README says."""
 
 import os
 
@@ -21,7 +22,7 @@ def run(tmp_path_factory):
     from conftest import run_cli
     out = tmp_path_factory.mktemp("readers") / "run"
     run_cli("generate", "--sample", "prior", "--count", "4", "--seed", "5", "--views", "2",
-            "--size", "64x48", "--tess", "4", "--mesh", "none", "--maps", "exr,depth-exr",
+            "--size", "64x48", "--tess", "4", "--mesh", "none", "--maps", "exr,depth-exr,png16",
             "--backend", "tbb", "--quiet", "--out", out)
     return out
 
@@ -42,6 +43,12 @@ def test_opencv_reads_the_depth_only_exr_as_the_depth(run):
             np.testing.assert_array_equal(depth, z)  # +inf background included
             np.testing.assert_array_equal(
                 handsynth.read_depth_exr(os.path.join(run, view["depth_exr"])), z)
+            # The 16-bit PNG: uint16 millimetres as stored (0 background).
+            units = cv2.imread(os.path.join(run, view["depth_png16"]), cv2.IMREAD_UNCHANGED)
+            assert units.dtype == np.uint16 and units.shape == (48, 64)
+            png = handsynth.read_depth_png16(os.path.join(run, view["depth_png16"]))
+            np.testing.assert_array_equal(np.where(units == 0, np.inf, units.astype(np.float32)),
+                                          png)
     conventions = handsynth.read_run_record(run)["conventions"]
     assert "Y" in conventions["depth_exr"]
 
