@@ -14,10 +14,10 @@ Both yield the same items, one per view of a pose, a dict of tensors:
     index, view       int64: the pose's global index and the view's number
 
 HandDataset serves what the directory holds: every key above from EXR maps; from depth files
-only (no EXR maps: the depth-only EXR, else the 16-bit PNG, in its 1 mm steps), depth
-without normals and part; from a run that
-wrote no maps, the keypoint items: every key but depth, normals and part (the manifest has
-each view's camera, keypoints, visibility and box whatever maps were written).
+only (no EXR maps: the depth-only EXR, else the 16-bit PNG, in its 1 mm steps), depth without
+normals and part; from a run that wrote no maps, the keypoint items: every key but depth,
+normals and part (the manifest has each view's camera, keypoints, visibility and box whatever
+maps were written).
 
 HandDataset's normals are the files' (HALF by default: float32 holding half-precision values);
 SynthesizedDataset's are the renderer's float32 (the same values rounded to half are the
@@ -99,10 +99,9 @@ class HandDataset(Dataset):
 
     `maps` says what the items hold, from the best source every view has: "exr" (EXR maps:
     depth, normals, part), "depth-exr" or "png16" (the depth alone, as a one-channel EXR or a
-    16-bit PNG in mm: depth without normals or part) or
-    "none" (no map files: keypoints, cameras and boxes only). A directory whose records have no
-    views (written before every run recorded them) raises ValueError rather than giving 0
-    items.
+    16-bit PNG in mm: depth without normals or part) or "none" (no map files: keypoints,
+    cameras and boxes only). A directory whose records have no views raises ValueError rather
+    than giving 0 items.
     """
 
     def __init__(self, out_dir, split=None, splits=None, split_seed=0, views=None,
