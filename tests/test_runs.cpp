@@ -616,4 +616,40 @@ TEST(Runs, AResumeRefusalNamesTheChangedNestedField) {
   EXPECT_NE(r2.output.find("outputs.mesh: 0 -> 1"), std::string::npos) << r2.output;
 }
 
+TEST(Runs, EveryOutputIsMergedFromOwnDirectoriesAndOverwritten) {
+  // Every per-pose and per-view file kind, in shards in their own directories: the merge moves
+  // each in (the single run byte for byte); --overwrite of a killed run leaves none behind.
+  TempDir dir;
+  const std::string poses = posesHead(dir, 24);
+  auto args = [&](const std::string& out, const std::string& extra) {
+    return "generate --poses " + poses +
+           " --mesh ply --controlnets --geometry-image --maps exr,png16,depth-exr --preview "
+           "--preview-keypoints --camera back,palm --size 48x48 --tess 4 --backend tbb --quiet "
+           "--chunk 4 --out " +
+           out + extra;
+  };
+  ASSERT_EQ(hs_test::runCli(args(dir / "whole", "")).status, 0);
+  std::vector<std::string> shards;
+  for (int i = 0; i < 3; ++i) {
+    shards.push_back(dir / ("s" + std::to_string(i)));
+    hs_test::CliRun r = hs_test::runCli(args(shards.back(), " --shard " + std::to_string(i) + "/3"));
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  hs_test::CliRun m = hs_test::runCli(mergeArgs(dir / "merged", shards));
+  ASSERT_EQ(m.status, 0) << m.output;
+  EXPECT_EQ(treeDifference(dir / "whole", dir / "merged"), "");
+  const std::string out = dir / "killed";
+  std::vector<std::string> argv = words(args(out, ""));
+  interruptAfter(argv, dir / "log", out + "/manifest.jsonl", 4, SIGKILL);
+  hs_test::CliRun o = hs_test::runCli(
+      "generate --poses " + posesHead(dir, 3) + " --mesh none --maps none --quiet --out " + out +
+      " --overwrite");
+  ASSERT_EQ(o.status, 0) << o.output;
+  ASSERT_EQ(hs_test::runCli("generate --poses " + posesHead(dir, 3) +
+                            " --mesh none --maps none --quiet --out " + dir / "fresh")
+                .status,
+            0);
+  EXPECT_EQ(treeDifference(dir / "fresh", out), "");
+}
+
 } // namespace

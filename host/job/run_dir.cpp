@@ -326,8 +326,8 @@ std::vector<std::string> listedFiles(const nlohmann::json& rec) {
     for (const nlohmann::json& view : *views)
       if (view.is_object())
         for (const auto& [key, value] : view.items())
-          if (key == "file" || key == "depth_png16" ||
-              (key.size() > 5 && key.compare(key.size() - 5, 5, "_file") == 0))
+          if (key == "file" || key == "depth_png16" || key == "depth_exr" ||
+              key == "preview_keypoints")
             add(value);
   return out;
 }
