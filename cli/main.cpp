@@ -21,9 +21,14 @@
 #include <CLI/CLI.hpp>
 
 #include <array>
+#include <cctype>
+#include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <limits>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -141,10 +146,38 @@ CLI::Validator oneOf(std::vector<std::string> names) {
   return CLI::IsMember(std::move(names));
 }
 
+// Every integer flag: decimal digits only, lo..hi. CLI11 alone converts with strtoull/strtoll
+// in base 0, unchecked for overflow: "-1" in an unsigned flag becomes 2^64 - 1,
+// 18446744073709551616 is clamped to it, and " 5", "+5", "0x10" and "010" (= 8) pass. As a
+// transform (a check's validator may not change the text) it runs before that conversion and
+// hands it the digits without leading zeros ("010" is 10): CLI11 converts the number checked. Its
+// messages read as CLI::Range's ("--chunk: Value -1 not in range 1 to 65536").
+CLI::Validator wholeNumber(uint64_t lo, uint64_t hi) {
+  const std::string range = std::to_string(lo) + " to " + std::to_string(hi);
+  return CLI::Validator(
+      [lo, hi, range](std::string& text) -> std::string {
+        const bool digits =
+            !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+        const bool negative = text.size() > 1 && text[0] == '-' &&
+                              text.find_first_not_of("0123456789", 1) == std::string::npos;
+        if (negative) return "Value " + text + " not in range " + range;
+        if (!digits)
+          return "Value '" + text + "' is not a whole number (decimal digits only, " + range + ")";
+        errno = 0;
+        const unsigned long long v = std::strtoull(text.c_str(), nullptr, 10);
+        if (errno == ERANGE || v < lo || v > hi) return "Value " + text + " not in range " + range;
+        text = std::to_string(v);
+        return std::string();
+      },
+      "UINT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]");
+}
+constexpr uint64_t kAnySeed = std::numeric_limits<uint64_t>::max();
+
 // The sampler's flags (handsynth sample, and generate --sample). Weights "fist:2,open:1".
 struct SamplerFlags {
   hs::SamplerOptions opt;
   std::string weights;
+  CLI::Option* weights_opt = nullptr;
   std::string shapes = "mean";
   hs::ShapeMode shapeMode() const {
     return shapes == "sample" ? hs::ShapeMode::kSample : hs::ShapeMode::kMean;
@@ -168,9 +201,11 @@ struct SamplerFlags {
 void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
   auto add = [&](CLI::Option* option, const char* modes) { f.flags.emplace_back(option, modes); };
   add(app->add_option("--count", f.opt.count, "Number of samples (default 1000)")
-          ->check(CLI::Range(size_t(1), size_t(1) << 40)),
+          ->transform(wholeNumber(1, uint64_t(1) << 40)),
       "");
-  add(app->add_option("--seed", f.opt.seed, "Random seed (default 0)"), "");
+  add(app->add_option("--seed", f.opt.seed, "Random seed (default 0)")
+          ->transform(wholeNumber(0, kAnySeed)),
+      "");
   add(app->add_option("--rotation", f.opt.rotation_deg,
                       "Global rotation range: rot_x, rot_y, rot_z uniform in +-DEG (default 30)")
           ->check(CLI::Range(0.0, 180.0)),
@@ -192,15 +227,16 @@ void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
   add(app->add_option("--gestures", f.opt.gestures_path,
                       "gestures/sequence: gesture file (default data/gestures.csv)"),
       "gestures, sequence");
-  add(app->add_option("--weights", f.weights, "gestures/sequence: weights, e.g. fist:2,open:1"),
-      "gestures, sequence");
+  f.weights_opt =
+      app->add_option("--weights", f.weights, "gestures/sequence: weights, e.g. fist:2,open:1");
+  add(f.weights_opt, "gestures, sequence");
   add(app->add_option("--noise", f.opt.noise_deg,
                       "gestures/sequence: per-DOF noise +-DEG (default 5)")
           ->check(CLI::Range(0.0, 90.0)),
       "gestures, sequence");
   add(app->add_option("--frames", f.opt.frames,
                       "sequence: frames per sequence (default 30; --count a multiple of it)")
-          ->check(CLI::Range(size_t(1), size_t(100000))),
+          ->transform(wholeNumber(1, 100000)),
       "sequence");
   add(app->add_option("--fps", f.opt.fps, "sequence: frames per second (default 30)")
           ->check(CLI::Range(0.001, 10000.0)),
@@ -211,7 +247,7 @@ void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
           ->check(CLI::Range(0.0, 1000.0)),
       "");
   add(app->add_option("--attempts", f.opt.max_attempts, "Draws per sample at most (default 32)")
-          ->check(CLI::Range(1, 4096)),
+          ->transform(wholeNumber(1, 4096)),
       "");
   add(app->add_option("--shapes", f.shapes,
                       "Hand shapes: mean (default, the profile) or sample (a shape per sample "
@@ -220,20 +256,33 @@ void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
       "");
 }
 
-// "fist:2,open:1" -> [(fist, 2), (open, 1)].
-std::vector<std::pair<std::string, double>> parseWeights(const std::string& text) {
+// "fist:2,open:1" -> [(fist, 2), (open, 1)]; not given: {} (every gesture weight 1). An empty
+// list or entry (",", a trailing comma), a blank before a weight and a name given twice are
+// errors naming the flag and the text.
+std::vector<std::pair<std::string, double>> parseWeights(const SamplerFlags& flags) {
   std::vector<std::pair<std::string, double>> out;
-  size_t start = 0;
-  while (start < text.size()) {
+  if (flags.weights_opt->count() == 0) return out;
+  const std::string& text = flags.weights;
+  if (text.empty()) throw hs::Error("--weights: empty (expected NAME:WEIGHT,...)");
+  std::set<std::string> names;
+  for (size_t start = 0;;) {
     size_t comma = text.find(',', start);
     if (comma == std::string::npos) comma = text.size();
     const std::string item = text.substr(start, comma - start);
+    if (item.empty())
+      throw hs::Error("--weights: '" + text + "': an empty entry (a comma too many)");
     const size_t colon = item.rfind(':');
+    const char* number = colon == std::string::npos ? nullptr : item.c_str() + colon + 1;
     char* end = nullptr;
-    const double w = colon == std::string::npos ? 0 : std::strtod(item.c_str() + colon + 1, &end);
-    if (colon == std::string::npos || colon == 0 || end == item.c_str() + colon + 1 || *end)
+    const double w = number ? std::strtod(number, &end) : 0;
+    if (!number || colon == 0 || end == number || *end ||
+        std::isspace(static_cast<unsigned char>(*number)))
       throw hs::Error("--weights: '" + item + "': expected NAME:WEIGHT");
-    out.emplace_back(item.substr(0, colon), w);
+    const std::string name = item.substr(0, colon);
+    if (!names.insert(name).second)
+      throw hs::Error("--weights: '" + text + "': gesture '" + name + "' given twice");
+    out.emplace_back(name, w);
+    if (comma == text.size()) break;
     start = comma + 1;
   }
   return out;
@@ -252,7 +301,7 @@ int main(int argc, char** argv) {
   int info_tess = hs::kDefaultTess;
   CLI::App* info = app.add_subcommand("info", "Print vertex, face and patch counts, part ids");
   info->add_option("--tess", info_tess, "Quads per patch side")
-      ->check(CLI::Range(hs::kMinTess, hs::kMaxTess));
+      ->transform(wholeNumber(hs::kMinTess, hs::kMaxTess));
   std::string info_profile = "default";
   info->add_option("--profile", info_profile, "Hand profile name (default, paper) or .json path");
 
@@ -266,7 +315,7 @@ int main(int argc, char** argv) {
   section->add_option("--compare", sec.compare, "A second profile drawn over it (blue)");
   section->add_option("--z", sec.z, "Section planes, mm (comma list)")->delimiter(',');
   section->add_option("--tess", sec.tess, "Quads per patch side")
-      ->check(CLI::Range(hs::kMinTess, hs::kMaxTess));
+      ->transform(wholeNumber(hs::kMinTess, hs::kMaxTess));
   section->add_option("--scale", sec.scale, "Pixels per mm")->check(CLI::Range(0.5, 40.0));
 
   hs::GenerateOptions gen;
@@ -295,7 +344,7 @@ int main(int argc, char** argv) {
       });
   generate->add_option("--profile", gen.profile, "Hand profile name (default, paper) or .json");
   generate->add_option("--tess", gen.tess, "Quads per patch side (2..64, default 8)")
-      ->check(CLI::Range(hs::kMinTess, hs::kMaxTess));
+      ->transform(wholeNumber(hs::kMinTess, hs::kMaxTess));
   generate->add_option("--mesh", mesh_format, "Mesh output: ply, obj, npy or none")
       ->check(oneOf({"ply", "obj", "npy", "none"}));
   generate
@@ -320,7 +369,7 @@ int main(int argc, char** argv) {
   generate
       ->add_option("--exr-zip-level", gen.outputs.exr_zip_level,
                    "zlib level of the zip and zips codecs, 1 (fastest) .. 9 (smallest); default 3")
-      ->check(CLI::Range(1, 9));
+      ->transform(wholeNumber(1, 9));
   generate->add_flag("--float-normals", gen.outputs.float_normals,
                      "Normals as FLOAT (default HALF)");
   generate->add_flag("--geometry-image", gen.outputs.geometry_image,
@@ -328,9 +377,9 @@ int main(int argc, char** argv) {
   generate->add_flag("--preview", gen.outputs.preview,
                      "Also write PNG previews and a contact sheet");
   generate->add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")
-      ->check(CLI::Range(0, 1024));
+      ->transform(wholeNumber(0, 1024));
   generate->add_option("--chunk", gen.chunk, "Poses per pipeline chunk (1..65536, default 64)")
-      ->check(CLI::Range(1, 65536));
+      ->transform(wholeNumber(1, 65536));
   generate->add_flag("--clamp", gen.rows.clamp,
                      "Clamp values outside the joint limits (else: error)");
   generate->add_flag("--controlnets", gen.outputs.controlnets,
@@ -343,12 +392,13 @@ int main(int argc, char** argv) {
       ->add_option("--cl-device", gen.cl_device,
                    "OpenCL device index (see 'handsynth devices'; default "
                    "$HANDSYNTH_CL_DEVICE or 0)")
-      ->check(CLI::Range(0, 1023));
+      ->transform(wholeNumber(0, 1023));
   generate->add_flag("--quiet", gen.quiet, "No progress and no summary on stderr");
   std::string shard;
-  generate->add_option("--shard", shard,
-                       "I/N: make slice I (0-based) of N of the poses, with its own manifest "
-                       "and lock; 'slurm': I and N from SLURM_ARRAY_TASK_ID/COUNT");
+  CLI::Option* shard_opt =
+      generate->add_option("--shard", shard,
+                           "I/N: make slice I (0-based) of N of the poses, with its own manifest "
+                           "and lock; 'slurm': I and N from SLURM_ARRAY_TASK_ID/COUNT");
   generate
       ->add_option("--format", gen.rows.format,
                    "Pose file format: csv or npy (default: from the extension; needed for "
@@ -369,7 +419,7 @@ int main(int argc, char** argv) {
   CLI::Option* camera_opt = generate->get_option("--camera");
   CLI::Option* views_opt =
       generate->add_option("--views", gen.views, "Sampled cameras: K views per pose (1..256)")
-          ->check(CLI::Range(1, 256));
+          ->transform(wholeNumber(1, 256));
   views_opt->excludes(camera_opt);
   CLI::Option* setup_opt =
       generate
@@ -382,8 +432,10 @@ int main(int argc, char** argv) {
                        "With --views: frame each view so the keypoints span this fraction of "
                        "min(W, H) (0 = off)")
           ->check(CLI::Range(0.0, 1.0));
-  CLI::Option* camseed_opt = generate->add_option("--camera-seed", gen.camera_seed,
-                                                  "With --views: seed (default: --seed, or 0)");
+  CLI::Option* camseed_opt = generate
+                                 ->add_option("--camera-seed", gen.camera_seed,
+                                              "With --views: seed (default: --seed, or 0)")
+                                 ->transform(wholeNumber(0, kAnySeed));
   CLI::Option* minpx_opt =
       generate
           ->add_option("--min-pixels", gen.min_pixels,
@@ -411,7 +463,7 @@ int main(int argc, char** argv) {
       ->check(oneOf({"uniform", "prior", "gestures", "sequence"}));
   sample->add_option("--profile", samp.profile, "Hand profile name or .json path");
   sample->add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")
-      ->check(CLI::Range(0, 1024));
+      ->transform(wholeNumber(0, 1024));
   sample->add_flag("--quiet", samp.quiet, "No summary on stderr");
   addSamplerFlags(sample, samp_flags);
 
@@ -457,7 +509,7 @@ int main(int argc, char** argv) {
       samp_flags.check(samp_mode, true);
       samp.sampler = samp_flags.opt;
       samp.sampler.mode = hs::parseSampleMode(samp_mode);
-      samp.sampler.weights = parseWeights(samp_flags.weights);
+      samp.sampler.weights = parseWeights(samp_flags);
       samp.sampler.shapes = samp_flags.shapeMode();
       hs::ProcessSettings process(threads);
       for (const std::string& note : process.notices())
@@ -474,7 +526,7 @@ int main(int argc, char** argv) {
       if (!gen_sample.empty()) {
         gen.sample = gen_sampler.opt;
         gen.sample->mode = hs::parseSampleMode(gen_sample);
-        gen.sample->weights = parseWeights(gen_sampler.weights);
+        gen.sample->weights = parseWeights(gen_sampler);
         gen.sample->shapes = gen_sampler.shapeMode();
       }
       gen.outputs.mesh = hs::parseMeshFormat(mesh_format);
@@ -485,7 +537,7 @@ int main(int argc, char** argv) {
       gen.width = wh[0];
       gen.height = wh[1];
       gen.outputs.exr_codec = hs::parseExrCodec(codec);
-      if (!shard.empty()) gen.shard = hs::parseShard(shard);
+      if (shard_opt->count()) gen.shard = hs::parseShard(shard); // '' too: an error
       hs::setFsyncEveryFile(fsync_all);
       // Before any OpenCL or oneTBB work: the thread caps, OpenEXR's pool, the allocator.
       hs::ProcessSettings process(threads);

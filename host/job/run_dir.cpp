@@ -25,11 +25,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Decimal digits only: strtoull alone would also take leading blanks (" 1") and a sign.
 size_t parseIndex(const std::string& text, const std::string& what) {
-  char* end = nullptr;
   errno = 0;
-  const unsigned long long v = std::strtoull(text.c_str(), &end, 10);
-  if (text.empty() || *end || errno || text[0] == '-' || text[0] == '+')
+  const unsigned long long v = std::strtoull(text.c_str(), nullptr, 10);
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos || errno)
     throw Error(what + ": '" + text + "' is not a non-negative integer");
   return size_t(v);
 }

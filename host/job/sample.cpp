@@ -1,6 +1,7 @@
 #include "host/job/sample.h"
 
 #include "host/eval/posed_mesh.h"
+#include "host/job/interrupt.h"
 #include "host/model/dofs.h"
 #include "host/model/shape.h"
 #include "host/model/topology.h"
@@ -18,6 +19,7 @@
 #include <cinttypes>
 #include <cstring>
 #include <memory>
+#include <sys/stat.h>
 #include <vector>
 
 #ifndef HANDSYNTH_VERSION
@@ -34,6 +36,14 @@ bool endsWith(const std::string& s, const char* suffix) {
 }
 
 constexpr size_t kChunk = 4096;
+
+// An output name taken by something that is not a file (a directory, say) is refused before
+// any sample is drawn, naming it.
+void checkWritable(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw Error(path + ": exists and is not a regular file (sample writes it)");
+}
 
 } // namespace
 
@@ -107,7 +117,22 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   const bool shaped = opt.sampler.shapes == ShapeMode::kSample;
   const size_t row_floats = size_t(kNumDofs) + (shaped ? size_t(kShapeDims) : 0);
 
+  checkWritable(opt.out);
+  checkWritable(opt.out + ".json");
+
+  // Both outputs under temporaries until complete; a second signal (which ends the process at
+  // once, host/job/interrupt.h) removes them too.
   AtomicFile out(opt.out, /*sync=*/true);
+  const UnlinkOnSecondSignal out_guard(out.tempPath());
+  AtomicFile record(opt.out + ".json", /*sync=*/true);
+  const UnlinkOnSecondSignal record_guard(record.tempPath());
+  // A signal stops the run with nothing written (the destructors remove both temporaries).
+  auto stopIfAsked = [&](size_t drawn) {
+    if (const int sig = interruptSignal())
+      throw Interrupted(sig, "stopped by " + signalName(sig) + " after " + std::to_string(drawn) +
+                                 " of " + std::to_string(count) + " samples: nothing written (" +
+                                 opt.out + " and " + opt.out + ".json as they were)");
+  };
   if (csv) {
     std::string header = "id";
     if (sequence) header += ",time_s";
@@ -129,10 +154,12 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
     info.assign(n, SampleInfo());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i < r.end(); ++i) {
+        if (interruptSignal()) return; // the chunk is dropped below
         float* row = &values[i * row_floats];
         info[i] = sampler.draw(first + i, row, shaped ? row + kNumDofs : nullptr);
       }
     });
+    stopIfAsked(first);
     std::string text;
     for (size_t i = 0; i < n; ++i) {
       totals.samples++;
@@ -167,10 +194,17 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   }
   std::string extra;
   if (npy && named) extra = ",\"rows\":[" + rows + "]";
-  AtomicFile record(opt.out + ".json", /*sync=*/true);
   record.write(samplerRecordJson(sampler, totals, extra));
-  out.commit();
-  record.commit();
+  // Both or neither: both are flushed and fsynced before either is renamed (every write error
+  // first), then the record goes in first, then the pose file; if that last rename fails, the
+  // record is undone (the old one put back), so no pose file is ever left without its record
+  // and nothing that existed before is lost (host/util/file_util.h commitTogether). The record
+  // first: even a kill between the two renames never leaves a new pose file beside no record or
+  // an older run's record (ids and times of .npy rows are only in the record).
+  record.finish();
+  out.finish();
+  stopIfAsked(count); // a signal during the fsyncs still leaves nothing
+  commitTogether(record, out);
 
   SampleReport report;
   report.samples = totals.samples;

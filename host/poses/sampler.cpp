@@ -141,6 +141,17 @@ PoseSampler::PoseSampler(const HandProfile& profile, SamplerOptions options, Pen
       cumulative_.push_back(acc += x / total);
       distinct_gestures_ += x > 0;
     }
+    // A sequence goes from its first key gesture to another one (keyPose): with a single
+    // gesture of positive weight it would go from that gesture to itself.
+    if (o.mode == SampleMode::kSequence && distinct_gestures_ < 2) {
+      std::string only;
+      for (size_t i = 0; i < gestures_.count; ++i)
+        if (w[i] > 0) only = gestures_.ids[i];
+      throw Error(
+          std::string(o.weights.empty() ? "--gestures: " + path + " holds" : "--weights: gives") +
+          " one gesture of weight > 0 ('" + only +
+          "'); a sequence goes from one gesture to another, so it needs at least two");
+    }
     // Rounding: the last gesture of positive weight ends at exactly 1.
     for (size_t i = cumulative_.size(); i-- > 0;) {
       cumulative_[i] = 1.0;
@@ -388,9 +399,7 @@ std::string PoseSampler::settingsJson() const {
     appendDouble(s, o.mcp_correlation);
   }
   if (o.mode == SampleMode::kGestures || o.mode == SampleMode::kSequence) {
-    s += ',';
-    appendKey(s, "gestures");
-    appendJsonString(s, o.gestures_path.empty() ? "data/gestures.csv (bundled)" : o.gestures_path);
+    // The gesture file by its content only (no path): the same file anywhere, the same record.
     s += ',';
     appendKey(s, "gestures_fnv1a64");
     char hash[32];

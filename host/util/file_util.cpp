@@ -94,13 +94,13 @@ void setFsyncEveryFile(bool on) {
   g_fsync_every_file = on;
 }
 
-void AtomicFile::commit() {
-  if (committed_) return;
+void AtomicFile::finish() {
+  if (committed_ || finished_) return;
   // A file that saw any error is never renamed into place (the destructor removes it).
   if (failed_) throw Error(path_ + ": not written: an earlier write failed");
   if (!file_) throw Error(path_ + ": write failed: file already closed");
   // Buffered data reaches the kernel only here: a full disk usually shows up in fflush/fclose.
-  failed_ = true; // until the rename succeeds
+  failed_ = true; // until flushed, synced and closed
   errno = 0;
   if (std::fflush(file_) != 0) writeFailed(path_, errno ? errno : EIO);
   const bool sync = sync_ || g_fsync_every_file;
@@ -109,10 +109,65 @@ void AtomicFile::commit() {
   file_ = nullptr; // fclose releases the stream even when it fails
   errno = 0;
   if (std::fclose(f) != 0) writeFailed(path_, errno ? errno : EIO);
+  failed_ = false;
+  finished_ = true;
+}
+
+void AtomicFile::commit() {
+  if (committed_) return;
+  if (failed_) throw Error(path_ + ": not written: an earlier write failed");
+  finish();
+  failed_ = true; // until the rename succeeds
   if (std::rename(temp_path_.c_str(), path_.c_str()) != 0) writeFailed(path_, errno);
+  temp_path_.clear();
   if (g_fsync_every_file) syncDirectoryOf(path_);
   failed_ = false;
   committed_ = true;
+}
+
+void commitTogether(AtomicFile& first, AtomicFile& second) {
+  if (first.committed_ || second.committed_)
+    throw Error(first.path_ + ", " + second.path_ + ": commitTogether after a commit");
+  if (first.failed_) throw Error(first.path_ + ": not written: an earlier write failed");
+  if (second.failed_) throw Error(second.path_ + ": not written: an earlier write failed");
+  first.finish();
+  second.finish();
+  // The file `first` replaces, kept until `second` is in place (a temporary's name, so a run
+  // killed right here leaves what the next run into the directory removes).
+  const std::string prefix = first.path_ + ".tmp." + std::to_string(long(getpid())) + ".";
+  std::string backup;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    std::string candidate = prefix + std::to_string(temp_counter.fetch_add(1));
+    if (::link(first.path_.c_str(), candidate.c_str()) == 0) {
+      backup = std::move(candidate);
+      break;
+    }
+    if (errno != EEXIST) break; // no old file (or no hard links here): nothing to keep
+  }
+  if (std::rename(first.temp_path_.c_str(), first.path_.c_str()) != 0) {
+    const int err = errno;
+    if (!backup.empty()) ::unlink(backup.c_str());
+    first.failed_ = true;
+    writeFailed(first.path_, err);
+  }
+  first.temp_path_.clear();
+  first.committed_ = true;
+  if (std::rename(second.temp_path_.c_str(), second.path_.c_str()) != 0) {
+    const int err = errno;
+    // Undo `first`: the old file back under its name (atomically), or the new one removed.
+    const bool undone = backup.empty() ? ::unlink(first.path_.c_str()) == 0
+                                       : std::rename(backup.c_str(), first.path_.c_str()) == 0;
+    second.failed_ = true;
+    throw Error(second.path_ + ": write failed: " + std::strerror(err) + "; " + first.path_ +
+                (undone ? " left as it was before" : " could not be put back"));
+  }
+  second.temp_path_.clear();
+  second.committed_ = true;
+  if (!backup.empty()) ::unlink(backup.c_str());
+  if (g_fsync_every_file) {
+    syncDirectoryOf(first.path_);
+    syncDirectoryOf(second.path_);
+  }
 }
 
 AppendFile::AppendFile(std::string path) : path_(std::move(path)) {

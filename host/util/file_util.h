@@ -34,16 +34,33 @@ public:
   // Overwrite bytes already written at `offset` (e.g. a header whose counts are known only at
   // the end), then continue appending at the end.
   void rewriteAt(size_t offset, const void* data, size_t size);
+  // Everything commit() does but the rename: flush, fsync (as for commit) and close, each
+  // checked (a full disk shows up here). No write after it; commit() then only renames.
+  void finish();
   void commit();
   const std::string& path() const { return path_; }
+  // The temporary's name (empty once committed or when the constructor failed).
+  const std::string& tempPath() const { return temp_path_; }
 
 private:
+  friend void commitTogether(AtomicFile& first, AtomicFile& second);
   std::string path_, temp_path_;
   std::FILE* file_ = nullptr;
+  bool finished_ = false;
   bool committed_ = false;
   bool failed_ = false;
   bool sync_ = false;
 };
+
+// Commits two files in one directory or neither: a file and the record that describes it.
+// Both are finished first, so every write error comes before any rename; then `first` is
+// renamed into place, the file it replaces kept as a hard link under a temporary name, then
+// `second`. If the second rename fails, `first` is undone (the old file put back, or the new one
+// removed when there was none) and hs::Error names `second`: nothing that existed before is lost.
+// What no program can prevent: a process killed between the two renames (microseconds) leaves
+// `first` new and `second` as it was, plus that hard link (a temporary, `<first>.tmp.PID.N`);
+// and on a file system without hard links an old `first` cannot be put back.
+void commitTogether(AtomicFile& first, AtomicFile& second);
 
 // Durability (README "Outputs"): per-pose files are renamed into place without fsync by default
 // (a power cut may lose the last seconds of them; the manifest then lists files that a resumed
