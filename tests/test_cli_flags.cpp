@@ -63,7 +63,7 @@ TEST(CliFlags, IntegerFlagsTakeDecimalDigitsInTheirRangeOnly) {
     for (const std::string& value : {std::string("-1"), above, std::string("99999999999999999999")})
       expectRefused(dir, f.command + " " + f.flag + " " + value,
                     {f.flag + ": Value " + value + " not in range"});
-    for (const std::string& value : {" 5", "+5", "5 ", "0x10", "1.5", "5e3", "", "-", "seven"})
+    for (const char* value : {" 5", "+5", "5 ", "0x10", "1.5", "5e3", "", "-", "seven"})
       expectRefused(dir, f.command + " " + f.flag + " '" + value + "'",
                     {f.flag + ": Value '" + value + "' is not a whole number"});
   }
@@ -145,7 +145,7 @@ TEST(CliFlags, MalformedShardsAreRefused) {
   TempDir dir;
   const std::string generate =
       "generate --poses " + hs_test::dataFile("gestures.csv") + " --out " + dir / "g";
-  for (const std::string shard : {" 1/3", "1/ 3", "1/3 ", "+1/3", "1/+3", "-0/3", "1/3/5", "0x1/3"})
+  for (const char* shard : {" 1/3", "1/ 3", "1/3 ", "+1/3", "1/+3", "-0/3", "1/3/5", "0x1/3"})
     expectRefused(dir, generate + " --shard '" + shard + "'",
                   {"--shard: '", "is not a non-negative integer"});
   expectRefused(dir, generate + " --shard ''", {"--shard: '': expected I/N"});
