@@ -39,8 +39,10 @@ struct SampleReport {
 
 // Writes `out` (CSV: id, time_s for sequences, the 26 DOFs, the 12 shape factors when
 // sampled; NPY: float32 (count, 26), or (count, 38) with shapes; ids and times in the record)
-// and `<out>.json`, each under its final name only when complete. Throws hs::Error naming the
-// option or file.
+// and `<out>.json`, both or neither, under their final names only when complete (a name taken by
+// a non-file is refused before any draw). Throws hs::Error naming the option or file, and
+// hs::Interrupted when a signal (host/job/interrupt.h) stopped it: nothing written then, no
+// temporary left.
 SampleReport runSample(const SampleJobOptions& options, std::FILE* log);
 
 } // namespace hs
