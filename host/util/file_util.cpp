@@ -136,13 +136,15 @@ void commitTogether(AtomicFile& first, AtomicFile& second) {
   // killed right here leaves what the next run into the directory removes).
   const std::string prefix = first.path_ + ".tmp." + std::to_string(long(getpid())) + ".";
   std::string backup;
+  bool had_old = true; // until link() says there is none
   for (int attempt = 0; attempt < 100; ++attempt) {
     std::string candidate = prefix + std::to_string(temp_counter.fetch_add(1));
     if (::link(first.path_.c_str(), candidate.c_str()) == 0) {
       backup = std::move(candidate);
       break;
     }
-    if (errno != EEXIST) break; // no old file (or no hard links here): nothing to keep
+    if (errno == ENOENT) had_old = false;
+    if (errno != EEXIST) break; // no old file, or none kept (a file system without links)
   }
   if (std::rename(first.temp_path_.c_str(), first.path_.c_str()) != 0) {
     const int err = errno;
@@ -154,9 +156,11 @@ void commitTogether(AtomicFile& first, AtomicFile& second) {
   first.committed_ = true;
   if (std::rename(second.temp_path_.c_str(), second.path_.c_str()) != 0) {
     const int err = errno;
-    // Undo `first`: the old file back under its name (atomically), or the new one removed.
-    const bool undone = backup.empty() ? ::unlink(first.path_.c_str()) == 0
-                                       : std::rename(backup.c_str(), first.path_.c_str()) == 0;
+    // Undo `first`: the old file back under its name (atomically), or the new one removed
+    // when there was none. (An old one that could not be kept is gone: said so.)
+    const bool undone = !backup.empty() ? std::rename(backup.c_str(), first.path_.c_str()) == 0
+                        : !had_old      ? ::unlink(first.path_.c_str()) == 0
+                                        : false;
     second.failed_ = true;
     throw Error(second.path_ + ": write failed: " + std::strerror(err) + "; " + first.path_ +
                 (undone ? " left as it was before" : " could not be put back"));
