@@ -15,10 +15,23 @@ option(HANDSYNTH_WITH_OPENCL "Build the OpenCL evaluator (PoCL); OFF builds the 
 # Issue 13: the Python module (python/), built when pybind11 and Python 3 are found.
 option(HANDSYNTH_WITH_PYTHON "Build the Python module when pybind11 is found" ON)
 include(GNUInstallDirs)
-# Where `cmake --install` puts the module: Debian's layout, so that a /usr install (the .deb)
-# is on /usr/bin/python3's path.
-set(HANDSYNTH_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
-    "Install directory of the Python package handsynth, relative to the prefix")
+# Where `cmake --install` puts the module, relative to the prefix. Empty: where Debian's
+# python3 imports from for that prefix, decided when installing (the prefix may be given
+# then): lib/python3/dist-packages under a prefix ending in /usr (the .deb),
+# lib/python3.X/dist-packages under any other (/usr/local: on Debian's sys.path).
+set(HANDSYNTH_PYTHON_INSTALL_DIR "" CACHE STRING
+    "Install directory of the Python package handsynth, relative to the prefix (empty: Debian's python3 layout for the prefix)")
+# A cache from before the automatic layout holds its old default: automatic now.
+if(NOT DEFINED CACHE{HANDSYNTH_PYTHON_LAYOUT_AUTO} AND
+   HANDSYNTH_PYTHON_INSTALL_DIR STREQUAL "lib/python3/dist-packages")
+  set_property(CACHE HANDSYNTH_PYTHON_INSTALL_DIR PROPERTY VALUE "")
+endif()
+set(HANDSYNTH_PYTHON_LAYOUT_AUTO ON CACHE INTERNAL "")
+if(HANDSYNTH_PYTHON_INSTALL_DIR)
+  set(HANDSYNTH_PYTHON_LAYOUT_DIR "${HANDSYNTH_PYTHON_INSTALL_DIR}")
+else()
+  set(HANDSYNTH_PYTHON_LAYOUT_DIR "lib/python3/dist-packages") # the same depth as python3.X
+endif()
 set(HANDSYNTH_DATA_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/handsynth")
 # Issue 12: sanitizers for the whole build (e.g. "address,undefined" or "thread"), and the
 # libFuzzer targets of the input readers (clang; tests/fuzz, run by .ci/fuzz).
@@ -127,7 +140,7 @@ target_link_libraries(handsynth_core PUBLIC TBB::tbb nlohmann_json::nlohmann_jso
 # source tree's data/ for binaries inside this build tree only.
 file(RELATIVE_PATH HANDSYNTH_DATA_FROM_BIN "/prefix/${CMAKE_INSTALL_BINDIR}"
      "/prefix/${HANDSYNTH_DATA_INSTALL_DIR}")
-file(RELATIVE_PATH HANDSYNTH_DATA_FROM_PYTHON "/prefix/${HANDSYNTH_PYTHON_INSTALL_DIR}/handsynth"
+file(RELATIVE_PATH HANDSYNTH_DATA_FROM_PYTHON "/prefix/${HANDSYNTH_PYTHON_LAYOUT_DIR}/handsynth"
      "/prefix/${HANDSYNTH_DATA_INSTALL_DIR}")
 target_compile_definitions(handsynth_core PUBLIC
   HANDSYNTH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data" HANDSYNTH_VERSION="${PROJECT_VERSION}")
@@ -272,15 +285,34 @@ install(FILES data/figures/oblique_camera.json data/figures/palm_camera.json
         DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR}/cameras)
 install(PROGRAMS cli/slurm/handsynth-array.sbatch cli/slurm/handsynth-merge.sbatch
         DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR}/slurm)
+install(FILES LICENSE cmake/debian/copyright DESTINATION ${CMAKE_INSTALL_DOCDIR})
 if(HANDSYNTH_PYTHON_BUILT)
-  install(TARGETS _handsynth LIBRARY DESTINATION ${HANDSYNTH_PYTHON_INSTALL_DIR}/handsynth)
-  install(FILES ${HANDSYNTH_PYTHON_FILES} DESTINATION ${HANDSYNTH_PYTHON_INSTALL_DIR}/handsynth)
+  if(HANDSYNTH_PYTHON_INSTALL_DIR)
+    set(HANDSYNTH_PYTHON_DEST "${HANDSYNTH_PYTHON_INSTALL_DIR}")
+  else()
+    # Decided at install time from the prefix then in effect (cpack installs under a staging
+    # directory ending in /usr).
+    install(CODE "
+      if(CMAKE_INSTALL_PREFIX MATCHES \"(^|/)usr/?$\")
+        set(HANDSYNTH_PYTHON_DEST lib/python3/dist-packages)
+      else()
+        set(HANDSYNTH_PYTHON_DEST lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages)
+      endif()")
+    set(HANDSYNTH_PYTHON_DEST "\${HANDSYNTH_PYTHON_DEST}")
+  endif()
+  install(TARGETS _handsynth LIBRARY DESTINATION ${HANDSYNTH_PYTHON_DEST}/handsynth)
+  install(FILES ${HANDSYNTH_PYTHON_FILES} DESTINATION ${HANDSYNTH_PYTHON_DEST}/handsynth)
   install(DIRECTORY python/examples DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR}/python)
 endif()
 
 # `cpack -G DEB` (in the build directory): a .deb for Debian 12 that installs to /usr. Its
 # library dependencies come from dpkg-shlibdeps (dpkg-dev); the module's Python ones are
-# declared. Build it with -DHANDSYNTH_NATIVE=OFF for other machines than the build machine.
+# declared. It is built from a portable build only (-DHANDSYNTH_NATIVE=OFF: the x86-64
+# baseline): cpack refuses a -march=native one (cmake/cpack_project_config.cmake). Licence:
+# Apache-2.0 (LICENSE; the package's copyright file, cmake/debian/copyright).
+set(CPACK_HANDSYNTH_NATIVE ${HANDSYNTH_NATIVE})
+set(CPACK_PROJECT_CONFIG_FILE ${CMAKE_CURRENT_SOURCE_DIR}/cmake/cpack_project_config.cmake)
+set(CPACK_RESOURCE_FILE_LICENSE ${CMAKE_CURRENT_SOURCE_DIR}/LICENSE)
 set(CPACK_PACKAGE_NAME handsynth)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_CONTACT "handsynth developers <handsynth@localhost>")

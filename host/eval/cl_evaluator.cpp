@@ -6,18 +6,45 @@
 #include "kernel_sources.h"
 
 #include <CL/cl.h>
+#include <pthread.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
 namespace hs {
 
+const char* const kClForkMessage =
+    "OpenCL is unusable in this process: it was forked from a process that had already "
+    "started OpenCL, and PoCL's runtime does not survive fork (its calls would wait forever); "
+    "use the oneTBB back end (backend \"tbb\") in forked processes such as DataLoader "
+    "workers, or start them with the spawn or forkserver method";
+
 namespace {
+
+// Set in the child of a fork that happened after this process started OpenCL (and inherited
+// by the child's own children: the flag is copied and the handler runs again).
+std::atomic<bool> g_cl_inherited{false};
+
+void markChildOfOpenClProcess() {
+  g_cl_inherited.store(true, std::memory_order_relaxed);
+}
+
+// Called before the first OpenCL call of this process (and again, harmlessly, later).
+void noteOpenClStarting() {
+  static std::once_flag registered;
+  std::call_once(registered, [] { pthread_atfork(nullptr, nullptr, markChildOfOpenClProcess); });
+}
+
+void refuseIfInherited() {
+  if (openClInheritedThroughFork()) throw Error(kClForkMessage);
+}
 
 void check(cl_int err, const char* what) {
   if (err != CL_SUCCESS)
@@ -55,6 +82,8 @@ struct FlatDevice {
 
 std::vector<FlatDevice> allDevices() {
   std::vector<FlatDevice> out;
+  if (openClInheritedThroughFork()) return out;
+  noteOpenClStarting();
   cl_uint np = 0;
   if (clGetPlatformIDs(0, nullptr, &np) != CL_SUCCESS || np == 0) return out;
   std::vector<cl_platform_id> platforms(np);
@@ -77,6 +106,10 @@ constexpr size_t kNetsGroup = 1;
 constexpr size_t kSurfacesGroup = 64;
 
 } // namespace
+
+bool openClInheritedThroughFork() {
+  return g_cl_inherited.load(std::memory_order_relaxed);
+}
 
 std::vector<ClDeviceInfo> listClDevices() {
   std::vector<ClDeviceInfo> out;
@@ -184,6 +217,7 @@ private:
 ClEvaluatorImpl::ClEvaluatorImpl(int device_index, const Topology& topo,
                                  const std::string& source_suffix)
     : ClEvaluator(topo) {
+  refuseIfInherited();
   std::vector<FlatDevice> devices = allDevices();
   if (devices.empty())
     throw Error("OpenCL: no platform or device found (is pocl-opencl-icd installed?)");
@@ -247,6 +281,7 @@ ClEvaluatorImpl::ClEvaluatorImpl(int device_index, const Topology& topo,
 
 void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                                   size_t count) {
+  refuseIfInherited(); // an evaluator made before the fork: its queue's threads are gone
   if (count == 0) return;
   if (rigs.stride > 1) throw std::logic_error("controlNets: rig stride must be 0 or 1");
   cl_int err;
@@ -284,6 +319,7 @@ void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, RigSpan rigs, cons
 }
 
 void ClEvaluatorImpl::surfaces(float* positions, float* normals, const float* ctrl, size_t count) {
+  refuseIfInherited();
   if (count == 0) return;
   const Topology& topo = topology();
   const size_t ctrl_bytes = count * kCtrlFloatsPerPose * sizeof(float);

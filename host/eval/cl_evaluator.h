@@ -22,8 +22,20 @@ struct ClDeviceInfo {
   unsigned native_width_float;
 };
 
-// Every OpenCL device of every platform; empty (not an error) when there is no platform.
+// Every OpenCL device of every platform; empty (not an error) when there is no platform, or in
+// a process that inherited an OpenCL runtime through fork (below).
 std::vector<ClDeviceInfo> listClDevices();
+
+// Fork: PoCL's runtime (its device threads, its queues) belongs to the process that started it
+// and does not survive fork(): in a child, the first enqueue or release waits forever for a
+// device thread that stayed in the parent. This layer records that the process started an
+// OpenCL runtime (any call of this file's functions) and, from then on, a pthread_atfork child
+// handler marks every child as having inherited it. In such a child nothing here calls OpenCL:
+// makeClEvaluator and an inherited evaluator's calls throw hs::Error (kClForkMessage), and
+// inherited handles are leaked on purpose, never released (host/eval/cl_handle.h).
+bool openClInheritedThroughFork();
+// Why, and what to do instead (worded for any caller: no command-line flag).
+extern const char* const kClForkMessage;
 
 // Device index `auto` takes: $HANDSYNTH_CL_DEVICE if set, else 0. Throws hs::Error naming the
 // variable when it is not a non-negative integer.

@@ -1,6 +1,10 @@
 // handsynth (internal to host/eval): one move-only owner per OpenCL handle (rule of zero:
-// nothing is released twice, nothing leaks on an error path).
+// nothing is released twice, nothing leaks on an error path). In a process that inherited the
+// runtime through fork the handles are leaked instead: releasing them would wait on the
+// parent's device threads (host/eval/cl_evaluator.h, openClInheritedThroughFork).
 #pragma once
+
+#include "host/eval/cl_evaluator.h"
 
 #include <CL/cl.h>
 
@@ -29,7 +33,7 @@ public:
   const Handle* address() const { return &handle_; }
   explicit operator bool() const { return handle_ != nullptr; }
   void reset(Handle handle = nullptr) {
-    if (handle_) Release(handle_);
+    if (handle_ && !openClInheritedThroughFork()) Release(handle_);
     handle_ = handle;
   }
 

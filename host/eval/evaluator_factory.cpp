@@ -32,11 +32,21 @@ EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_devi
     choice.evaluator = makeTbbEvaluator(topo);
     return choice;
   }
+  // A child forked after its parent started OpenCL cannot use it (host/eval/cl_evaluator.h).
+  if (openClInheritedThroughFork()) {
+    if (backend == Backend::kOpenCl)
+      throw Error(std::string("OpenCL back end requested but unusable: ") + kClForkMessage);
+    choice.notice = "back end: oneTBB (OpenCL unusable: this process was forked after its "
+                    "parent started OpenCL, which does not survive fork)";
+    choice.evaluator = makeTbbEvaluator(topo);
+    return choice;
+  }
   try {
     std::unique_ptr<ClEvaluator> cl =
         makeClEvaluator(cl_device >= 0 ? cl_device : defaultClDevice(), topo);
     if (backend == Backend::kAuto) choice.notice = "back end: OpenCL on " + cl->deviceName();
     choice.evaluator = std::move(cl);
+    choice.opencl = true;
   } catch (const Error& e) {
     if (backend == Backend::kOpenCl)
       throw Error(std::string("OpenCL back end requested but unusable: ") + e.what());

@@ -1,5 +1,6 @@
 #include "host/job/synthesizer.h"
 
+#include "host/eval/cl_evaluator.h"
 #include "host/job/pipeline.h"
 #include "host/poses/array_pose_source.h"
 #include "host/render/camera_provider.h"
@@ -33,6 +34,7 @@ Synthesizer::Synthesizer(const SynthesizerOptions& options)
   EvaluatorChoice choice = makeEvaluator(options.backend, topo_, options.cl_device);
   evaluator_ = std::move(choice.evaluator);
   notice_ = choice.notice;
+  opencl_ = choice.opencl;
 }
 
 Synthesizer::~Synthesizer() = default;
@@ -73,6 +75,15 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
   run.profile = &profile_;
 
   std::lock_guard<std::mutex> lock(mutex_);
+  if (opencl_ && openClInheritedThroughFork()) {
+    // Made before a fork: its PoCL queue would wait forever here (host/eval/cl_evaluator.h).
+    if (options_.backend != Backend::kAuto)
+      throw Error(std::string("OpenCL back end requested but unusable: ") + kClForkMessage);
+    EvaluatorChoice choice = makeEvaluator(Backend::kAuto, topo_, options_.cl_device);
+    evaluator_ = std::move(choice.evaluator); // the old one's handles are leaked, not released
+    notice_ = choice.notice;
+    opencl_ = false;
+  }
   sink->begin(run);
   PipelineInput input;
   input.hand = options_.hand;

@@ -69,7 +69,9 @@ public:
   size_t viewCount(const ViewOptions& views) const;
   // Runs the poses through the pipeline into `targets` (its first, count and views must match
   // `poses` and `views`; the other pointers choose what is filled). Throws hs::Error on a bad
-  // pose (naming the row and column) or camera spec before anything is filled.
+  // pose (naming the row and column) or camera spec before anything is filled. Called in a
+  // child forked after the OpenCL evaluator was made: an auto back end switches to oneTBB
+  // (notice() says so), an explicit "opencl" one throws hs::Error naming the fix; never hangs.
   void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets);
 
 private:
@@ -78,6 +80,7 @@ private:
   Topology topo_;
   std::unique_ptr<Evaluator> evaluator_;
   std::string notice_;
+  bool opencl_ = false; // evaluator_ is the OpenCL one
   std::mutex mutex_;
 };
 

@@ -62,8 +62,8 @@ def main():
         length=args.steps * args.batch, seed=args.seed, mode="prior",
         sampler={"shapes": "sample", "max_penetration_mm": 0},
         synthesizer={"tess": 6, "backend": "tbb", "hand": "both"},
-        render={"views": 1, "camera_setup": "sphere", "fit": 0.8, "size": (SIZE, SIZE),
-                "camera_seed": args.seed},
+        render={"views": 1, "camera_setup": "sphere", "fit": 0.8, "height": SIZE,
+                "width": SIZE, "camera_seed": args.seed},
         block=args.batch)
     loader = DataLoader(data, batch_size=args.batch, num_workers=args.workers)
     model = KeypointNet()

@@ -12,6 +12,12 @@ Both yield the same items, one per view of a pose, a dict of tensors:
     intrinsics        (3, 3) float32;  extrinsics (4, 4) float32 (camera_from_hand)
     bbox              (4,) int64: x0, y0, x1, y1 (x1, y1 exclusive), -1 when out of view
     index, view       int64: the pose's global index and the view's number
+    side              int64: 0 a right hand, 1 a left hand (hand="left"/"both")
+    dofs              (26,) float32: the pose (file units: degrees, mm; handsynth.dofs())
+    shape             (12,) float32: the hand-shape factors (handsynth.shape_factors();
+                      all 1 for the mean shape)
+
+`transform`: a callable applied to each item (the dict) before it is yielded / returned.
 
 HandDataset's normals are the files' (HALF by default: float32 holding half-precision values);
 SynthesizedDataset's are the renderer's float32 (the same values rounded to half are the
@@ -28,8 +34,8 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset, IterableDataset, get_worker_info
 
-from . import readers
-from ._handsynth import Synthesizer, camera_count, sample, set_num_threads
+from . import Synthesizer, _size, dofs, readers, sample, shape_factors
+from ._handsynth import camera_count, set_num_threads
 
 DEFAULT_SPLITS = {"train": 0.8, "val": 0.1, "test": 0.1}
 
@@ -52,7 +58,7 @@ def split_of(index, splits=None, seed=0):
 
 
 def _item(depth, normals, part, kp2, kpc, kp3, visible, intrinsics, extrinsics, bbox, index,
-          view, background_depth):
+          view, background_depth, left, pose, shape):
     depth = np.array(depth, dtype=np.float32, copy=True)
     depth[~np.isfinite(depth)] = background_depth
     return {
@@ -69,6 +75,9 @@ def _item(depth, normals, part, kp2, kpc, kp3, visible, intrinsics, extrinsics, 
         "bbox": torch.from_numpy(np.asarray(bbox, dtype=np.int64)),
         "index": torch.tensor(index, dtype=torch.int64),
         "view": torch.tensor(view, dtype=torch.int64),
+        "side": torch.tensor(1 if left else 0, dtype=torch.int64),
+        "dofs": torch.from_numpy(np.array(pose, dtype=np.float32, copy=True)),
+        "shape": torch.from_numpy(np.array(shape, dtype=np.float32, copy=True)),
     }
 
 
@@ -83,7 +92,10 @@ class HandDataset(Dataset):
     """
 
     def __init__(self, out_dir, split=None, splits=None, split_seed=0, views=None,
-                 background_depth=0.0):
+                 background_depth=0.0, transform=None):
+        if transform is not None and not callable(transform):
+            raise TypeError(f"transform: expected a callable, got {type(transform).__name__}")
+        self.transform = transform
         self.out_dir = out_dir
         self.background_depth = float(background_depth)
         self.splits = DEFAULT_SPLITS if splits is None else dict(splits)
@@ -118,9 +130,20 @@ class HandDataset(Dataset):
         extrinsics = np.asarray(cam["camera_from_hand"], dtype=np.float64).reshape(4, 4)
         kp2 = [[math.nan, math.nan] if p is None else p for p in view["keypoints_2d"]]
         bbox = view["bbox"] if view["bbox"] is not None else [-1, -1, -1, -1]
-        return _item(maps["depth"], maps["normals"], maps["part"], kp2,
+        pose = [record["dofs"][name] for name in dofs()]
+        shape = record.get("shape")
+        factors = [1.0 if shape is None else shape[name[len("shape_"):]]
+                   for name in shape_factors()]
+        item = _item(maps["depth"], maps["normals"], maps["part"], kp2,
                      view["keypoints_camera"], record["keypoints_hand"], view["visible"],
-                     intrinsics, extrinsics, bbox, index, v, self.background_depth)
+                     intrinsics, extrinsics, bbox, index, v, self.background_depth,
+                     record.get("side", "right") == "left", pose, factors)
+        return item if self.transform is None else self.transform(item)
+
+
+_RENDER_KEYS = {"cameras", "size", "height", "width", "views", "camera_setup", "fit",
+                "min_pixels", "camera_seed"}
+_MODES = ("uniform", "prior", "gestures", "sequence")
 
 
 class SynthesizedDataset(IterableDataset):
@@ -129,40 +152,95 @@ class SynthesizedDataset(IterableDataset):
 
     Poses are drawn by handsynth.sample (mode, seed, sampler options in `sampler`), rendered
     by a Synthesizer (its keyword arguments in `synthesizer`: profile, tess, backend, hand,
-    joint_order) with Synthesizer.render's camera options in `render` (cameras, size, views,
-    camera_setup, fit, min_pixels, camera_seed). Pose k is sample k of `seed`, the pose of
-    global index k (its sampled cameras and side depend on k), so an item equals what
-    ``generate --sample`` writes for pose k.
+    joint_order; the back end defaults to "tbb", which works in any worker whatever the start
+    method) with Synthesizer.render's camera options in `render` (cameras, height, width,
+    views, camera_setup, fit, min_pixels, camera_seed). Pose k is sample k of `seed`, the pose
+    of global index k (its sampled cameras and side depend on k), and camera_seed defaults to
+    `seed` as in generate, so with the same options an item equals what
+    ``generate --sample MODE --seed SEED`` writes for pose k.
 
-    Workers: the poses of an epoch are cut into blocks of `block` consecutive samples; worker
-    w of W takes blocks w, w + W, w + 2W, ...: disjoint, and reproducible from (seed, worker,
-    index). set_epoch(e) moves to the next `poses_per_epoch` samples (new poses each epoch).
-    The Synthesizer is made inside each worker on first use (nothing is opened before the
+    Workers: the poses of an epoch are cut into blocks of `block` consecutive samples (default
+    16; in mode "sequence" one sequence, `frames` samples, and any block a whole number of
+    sequences); worker w of W takes blocks w, w + W, w + 2W, ...: disjoint, and reproducible
+    from (seed, worker, index).
+
+    Epochs do not advance on their own: every pass over the dataset gives epoch `epoch`'s
+    samples (the same stream, as a DistributedSampler's without set_epoch). Call
+    set_epoch(e) before each epoch for new samples: epoch e holds samples
+    e * poses_per_epoch onward. The epoch lives in shared memory, so set_epoch in the main
+    process reaches workers that already run (persistent_workers=True) as well as new ones.
+
+    The Synthesizer is made inside each process on first use (nothing is opened before the
     fork); each worker runs `threads_per_worker` oneTBB threads (default 1; 0 = all cores).
+    Bad options raise ValueError / handsynth.Error here, not in a worker mid-epoch.
     """
 
     def __init__(self, length, seed=0, mode="prior", sampler=None, synthesizer=None,
-                 render=None, block=16, threads_per_worker=1, background_depth=0.0):
+                 render=None, block=None, threads_per_worker=1, background_depth=0.0,
+                 transform=None):
+        if isinstance(length, bool) or not isinstance(length, (int, np.integer)) or length < 1:
+            raise ValueError(f"length: expected an integer >= 1, got {length!r}")
+        if mode not in _MODES:
+            raise ValueError(f"mode: unknown sampling mode {mode!r} ({', '.join(_MODES)})")
+        if transform is not None and not callable(transform):
+            raise TypeError(f"transform: expected a callable, got {type(transform).__name__}")
         self.seed = int(seed)
         self.mode = mode
         self.sampler = dict(sampler or {})
         self.synthesizer = dict(synthesizer or {})
+        self.synthesizer.setdefault("backend", "tbb")
         self.render = dict(render or {})
+        unknown = sorted(set(self.render) - _RENDER_KEYS)
+        if unknown:
+            raise ValueError(f"render: unknown option(s) {unknown} ({sorted(_RENDER_KEYS)})")
+        # The size as render takes it (height=, width=), checked now: a non-square size= is
+        # refused rather than read in either order.
+        height, width = _size(self.render.pop("size", None), self.render.pop("height", None),
+                              self.render.pop("width", None))
+        self.render.update(height=height, width=width)
+        views = self.render.get("views", 0)
+        if isinstance(views, bool) or not isinstance(views, (int, np.integer)) or \
+                not 0 <= views <= 256:
+            raise ValueError(f"render: views= must be 0 (fixed cameras) or 1..256, got {views!r}")
+        if views > 0:
+            self.render.setdefault("camera_seed", self.seed)  # as generate's --camera-seed
+        self.frames = int(self.sampler.get("frames", 30)) if mode == "sequence" else 1
+        if block is None:
+            block = self.frames if mode == "sequence" else 16
+        if isinstance(block, bool) or not isinstance(block, (int, np.integer)) or block < 1:
+            raise ValueError(f"block: expected an integer >= 1, got {block!r}")
+        if block % self.frames != 0:
+            raise ValueError(f"block: {block} samples is not a whole number of sequences of "
+                             f"frames={self.frames} (give a multiple of {self.frames})")
         self.block = int(block)
         self.threads_per_worker = threads_per_worker
         self.background_depth = float(background_depth)
-        self.epoch = 0
+        self.transform = transform
+        # Checked now (a bad option fails here, not in a worker): the sampler's options by
+        # one sequence's draw, the cameras by their count, the size by its parsing.
+        sample(self.frames, mode=self.mode, seed=self.seed, **self.sampler)
+        self.views_per_pose = views if views > 0 else camera_count(
+            self.render.get("cameras") or "back")
+        poses = -(-int(length) // self.views_per_pose)
+        # Whole sequences per epoch, so every epoch and block starts on a sequence.
+        self.poses_per_epoch = -(-poses // self.frames) * self.frames
+        self.length = int(length)
+        self._epoch = torch.zeros((), dtype=torch.int64).share_memory_()
         self._synth = None
         self._synth_pid = None
-        views = int(self.render.get("views", 0))
-        if views <= 0:
-            views = camera_count(self.render.get("cameras", "back"))
-        self.views_per_pose = views
-        self.poses_per_epoch = -(-int(length) // views)
-        self.length = int(length)
+
+    @property
+    def epoch(self):
+        return int(self._epoch)
 
     def set_epoch(self, epoch):
-        self.epoch = int(epoch)
+        """Epoch `epoch`'s samples from the next pass on (in every worker, persistent ones
+        included)."""
+        if isinstance(epoch, bool) or not isinstance(epoch, (int, np.integer)) or epoch < 0:
+            raise ValueError(f"epoch: expected an integer >= 0, got {epoch!r}")
+        if (int(epoch) + 1) * self.poses_per_epoch > 2**63:
+            raise ValueError(f"epoch: {epoch} runs past the last sample index")
+        self._epoch.fill_(int(epoch))
 
     def __len__(self):
         return self.length
@@ -175,9 +253,16 @@ class SynthesizedDataset(IterableDataset):
             self._synth_pid = os.getpid()
         return self._synth
 
-    def blocks(self, worker=0, workers=1):
-        """The (first, count) sample ranges worker `worker` of `workers` renders this epoch."""
-        start = self.epoch * self.poses_per_epoch
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_synth"] = state["_synth_pid"] = None  # made again where it is used
+        return state
+
+    def blocks(self, worker=0, workers=1, epoch=None):
+        """The (first, count) sample ranges worker `worker` of `workers` renders in `epoch`
+        (default: the current one)."""
+        epoch = self.epoch if epoch is None else epoch
+        start = epoch * self.poses_per_epoch
         nblocks = -(-self.poses_per_epoch // self.block)
         for b in range(worker, nblocks, workers):
             first = b * self.block
@@ -190,17 +275,22 @@ class SynthesizedDataset(IterableDataset):
         if info is not None:
             set_num_threads(self.threads_per_worker)
         synth = self._synthesizer()
-        start = self.epoch * self.poses_per_epoch
-        for first, count in self.blocks(worker, workers):
+        epoch = self.epoch  # read once: the whole pass is one epoch
+        start = epoch * self.poses_per_epoch
+        for first, count in self.blocks(worker, workers, epoch):
             drawn = sample(count, mode=self.mode, seed=self.seed, first=first, **self.sampler)
             out = synth.render(drawn["poses"], shapes=drawn["shapes"], first_index=first,
                                side_seed=self.seed, **self.render)
+            shapes = drawn["shapes"]
             for i in range(count):
                 for v in range(out["depth"].shape[1]):
                     if (first + i - start) * self.views_per_pose + v >= self.length:
                         return
-                    yield _item(out["depth"][i, v], out["normals"][i, v], out["part"][i, v],
-                                out["keypoints_2d"][i, v], out["keypoints_camera"][i, v],
-                                out["keypoints_3d"][i], out["visible"][i, v],
-                                out["intrinsics"][i, v], out["extrinsics"][i, v],
-                                out["bbox"][i, v], first + i, v, self.background_depth)
+                    item = _item(out["depth"][i, v], out["normals"][i, v], out["part"][i, v],
+                                 out["keypoints_2d"][i, v], out["keypoints_camera"][i, v],
+                                 out["keypoints_3d"][i], out["visible"][i, v],
+                                 out["intrinsics"][i, v], out["extrinsics"][i, v],
+                                 out["bbox"][i, v], first + i, v, self.background_depth,
+                                 bool(out["left"][i]), drawn["poses"][i],
+                                 np.ones(len(shape_factors())) if shapes is None else shapes[i])
+                    yield item if self.transform is None else self.transform(item)

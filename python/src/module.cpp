@@ -2,6 +2,7 @@
 // (host/job/synthesizer.h), the sampler (host/poses/sampler.h) and the readers of what
 // `generate` writes. numpy arrays in and out; the GIL is released while C++ works. The Python
 // package (python/handsynth/) wraps this module; its docstrings are the user documentation.
+#include "host/eval/cl_evaluator.h"
 #include "host/eval/evaluator_factory.h"
 #include "host/io/exr_io.h"
 #include "host/io/png.h"
@@ -23,7 +24,9 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <cctype>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -35,6 +38,48 @@ namespace py = pybind11;
 namespace {
 
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
+
+constexpr uint64_t kMaxIndex = std::numeric_limits<uint64_t>::max();
+
+// The library's messages name the command line's flags (--views, --fit); Python callers passed
+// keyword arguments: each `--flag` becomes the keyword that carries it (`views=`).
+std::string pythonWording(const std::string& message) {
+  static const std::map<std::string, std::string> kKeyword = {
+      {"rotation", "rotation_deg"},   {"translation", "translation_mm"},
+      {"dip-ratio", "dip_pip_ratio"}, {"dip-noise", "dip_noise_deg"},
+      {"noise", "noise_deg"},         {"max-penetration", "max_penetration_mm"},
+      {"attempts", "max_attempts"},   {"camera", "cameras"},
+      {"size", "height= and width"},  {"allow-duplicate-ids", "allow_duplicate_ids"}};
+  std::string out;
+  for (size_t i = 0; i < message.size();) {
+    const bool flag = message.compare(i, 2, "--") == 0 && i + 2 < message.size() &&
+                      std::islower(static_cast<unsigned char>(message[i + 2])) &&
+                      (i == 0 || !std::isalnum(static_cast<unsigned char>(message[i - 1])));
+    if (!flag) {
+      out += message[i++];
+      continue;
+    }
+    size_t end = i + 2;
+    while (end < message.size() &&
+           (std::islower(static_cast<unsigned char>(message[end])) ||
+            std::isdigit(static_cast<unsigned char>(message[end])) || message[end] == '-'))
+      ++end;
+    std::string name = message.substr(i + 2, end - i - 2);
+    while (!name.empty() && name.back() == '-') name.pop_back(), --end;
+    auto it = kKeyword.find(name);
+    std::string keyword = it != kKeyword.end() ? it->second : name;
+    for (char& c : keyword)
+      if (c == '-') c = '_';
+    out += keyword + "=";
+    i = end;
+  }
+  return out;
+}
+
+// A warning in the caller's frame (an exception if warnings are errors there).
+void warn(PyObject* category, const std::string& message) {
+  if (PyErr_WarnEx(category, message.c_str(), 1) != 0) throw py::error_already_set();
+}
 
 hs::HandSide parseHand(const std::string& hand) {
   if (hand == "right") return hs::HandSide::kRight;
@@ -71,6 +116,9 @@ PoseInput poseInput(const py::object& poses_obj, const py::object& shapes_obj,
   if (width != D && width != D + S)
     throw hs::Error("poses: expected shape (N, " + std::to_string(D) + ") or (N, " +
                     std::to_string(D + S) + ") (DOFs, then shape factors), or one pose");
+  if (n > 0 && first_index > kMaxIndex - (n - 1))
+    throw hs::Error("first_index: " + std::to_string(first_index) + " + " + std::to_string(n) +
+                    " poses runs past the last pose index (2**64 - 1)");
   in.arrays.count = n;
   in.arrays.first_index = first_index;
   in.arrays.side_seed = side_seed;
@@ -109,11 +157,11 @@ PoseInput poseInput(const py::object& poses_obj, const py::object& shapes_obj,
 py::dict topologyArrays(const hs::Topology& topo) {
   py::dict d;
   const auto F = py::ssize_t(topo.triangle_count), V = py::ssize_t(topo.vertex_count);
-  auto faces = newArray<uint32_t>({F, 3});
-  std::memcpy(faces.mutable_data(), topo.indices.data(), topo.indices.size() * 4);
-  auto faces_left = newArray<uint32_t>({F, 3});
-  std::memcpy(faces_left.mutable_data(), topo.indices_mirrored.data(),
-              topo.indices_mirrored.size() * 4);
+  // int64: the index type torch takes (it has no uint32 indexing).
+  auto faces = newArray<int64_t>({F, 3});
+  std::copy(topo.indices.begin(), topo.indices.end(), faces.mutable_data());
+  auto faces_left = newArray<int64_t>({F, 3});
+  std::copy(topo.indices_mirrored.begin(), topo.indices_mirrored.end(), faces_left.mutable_data());
   auto parts = newArray<uint8_t>({V});
   std::memcpy(parts.mutable_data(), topo.part_ids.data(), topo.part_ids.size());
   d["faces"] = faces;
@@ -135,8 +183,11 @@ public:
     o.joint_order = joint_order;
     o.clamp = clamp;
     o.cl_device = cl_device;
-    py::gil_scoped_release release; // PoCL builds its program here
-    synth_ = std::make_unique<hs::Synthesizer>(o);
+    {
+      py::gil_scoped_release release; // PoCL builds its program here
+      synth_ = std::make_unique<hs::Synthesizer>(o);
+    }
+    warnIfForkedToTbb();
   }
 
   std::string backend() const { return synth_->backendName(); }
@@ -165,6 +216,7 @@ public:
       py::gil_scoped_release release;
       synth_->run(in.arrays, nullptr, t);
     }
+    warnIfForkedToTbb();
     py::dict d = topology();
     d["vertices"] = vertices;
     d["normals"] = normals;
@@ -173,22 +225,39 @@ public:
     return d;
   }
 
-  py::dict render(const py::object& poses, const std::string& cameras, std::pair<int, int> size,
-                  const py::object& shapes, const py::object& ids, size_t views,
-                  const std::string& camera_setup, double fit, double min_pixels,
-                  uint64_t camera_seed, size_t first_index, uint64_t side_seed, bool meshes) {
-    PoseInput in = poseInput(poses, shapes, ids, first_index, side_seed);
+  // The camera options as the command line takes them: `cameras` (fixed) or `views` sampled
+  // ones, which alone take camera_setup, fit, min_pixels and camera_seed (None: not given).
+  py::dict render(const py::object& poses, const std::optional<std::string>& cameras, int height,
+                  int width, const py::object& shapes, const py::object& ids, size_t views,
+                  const std::optional<std::string>& camera_setup, std::optional<double> fit,
+                  std::optional<double> min_pixels, std::optional<uint64_t> camera_seed,
+                  size_t first_index, uint64_t side_seed, bool meshes) {
     hs::ViewOptions v;
-    v.cameras = cameras;
+    if (views > 0 && cameras)
+      throw hs::Error("cameras= and views= exclude each other (fixed cameras, or views= sampled "
+                      "ones)");
+    if (views == 0) {
+      const char* given = camera_setup  ? "camera_setup"
+                          : fit         ? "fit"
+                          : min_pixels  ? "min_pixels"
+                          : camera_seed ? "camera_seed"
+                                        : nullptr;
+      if (given)
+        throw hs::Error(std::string(given) + "= applies to sampled cameras only: give views= "
+                                             "(1..256) with it, or leave it out");
+    }
+    v.cameras = cameras.value_or("back");
     v.views = views;
-    v.setup = camera_setup;
-    v.fit = fit;
-    v.min_pixels = min_pixels;
-    v.camera_seed = camera_seed;
-    v.width = size.first;
-    v.height = size.second;
+    v.setup = camera_setup.value_or("sphere");
+    v.fit = fit.value_or(0.0);
+    v.min_pixels = min_pixels.value_or(0.0);
+    v.camera_seed = camera_seed.value_or(0);
+    v.width = width;
+    v.height = height;
     if (v.width < 1 || v.height < 1 || v.width > 8192 || v.height > 8192)
-      throw hs::Error("size: each of (width, height) must be 1..8192");
+      throw hs::Error("height= and width= must each be 1..8192 (got height " +
+                      std::to_string(height) + ", width " + std::to_string(width) + ")");
+    PoseInput in = poseInput(poses, shapes, ids, first_index, side_seed);
     const size_t k = synth_->viewCount(v);
     const auto N = py::ssize_t(in.arrays.count), K = py::ssize_t(k), H = py::ssize_t(v.height),
                W = py::ssize_t(v.width), J = py::ssize_t(HS_NUM_JOINTS),
@@ -234,6 +303,7 @@ public:
       py::gil_scoped_release release;
       synth_->run(in.arrays, &v, t);
     }
+    warnIfForkedToTbb();
     py::dict d;
     d["depth"] = depth;
     d["normals"] = normal_maps;
@@ -261,19 +331,39 @@ public:
   }
 
 private:
+  // In a process forked after OpenCL started, auto runs on oneTBB: say so once per Synthesizer.
+  void warnIfForkedToTbb() {
+    if (warned_fork_ || !hs::openClInheritedThroughFork() ||
+        synth_->options().backend != hs::Backend::kAuto || synth_->notice().empty())
+      return;
+    warned_fork_ = true;
+    warn(PyExc_RuntimeWarning, "handsynth.Synthesizer: " + synth_->notice());
+  }
+
   std::unique_ptr<hs::Synthesizer> synth_;
+  bool warned_fork_ = false;
 };
 
-py::dict sample(size_t count, const std::string& mode, uint64_t seed, size_t first,
+py::dict sample(uint64_t count, const std::string& mode, uint64_t seed, uint64_t first,
                 const std::string& profile, const std::string& shapes, double rotation_deg,
                 double translation_mm, double max_penetration_mm, int max_attempts,
                 const std::string& gestures, const py::object& weights, double noise_deg,
                 size_t frames, double fps, double dip_pip_ratio, double dip_noise_deg,
                 double mcp_correlation) {
+  // Sample k is drawn for k in first .. first + count - 1: every k must be a 64-bit index.
+  if (count > 0 && first > kMaxIndex - count)
+    throw hs::Error("first: " + std::to_string(first) + " + count " + std::to_string(count) +
+                    " runs past the last sample index (first + count must be at most 2**64 - 1)");
+  if (count > (uint64_t(1) << 32))
+    throw hs::Error("count: " + std::to_string(count) + " samples in one call (at most 2**32)");
   hs::SamplerOptions o;
   o.mode = hs::parseSampleMode(mode);
   o.seed = seed;
   o.count = first + count;
+  if (o.mode == hs::SampleMode::kSequence && frames >= 1 && o.count % frames != 0)
+    throw hs::Error("sampler: first + count (" + std::to_string(o.count) +
+                    ") must be a multiple of frames= (" + std::to_string(frames) +
+                    "): whole sequences only");
   o.rotation_deg = rotation_deg;
   o.translation_mm = translation_mm;
   o.max_penetration_mm = max_penetration_mm;
@@ -433,7 +523,7 @@ PYBIND11_MODULE(_handsynth, m) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const hs::Error& e) {
-      error(e.what());
+      error(pythonWording(e.what()).c_str());
     }
   });
   m.attr("__version__") = HANDSYNTH_VERSION;
@@ -441,6 +531,8 @@ PYBIND11_MODULE(_handsynth, m) {
   m.attr("NUM_SHAPE_FACTORS") = hs::kShapeDims;
   m.attr("NUM_KEYPOINTS") = HS_NUM_JOINTS;
   m.attr("OPENCL_BUILT_IN") = hs::openClBuiltIn();
+  m.def("opencl_inherited_through_fork", &hs::openClInheritedThroughFork);
+  m.def("python_wording", &pythonWording, py::arg("message")); // tested directly
 
   m.def("dofs", [] {
     std::vector<std::pair<std::string, std::string>> out;
@@ -500,9 +592,10 @@ PYBIND11_MODULE(_handsynth, m) {
       .def("topology", &PySynthesizer::topology)
       .def("meshes", &PySynthesizer::meshes, py::arg("poses"), py::arg("shapes") = py::none(),
            py::arg("ids") = py::none(), py::arg("first_index") = 0, py::arg("side_seed") = 0)
-      .def("render", &PySynthesizer::render, py::arg("poses"), py::arg("cameras") = "back",
-           py::arg("size") = std::make_pair(256, 256), py::arg("shapes") = py::none(),
-           py::arg("ids") = py::none(), py::arg("views") = 0, py::arg("camera_setup") = "sphere",
-           py::arg("fit") = 0.0, py::arg("min_pixels") = 0.0, py::arg("camera_seed") = 0,
-           py::arg("first_index") = 0, py::arg("side_seed") = 0, py::arg("meshes") = false);
+      .def("render", &PySynthesizer::render, py::arg("poses"), py::arg("cameras") = py::none(),
+           py::arg("height") = 256, py::arg("width") = 256, py::arg("shapes") = py::none(),
+           py::arg("ids") = py::none(), py::arg("views") = 0, py::arg("camera_setup") = py::none(),
+           py::arg("fit") = py::none(), py::arg("min_pixels") = py::none(),
+           py::arg("camera_seed") = py::none(), py::arg("first_index") = 0,
+           py::arg("side_seed") = 0, py::arg("meshes") = false);
 }

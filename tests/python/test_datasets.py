@@ -30,7 +30,7 @@ def sampled_run(tmp_path_factory):
 def _synthesized(length, seed=11, **kw):
     return SynthesizedDataset(
         length, seed=seed, mode="prior", synthesizer={"tess": 4, "backend": "tbb"},
-        render={"views": 2, "camera_seed": 3, "fit": 0.8, "size": (48, 40)}, **kw)
+        render={"views": 2, "camera_seed": 3, "fit": 0.8, "height": 40, "width": 48}, **kw)
 
 
 def _assert_items_equal(a, b, half_normals=False):
@@ -161,3 +161,98 @@ def test_a_dataset_iterated_in_the_parent_then_forked_gives_the_same_items():
     assert len(in_workers) == 8
     for a, b in zip(in_parent, in_workers):
         _assert_items_equal(a, b)
+
+
+def _indices(items):
+    return sorted(int(it["index"]) for it in items)
+
+
+def test_by_default_an_item_equals_what_generate_sample_seed_writes(tmp_path):
+    # Every option at its default on both sides but the count and the sampled views (whose
+    # camera seed defaults to the sampler's seed in generate).
+    from conftest import run_cli
+    out = tmp_path / "run"
+    run_cli("generate", "--sample", "prior", "--seed", "11", "--views", "2", "--count", "3",
+            "--quiet", "--out", out)
+    from_disk = HandDataset(out)
+    synthesized = list(SynthesizedDataset(6, seed=11, render={"views": 2}))
+    assert len(synthesized) == len(from_disk) == 6
+    for i, item in enumerate(synthesized):
+        _assert_items_equal(item, from_disk[i], half_normals=True)
+
+
+@pytest.mark.parametrize("persistent", [True, False])
+def test_set_epoch_reaches_the_workers(persistent):
+    data = _synthesized(8, block=1)
+    loader = DataLoader(data, batch_size=None, num_workers=2, persistent_workers=persistent)
+    epoch0 = _indices(loader)
+    data.set_epoch(1)
+    epoch1 = _indices(loader)
+    data.set_epoch(3)
+    epoch3 = _indices(loader)
+    assert epoch0 == [0, 0, 1, 1, 2, 2, 3, 3]
+    assert epoch1 == [4, 4, 5, 5, 6, 6, 7, 7]
+    assert epoch3 == [12, 12, 13, 13, 14, 14, 15, 15]
+    # Epochs do not advance on their own (documented): the same epoch again, the same items.
+    assert _indices(loader) == epoch3
+
+
+def test_sequence_mode_with_its_defaults_iterates_whole_sequences():
+    data = SynthesizedDataset(40, seed=2, mode="sequence", synthesizer={"tess": 4},
+                              render={"height": 16, "width": 16})
+    assert data.block == 30
+    items = list(data)
+    assert [int(it["index"]) for it in items] == list(range(40))
+    drawn = handsynth.sample(60, mode="sequence", seed=2)["poses"]
+    for it in items:
+        np.testing.assert_array_equal(it["dofs"].numpy(), drawn[int(it["index"])])
+    forked = list(DataLoader(data, batch_size=None, num_workers=2))
+    assert _indices(forked) == list(range(40))
+    data.set_epoch(1)
+    assert _indices(data) == list(range(60, 100))
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"block": -1}, "block"), ({"block": 0}, "block"), ({"block": 2.5}, "block"),
+    ({"mode": "sequence", "block": 16}, "frames=30"), ({"mode": "nope"}, "mode"),
+    ({"render": {"size": (48, 40)}}, "height= and width="), ({"render": {"sizes": 4}}, "sizes"),
+    ({"sampler": {"rotation_deg": 500}}, "rotation_deg="), ({"length": 0}, "length"),
+    ({"render": {"views": -1}}, "views="), ({"render": {"cameras": "nowhere"}}, "nowhere"),
+])
+def test_bad_options_are_refused_at_construction(kw, match):
+    args = {"length": 8, **kw}
+    with pytest.raises(ValueError, match=match) as e:
+        SynthesizedDataset(**args)
+    assert "--" not in str(e.value)
+
+
+def test_items_carry_side_dofs_and_shape_and_take_a_transform(tmp_path):
+    from conftest import run_cli
+    out = tmp_path / "run"
+    run_cli("generate", "--sample", "prior", "--seed", "4", "--count", "6", "--hand", "both",
+            "--shapes", "sample", "--size", "32x24", "--tess", "4", "--backend", "tbb",
+            "--mesh", "none", "--quiet", "--out", out)
+    drawn = handsynth.sample(6, seed=4, shapes="sample")
+    records = handsynth.read_manifest(out)
+
+    def tag(item):
+        return dict(item, tagged=torch.tensor(1))
+
+    synthesized = list(SynthesizedDataset(
+        6, seed=4, sampler={"shapes": "sample"}, synthesizer={"tess": 4, "hand": "both"},
+        render={"height": 24, "width": 32}, transform=tag))
+    from_disk = HandDataset(out, transform=tag)
+    sides = []
+    for i, item in enumerate(synthesized):
+        assert int(item["tagged"]) == 1 and int(from_disk[i]["tagged"]) == 1
+        _assert_items_equal(item, from_disk[i], half_normals=True)
+        assert item["side"].dtype == torch.int64
+        assert int(item["side"]) == (records[i].get("side") == "left")
+        np.testing.assert_array_equal(item["dofs"].numpy(), drawn["poses"][i])
+        np.testing.assert_array_equal(item["shape"].numpy(), drawn["shapes"][i])
+        sides.append(int(item["side"]))
+    assert 0 < sum(sides) < 6  # both sides among six poses
+    mean = next(iter(_synthesized(2)))
+    assert torch.equal(mean["shape"], torch.ones(12))  # the mean shape: every factor 1
+    with pytest.raises(TypeError, match="transform"):
+        HandDataset(out, transform=3)

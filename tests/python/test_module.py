@@ -59,7 +59,7 @@ def test_render_and_meshes_equal_generate_for_a_pose_file(cli, source_dir, tmp_p
     dofs = handsynth.dofs()
     poses = np.array([[r["dofs"][d] for d in dofs] for r in records], dtype=np.float32)
     synth = handsynth.Synthesizer(tess=6, backend="tbb")
-    out = synth.render(poses, cameras="back,palm,tips", size=(96, 80), meshes=True)
+    out = synth.render(poses, cameras="back,palm,tips", height=80, width=96, meshes=True)
     assert out["depth"].shape == (13, 3, 80, 96)
     _views_equal(out, records, out_dir)
     # Meshes: the batched arrays, byte for byte.
@@ -160,3 +160,134 @@ def test_dofs_profiles_and_data_dir():
     p = handsynth.profile("paper")
     assert p["name"] == "paper" and (p["lower"] <= p["rest"]).all() and (p["rest"] <= p["upper"]).all()
     assert handsynth.data_dir()[1] in ("source tree", "installed", "environment")
+
+
+def test_sample_ranges_are_64_bit_indices_and_refused_past_them():
+    with pytest.raises(ValueError, match=r"first.*2\*\*64 - 1"):
+        handsynth.sample(2, first=2**64 - 1)
+    with pytest.raises(ValueError, match="first"):
+        handsynth.sample(2, first=2**64 - 2)  # index 2**64 - 1 + 1 would wrap to 0
+    for kw, name in (({"count": -1}, "count"), ({"count": 1, "first": -5}, "first"),
+                     ({"count": 1, "seed": -1}, "seed"), ({"count": 1, "seed": 2**64}, "seed")):
+        with pytest.raises(ValueError, match=name):
+            handsynth.sample(**kw)
+    with pytest.raises(TypeError, match="count"):
+        handsynth.sample(2.5)
+    # The last index itself is drawable, and equals the same row of a two-sample draw.
+    last = handsynth.sample(1, first=2**64 - 2, seed=3)
+    pair = handsynth.sample(2, first=2**64 - 3, seed=3)
+    assert last["poses"].tobytes() == pair["poses"][1:].tobytes()
+    synth = handsynth.Synthesizer(tess=4, backend="tbb")
+    with pytest.raises(ValueError, match="first_index"):
+        synth.meshes(handsynth.rest_pose(count=2), first_index=2**64 - 1)
+    with pytest.raises(ValueError, match="first_index"):
+        synth.render(handsynth.rest_pose(count=1), first_index=-1)
+
+
+def test_camera_options_need_sampled_views_and_messages_name_no_flags():
+    synth = handsynth.Synthesizer(tess=4, backend="tbb")
+    pose = handsynth.rest_pose(count=1)
+    cases = [
+        (lambda: synth.render(pose, camera_setup="moon"), "camera_setup="),
+        (lambda: synth.render(pose, fit=0.8), "fit="),
+        (lambda: synth.render(pose, min_pixels=4), "min_pixels="),
+        (lambda: synth.render(pose, camera_seed=3), "camera_seed="),
+        (lambda: synth.render(pose, views=2, camera_setup="moon"), "camera_setup="),
+        (lambda: synth.render(pose, views=2, cameras="back"), "cameras="),
+        (lambda: synth.render(pose, views=2, fit=2.0), "fit="),
+        (lambda: synth.render(pose, views=2, fit=0.1, min_pixels=200), "min_pixels="),
+        (lambda: handsynth.sample(5, mode="sequence"), "frames="),
+        (lambda: handsynth.sample(1, rotation_deg=500), "rotation_deg="),
+        (lambda: handsynth.sample(1, max_attempts=0), "max_attempts="),
+        (lambda: handsynth.sample(1, mode="nope"), "mode="),
+        (lambda: handsynth.sample(1, mode="gestures", weights={"nope": 1}), "weights="),
+        (lambda: handsynth.Synthesizer(joint_order="nope"), "joint_order="),
+    ]
+    for call, name in cases:
+        with pytest.raises(handsynth.Error) as e:
+            call()
+        assert name in str(e.value), str(e.value)
+        assert "--" not in str(e.value), str(e.value)
+    assert handsynth._handsynth.python_wording(
+        "--min-pixels 5 with --fit 0.5 (see --dip-ratio)") == \
+        "min_pixels= 5 with fit= 0.5 (see dip_pip_ratio=)"
+    # The sampled cameras themselves are unchanged: views= with its options still renders.
+    assert synth.render(pose, views=2, camera_setup="desk", fit=0.5, camera_seed=1,
+                        height=16, width=16)["depth"].shape == (1, 2, 16, 16)
+
+
+def test_sizes_are_height_then_width_and_never_transposed():
+    synth = handsynth.Synthesizer(tess=4, backend="tbb")
+    pose = handsynth.rest_pose(count=1)
+    out = synth.render(pose, height=40, width=48)
+    assert out["depth"].shape == (1, 1, 40, 48)
+    assert out["intrinsics"][0, 0, 0, 2] == 24 and out["intrinsics"][0, 0, 1, 2] == 20  # cx, cy
+    assert synth.render(pose, size=32)["depth"].shape == (1, 1, 32, 32)
+    assert synth.render(pose, size=(32, 32))["depth"].shape == (1, 1, 32, 32)
+    with pytest.raises(ValueError, match="height= and width="):
+        synth.render(pose, size=(48, 40))  # ambiguous: refused, not read either way
+    with pytest.raises(ValueError, match="not both"):
+        synth.render(pose, size=32, height=32)
+
+
+def test_faces_are_int64_for_torch():
+    torch = pytest.importorskip("torch")
+    mesh = handsynth.Synthesizer(tess=4, backend="tbb").meshes(handsynth.rest_pose(count=1))
+    assert mesh["faces"].dtype == mesh["faces_left"].dtype == np.int64
+    triangles = torch.from_numpy(mesh["vertices"][0])[torch.from_numpy(mesh["faces"])]
+    assert triangles.shape == (len(mesh["faces"]), 3, 3)
+    assert 0 <= mesh["faces"].min() and mesh["faces"].max() < mesh["vertices"].shape[1]
+
+
+def test_radians_passed_as_degrees_warn_and_degrees_do_not():
+    import warnings
+    synth = handsynth.Synthesizer(tess=4, backend="tbb")
+    poses = handsynth.sample(4, seed=3)["poses"]
+    angles = [i for i, d in enumerate(handsynth.dofs()) if handsynth.dof_units()[d] == "deg"]
+    radians = poses.copy()
+    radians[:, angles] = np.radians(poses[:, angles])
+    with pytest.warns(RuntimeWarning, match="radians"):
+        synth.meshes(radians)
+    with pytest.warns(RuntimeWarning, match="radians"):
+        synth.render(radians, height=8, width=8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        synth.meshes(poses)
+        synth.meshes(handsynth.rest_pose(count=2))
+
+
+def test_type_errors_name_the_argument_not_the_poses():
+    synth = handsynth.Synthesizer(tess=4, backend="tbb")
+    poses = handsynth.sample(300, seed=1)["poses"]
+    for call, name in ((lambda: synth.render(poses, views="2"), "views"),
+                       (lambda: synth.render(poses, cameras=3), "cameras"),
+                       (lambda: synth.render(poses, height=2.5, width=8), "height"),
+                       (lambda: synth.meshes(poses, first_index="0"), "first_index"),
+                       (lambda: synth.meshes([["a"] * 26]), "poses"),
+                       (lambda: handsynth.Synthesizer(tess="8"), "tess")):
+        with pytest.raises(TypeError) as e:
+            call()
+        message = str(e.value)
+        assert message.startswith(name) and len(message) < 200 and "array(" not in message, message
+
+
+def test_draw_keypoints_draws_bones_and_points_over_the_image():
+    kp = np.full((21, 2), np.nan)
+    kp[0] = (10, 30)  # wrist
+    kp[5] = (30, 30)  # index MCP: bone 0-5 horizontal at y = 30
+    kp[8] = (30, 5)   # index tip, no bone to it (6, 7 missing)
+    depth = np.full((40, 50), np.inf, dtype=np.float32)
+    picture = handsynth.draw_keypoints(depth, kp, radius=1)
+    assert picture.shape == (40, 50, 3) and picture.dtype == np.uint8
+    assert picture[30, 20].any()          # on the bone 0-5
+    assert picture[30, 10].any() and picture[5, 30].any()  # the points
+    assert not picture[15, 30].any()      # between 5 and 8: no bone (6, 7 not given)
+    assert not picture[0, 0].any()        # background stays black
+    hidden = handsynth.draw_keypoints(depth, kp, visible=np.arange(21) != 8, radius=1)
+    assert not hidden[5, 30].any()        # an invisible point is not drawn
+    # The same picture from a dataset item's (1, H, W) tensor and rhd21-ordered points.
+    torch = pytest.importorskip("torch")
+    rhd = handsynth.convert_keypoints(kp, "mediapipe21", "rhd21")
+    again = handsynth.draw_keypoints(torch.from_numpy(depth)[None], torch.from_numpy(rhd),
+                                     joint_order="rhd21", radius=1)
+    np.testing.assert_array_equal(again, picture)
