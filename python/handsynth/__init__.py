@@ -167,7 +167,7 @@ class Synthesizer(_handsynth.Synthesizer):
 
     def __init__(self, profile="default", tess=8, backend="auto", hand="right",
                  joint_order="mediapipe21", clamp=False, cl_device=-1):
-        super().__init__(_text("profile", profile), _integer("tess", tess, 1, 64),
+        super().__init__(_text("profile", profile), _integer("tess", tess, -2**31, 2**31 - 1),
                          _text("backend", backend), _text("hand", hand),
                          _text("joint_order", joint_order), bool(clamp),
                          _integer("cl_device", cl_device, -1, 1023))
