@@ -112,8 +112,8 @@ class HandDataset(Dataset):
                 if views is not None and v not in views:
                     continue
                 if "file" not in view:
-                    raise ValueError(f"{out_dir}: pose {record['index']} has no map file "
-                                     "(generate with --maps exr)")
+                    raise ValueError(f"{out_dir}: pose {record['index']} has no EXR map file "
+                                     "(the run was generated without EXR maps)")
                 self.items.append((record["index"], v))
             self.records[record["index"]] = record
 

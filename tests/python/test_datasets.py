@@ -256,3 +256,13 @@ def test_items_carry_side_dofs_and_shape_and_take_a_transform(tmp_path):
     assert torch.equal(mean["shape"], torch.ones(12))  # the mean shape: every factor 1
     with pytest.raises(TypeError, match="transform"):
         HandDataset(out, transform=3)
+
+
+def test_a_run_without_exr_maps_is_refused_without_naming_flags(tmp_path):
+    from conftest import run_cli
+    out = tmp_path / "run"
+    run_cli("generate", "--sample", "prior", "--count", "2", "--maps", "png16", "--size", "16x16",
+            "--tess", "4", "--mesh", "none", "--backend", "tbb", "--quiet", "--out", out)
+    with pytest.raises(ValueError, match="no EXR map file") as e:
+        HandDataset(out)
+    assert "--" not in str(e.value)
