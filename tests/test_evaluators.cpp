@@ -14,12 +14,18 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -195,6 +201,76 @@ TEST(EvaluatorFactory, OpenClWithBadDeviceThrowsAndAutoFallsBack) {
   ASSERT_TRUE(cl.evaluator);
   EXPECT_TRUE(startsWith(cl.evaluator->name(), "opencl (")) << cl.evaluator->name();
   EXPECT_EQ(cl.notice, "");
+}
+
+// A child forked after its parent started OpenCL never calls PoCL (whose runtime does not
+// survive fork: its first enqueue or release would wait forever): auto takes oneTBB, opencl is
+// an error naming the fix, the inherited evaluator throws, and destroying it returns (its
+// handles are leaked). The child reports through its exit status; the parent waits at most
+// waitLimit for it (a hang is a failure, not a stuck test).
+TEST(EvaluatorFactory, ForkedChildOfAnOpenClProcessNeverCallsOpenCl) {
+  if (!hs::openClBuiltIn() || hs::listClDevices().empty()) {
+    if (requireOpenCl()) FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";
+    GTEST_SKIP() << "no OpenCL device (or built without OpenCL)";
+  }
+  const hs::HandProfile prof = hs::loadProfile("default");
+  const hs::Topology topo = hs::buildTopology(4, prof.rig);
+  const std::vector<float> dofs = kernelPoses(prof, 7, 3);
+  hs::EvaluatorChoice cl = hs::makeEvaluator(hs::Backend::kOpenCl, topo, 0);
+  ASSERT_TRUE(cl.opencl);
+  const Evaluated before = evaluate(*cl.evaluator, prof, dofs, 3); // PoCL's threads run
+  ASSERT_FALSE(hs::openClInheritedThroughFork());
+
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    int failures = 0;
+    auto expect = [&](bool ok, int bit) { failures |= ok ? 0 : bit; };
+    expect(hs::openClInheritedThroughFork(), 1);
+    hs::EvaluatorChoice fallback = hs::makeEvaluator(hs::Backend::kAuto, topo, 0);
+    expect(fallback.evaluator->name() == "tbb" && !fallback.opencl, 2);
+    expect(fallback.notice.find("forked") != std::string::npos, 4);
+    std::string explicit_error;
+    try {
+      hs::makeEvaluator(hs::Backend::kOpenCl, topo, 0);
+    } catch (const hs::Error& e) {
+      explicit_error = e.what();
+    }
+    expect(explicit_error.find("backend \"tbb\"") != std::string::npos &&
+               explicit_error.find("spawn or forkserver") != std::string::npos,
+           8);
+    bool inherited_threw = false;
+    try {
+      evaluate(*cl.evaluator, prof, dofs, 3);
+    } catch (const hs::Error&) {
+      inherited_threw = true;
+    }
+    expect(inherited_threw, 16);
+    expect(hs::listClDevices().empty(), 32);
+    const Evaluated tbb = evaluate(*fallback.evaluator, prof, dofs, 3);
+    float worst = 0;
+    for (size_t i = 0; i < tbb.positions.size(); ++i)
+      worst = std::max(worst, std::fabs(tbb.positions[i] - before.positions[i]));
+    expect(worst <= 1e-3f, 64); // README: the back ends agree within 1e-3 mm
+    cl.evaluator.reset();       // leaks its handles instead of waiting on PoCL
+    ::_exit(failures);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + hs_test::waitLimit(120);
+  int raw = 0;
+  pid_t done = 0;
+  while ((done = ::waitpid(pid, &raw, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (done == 0) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &raw, 0);
+    FAIL() << "the forked child hung (in PoCL?)";
+  }
+  ASSERT_TRUE(WIFEXITED(raw)) << "child killed by signal " << WTERMSIG(raw);
+  EXPECT_EQ(WEXITSTATUS(raw), 0) << "failed checks (bits): " << WEXITSTATUS(raw);
+  // The parent keeps its OpenCL.
+  EXPECT_FALSE(hs::openClInheritedThroughFork());
+  const Evaluated again = evaluate(*cl.evaluator, prof, dofs, 3);
+  EXPECT_EQ(firstBitDifference(again.positions, before.positions), -1);
 }
 
 // ---- (e) parseBackend ------------------------------------------------------------------------
