@@ -113,6 +113,12 @@ if [ "$native" = ON ]; then
   grep -q "DHANDSYNTH_NATIVE=OFF" "$tmp/refused.log" ||
     { echo "FAIL: cpack's refusal does not name the fix:" >&2; cat "$tmp/refused.log" >&2; exit 1; }
   rm -f "$build"/handsynth_*.deb
+  # The AVX check below is real: on an AVX2 machine it sees the native build's instructions.
+  if grep -qw avx2 /proc/cpuinfo &&
+    ! objdump -d --no-show-raw-insn "$build/handsynth" | grep -q '%[yz]mm'; then
+    echo "FAIL: no ymm/zmm instruction found in a -march=native build (the check is blind)" >&2
+    exit 1
+  fi
 fi
 
 if [ "${HANDSYNTH_TEST_DEB:-0}" = 1 ]; then

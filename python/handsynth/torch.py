@@ -88,7 +88,8 @@ class HandDataset(Dataset):
     split: None (every pose) or a name of `splits` ({name: fraction}, default train 0.8, val
     0.1, test 0.1), assigned per pose by split_of(index, splits, split_seed). views: None
     (every view) or a list of view numbers. Only the manifest is read here; each item opens
-    and closes its EXR file, so the dataset is safe to use with num_workers > 0.
+    and closes its EXR file, so the dataset is safe to use with num_workers > 0. transform: a
+    callable applied to each item.
     """
 
     def __init__(self, out_dir, split=None, splits=None, split_seed=0, views=None,
