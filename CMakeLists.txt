@@ -99,6 +99,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/poses/sampler.cpp
   host/poses/array_pose_source.cpp
   host/eval/evaluator_factory.cpp
+  host/eval/cl_fork.cpp
   host/eval/cpu_evaluators.cpp
   host/eval/posed_mesh.cpp
   host/render/camera.cpp

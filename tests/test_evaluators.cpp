@@ -2,6 +2,7 @@
 // picks and names the back end (and falls back with a notice), evaluatePoses / PosedBatch are
 // the per-pose chain batched, and hs::randomPoses is counter-based and uniform in the limits.
 #include "host/eval/cl_evaluator.h"
+#include "host/eval/cl_fork.h"
 #include "host/eval/evaluator_factory.h"
 #include "host/eval/posed_mesh.h"
 #include "host/model/dofs.h"

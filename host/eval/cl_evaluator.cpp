@@ -1,47 +1,26 @@
 #include "host/eval/cl_evaluator.h"
 
+#include "host/eval/cl_fork.h"
 #include "host/eval/cl_handle.h"
 #include "host/util/error.h"
 
 #include "kernel_sources.h"
 
 #include <CL/cl.h>
-#include <pthread.h>
 
-#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
-#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
 namespace hs {
 
-const char* const kClForkMessage =
-    "OpenCL is unusable in this process: it was forked from a process that had already "
-    "started OpenCL, and PoCL's runtime does not survive fork (its calls would wait forever); "
-    "use the oneTBB back end (backend \"tbb\") in forked processes such as DataLoader "
-    "workers, or start them with the spawn or forkserver method";
-
 namespace {
 
-// Set in the child of a fork that happened after this process started OpenCL (and inherited
-// by the child's own children: the flag is copied and the handler runs again).
-std::atomic<bool> g_cl_inherited{false};
-
-void markChildOfOpenClProcess() {
-  g_cl_inherited.store(true, std::memory_order_relaxed);
-}
-
-// Called before the first OpenCL call of this process (and again, harmlessly, later).
-void noteOpenClStarting() {
-  static std::once_flag registered;
-  std::call_once(registered, [] { pthread_atfork(nullptr, nullptr, markChildOfOpenClProcess); });
-}
-
+// In a child that inherited the runtime through fork (host/eval/cl_fork.h).
 void refuseIfInherited() {
   if (openClInheritedThroughFork()) throw Error(kClForkMessage);
 }
@@ -106,10 +85,6 @@ constexpr size_t kNetsGroup = 1;
 constexpr size_t kSurfacesGroup = 64;
 
 } // namespace
-
-bool openClInheritedThroughFork() {
-  return g_cl_inherited.load(std::memory_order_relaxed);
-}
 
 std::vector<ClDeviceInfo> listClDevices() {
   std::vector<ClDeviceInfo> out;

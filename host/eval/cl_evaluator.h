@@ -23,19 +23,8 @@ struct ClDeviceInfo {
 };
 
 // Every OpenCL device of every platform; empty (not an error) when there is no platform, or in
-// a process that inherited an OpenCL runtime through fork (below).
+// a process that inherited an OpenCL runtime through fork (host/eval/cl_fork.h).
 std::vector<ClDeviceInfo> listClDevices();
-
-// Fork: PoCL's runtime (its device threads, its queues) belongs to the process that started it
-// and does not survive fork(): in a child, the first enqueue or release waits forever for a
-// device thread that stayed in the parent. This layer records that the process started an
-// OpenCL runtime (any call of this file's functions) and, from then on, a pthread_atfork child
-// handler marks every child as having inherited it. In such a child nothing here calls OpenCL:
-// makeClEvaluator and an inherited evaluator's calls throw hs::Error (kClForkMessage), and
-// inherited handles are leaked on purpose, never released (host/eval/cl_handle.h).
-bool openClInheritedThroughFork();
-// Why, and what to do instead (worded for any caller: no command-line flag).
-extern const char* const kClForkMessage;
 
 // Device index `auto` takes: $HANDSYNTH_CL_DEVICE if set, else 0. Throws hs::Error naming the
 // variable when it is not a non-negative integer.
@@ -53,7 +42,8 @@ protected:
 // Context, queue and program for device `device_index` (>= 0, see listClDevices), specialized
 // for the topology's tessellation. `source_suffix` is appended to the program source
 // (benchmarks pass a unique comment to force a cold, uncached build). Throws hs::Error with
-// the reason (no platform, no such device, build failure with the build log).
+// the reason (no platform, no such device, build failure with the build log; in a child
+// forked after its parent started OpenCL, kClForkMessage, as do its evaluator's calls).
 std::unique_ptr<ClEvaluator> makeClEvaluator(int device_index, const Topology& topo,
                                              const std::string& source_suffix = "");
 

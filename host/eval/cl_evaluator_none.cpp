@@ -9,12 +9,6 @@ std::vector<ClDeviceInfo> listClDevices() {
   return {};
 }
 
-bool openClInheritedThroughFork() {
-  return false; // no OpenCL runtime is ever started
-}
-
-const char* const kClForkMessage = "";
-
 int defaultClDevice() {
   return 0;
 }

@@ -1,10 +1,10 @@
 // handsynth (internal to host/eval): one move-only owner per OpenCL handle (rule of zero:
 // nothing is released twice, nothing leaks on an error path). In a process that inherited the
 // runtime through fork the handles are leaked instead: releasing them would wait on the
-// parent's device threads (host/eval/cl_evaluator.h, openClInheritedThroughFork).
+// parent's device threads (host/eval/cl_fork.h).
 #pragma once
 
-#include "host/eval/cl_evaluator.h"
+#include "host/eval/cl_fork.h"
 
 #include <CL/cl.h>
 

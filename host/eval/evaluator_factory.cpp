@@ -2,6 +2,7 @@
 #include "host/eval/evaluator_factory.h"
 
 #include "host/eval/cl_evaluator.h"
+#include "host/eval/cl_fork.h"
 #include "host/util/error.h"
 
 namespace hs {
@@ -32,7 +33,7 @@ EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_devi
     choice.evaluator = makeTbbEvaluator(topo);
     return choice;
   }
-  // A child forked after its parent started OpenCL cannot use it (host/eval/cl_evaluator.h).
+  // A child forked after its parent started OpenCL cannot use it (host/eval/cl_fork.h).
   if (openClInheritedThroughFork()) {
     if (backend == Backend::kOpenCl)
       throw Error(std::string("OpenCL back end requested but unusable: ") + kClForkMessage);

@@ -25,7 +25,7 @@ struct EvaluatorChoice {
 // The one place that picks the back end. kAuto: OpenCL when this build has it, a device is
 // found and the program builds, else oneTBB, with a notice saying which and why. kOpenCl: any
 // failure is an hs::Error saying why. kTbb / kSerial never touch OpenCL. In a process that
-// inherited an OpenCL runtime through fork (openClInheritedThroughFork), kAuto takes oneTBB
+// inherited an OpenCL runtime through fork (host/eval/cl_fork.h), kAuto takes oneTBB
 // with a notice saying so and kOpenCl is an error naming the fix. cl_device: a device
 // index of listClDevices (host/eval/cl_evaluator.h), or -1 for defaultClDevice().
 EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_device = -1);

@@ -1,6 +1,6 @@
 #include "host/job/synthesizer.h"
 
-#include "host/eval/cl_evaluator.h"
+#include "host/eval/cl_fork.h"
 #include "host/job/pipeline.h"
 #include "host/poses/array_pose_source.h"
 #include "host/render/camera_provider.h"
@@ -76,7 +76,7 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
 
   std::lock_guard<std::mutex> lock(mutex_);
   if (opencl_ && openClInheritedThroughFork()) {
-    // Made before a fork: its PoCL queue would wait forever here (host/eval/cl_evaluator.h).
+    // Made before a fork: its PoCL queue would wait forever here (host/eval/cl_fork.h).
     if (options_.backend != Backend::kAuto)
       throw Error(std::string("OpenCL back end requested but unusable: ") + kClForkMessage);
     EvaluatorChoice choice = makeEvaluator(Backend::kAuto, topo_, options_.cl_device);

@@ -205,7 +205,11 @@ class SynthesizedDataset(IterableDataset):
             raise ValueError(f"render: views= must be 0 (fixed cameras) or 1..256, got {views!r}")
         if views > 0:
             self.render.setdefault("camera_seed", self.seed)  # as generate's --camera-seed
-        self.frames = int(self.sampler.get("frames", 30)) if mode == "sequence" else 1
+        self.frames = self.sampler.get("frames", 30) if mode == "sequence" else 1
+        if isinstance(self.frames, bool) or not isinstance(self.frames, (int, np.integer)) or \
+                self.frames < 1:
+            raise ValueError(f"sampler: frames= must be an integer >= 1, got {self.frames!r}")
+        self.frames = int(self.frames)
         if block is None:
             block = self.frames if mode == "sequence" else 16
         if isinstance(block, bool) or not isinstance(block, (int, np.integer)) or block < 1:

@@ -2,7 +2,7 @@
 // (host/job/synthesizer.h), the sampler (host/poses/sampler.h) and the readers of what
 // `generate` writes. numpy arrays in and out; the GIL is released while C++ works. The Python
 // package (python/handsynth/) wraps this module; its docstrings are the user documentation.
-#include "host/eval/cl_evaluator.h"
+#include "host/eval/cl_fork.h"
 #include "host/eval/evaluator_factory.h"
 #include "host/io/exr_io.h"
 #include "host/io/png.h"

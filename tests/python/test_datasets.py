@@ -218,6 +218,7 @@ def test_sequence_mode_with_its_defaults_iterates_whole_sequences():
     ({"render": {"size": (48, 40)}}, "height= and width="), ({"render": {"sizes": 4}}, "sizes"),
     ({"sampler": {"rotation_deg": 500}}, "rotation_deg="), ({"length": 0}, "length"),
     ({"render": {"views": -1}}, "views="), ({"render": {"cameras": "nowhere"}}, "nowhere"),
+    ({"mode": "sequence", "sampler": {"frames": 0}}, "frames="),
 ])
 def test_bad_options_are_refused_at_construction(kw, match):
     args = {"length": 8, **kw}
