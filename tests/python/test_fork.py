@@ -55,8 +55,7 @@ render = {"height": 24, "width": 32, "cameras": "back,palm"}
 data = SynthesizedDataset(12, seed=3, synthesizer={"tess": 4, "backend": backend},
                           render=render, block=1)
 parent_synth, _ = opencl_parent()
-first = next(iter(SynthesizedDataset(2, seed=3, synthesizer={"tess": 4, "backend": "auto"},
-                                     render=render)))  # an item taken in the main process
+first = next(iter(data))  # an item taken in the main process (auto, opencl: on OpenCL)
 try:
     items = list(DataLoader(data, batch_size=None, num_workers=workers))
 except handsynth.Error as e:
@@ -91,7 +90,7 @@ def _loader(backend, workers):
 
 @pytest.mark.skipif(not handsynth.OPENCL_BUILT_IN, reason="built without OpenCL")
 @pytest.mark.parametrize("workers", [2, 4])
-@pytest.mark.parametrize("backend", ["auto", "tbb"])
+@pytest.mark.parametrize("backend", ["auto", "tbb", "serial"])
 def test_workers_forked_after_opencl_finish_on_tbb(backend, workers):
     assert _loader(backend, workers).startswith("OK 12")
 
