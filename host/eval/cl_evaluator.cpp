@@ -1,5 +1,6 @@
 #include "host/eval/cl_evaluator.h"
 
+#include "host/eval/cl_fork.h"
 #include "host/eval/cl_handle.h"
 #include "host/util/error.h"
 
@@ -18,6 +19,11 @@
 namespace hs {
 
 namespace {
+
+// In a child that inherited the runtime through fork (host/eval/cl_fork.h).
+void refuseIfInherited() {
+  if (openClInheritedThroughFork()) throw Error(kClForkMessage);
+}
 
 void check(cl_int err, const char* what) {
   if (err != CL_SUCCESS)
@@ -55,6 +61,8 @@ struct FlatDevice {
 
 std::vector<FlatDevice> allDevices() {
   std::vector<FlatDevice> out;
+  if (openClInheritedThroughFork()) return out;
+  noteOpenClStarting();
   cl_uint np = 0;
   if (clGetPlatformIDs(0, nullptr, &np) != CL_SUCCESS || np == 0) return out;
   std::vector<cl_platform_id> platforms(np);
@@ -184,6 +192,7 @@ private:
 ClEvaluatorImpl::ClEvaluatorImpl(int device_index, const Topology& topo,
                                  const std::string& source_suffix)
     : ClEvaluator(topo) {
+  refuseIfInherited();
   std::vector<FlatDevice> devices = allDevices();
   if (devices.empty())
     throw Error("OpenCL: no platform or device found (is pocl-opencl-icd installed?)");
@@ -247,6 +256,7 @@ ClEvaluatorImpl::ClEvaluatorImpl(int device_index, const Topology& topo,
 
 void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                                   size_t count) {
+  refuseIfInherited(); // an evaluator made before the fork: its queue's threads are gone
   if (count == 0) return;
   if (rigs.stride > 1) throw std::logic_error("controlNets: rig stride must be 0 or 1");
   cl_int err;
@@ -284,6 +294,7 @@ void ClEvaluatorImpl::controlNets(float* ctrl, float* joints, RigSpan rigs, cons
 }
 
 void ClEvaluatorImpl::surfaces(float* positions, float* normals, const float* ctrl, size_t count) {
+  refuseIfInherited();
   if (count == 0) return;
   const Topology& topo = topology();
   const size_t ctrl_bytes = count * kCtrlFloatsPerPose * sizeof(float);

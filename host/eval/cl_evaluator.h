@@ -22,7 +22,8 @@ struct ClDeviceInfo {
   unsigned native_width_float;
 };
 
-// Every OpenCL device of every platform; empty (not an error) when there is no platform.
+// Every OpenCL device of every platform; empty (not an error) when there is no platform, or in
+// a process that inherited an OpenCL runtime through fork (host/eval/cl_fork.h).
 std::vector<ClDeviceInfo> listClDevices();
 
 // Device index `auto` takes: $HANDSYNTH_CL_DEVICE if set, else 0. Throws hs::Error naming the
@@ -41,7 +42,8 @@ protected:
 // Context, queue and program for device `device_index` (>= 0, see listClDevices), specialized
 // for the topology's tessellation. `source_suffix` is appended to the program source
 // (benchmarks pass a unique comment to force a cold, uncached build). Throws hs::Error with
-// the reason (no platform, no such device, build failure with the build log).
+// the reason (no platform, no such device, build failure with the build log; in a child
+// forked after its parent started OpenCL, kClForkMessage, as do its evaluator's calls).
 std::unique_ptr<ClEvaluator> makeClEvaluator(int device_index, const Topology& topo,
                                              const std::string& source_suffix = "");
 
