@@ -126,10 +126,12 @@ set(HANDSYNTH_HOST_SOURCES
   host/job/process.cpp
   host/job/progress.cpp
   host/job/pipeline.cpp
+  host/job/assembly.cpp
   host/job/generate.cpp
   host/job/sample.cpp
   host/job/interrupt.cpp
   host/job/run_dir.cpp
+  host/job/run_spec.cpp
   host/job/merge.cpp
   host/job/synthesizer.cpp
 )

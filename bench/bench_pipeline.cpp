@@ -84,12 +84,12 @@ void setCounters(benchmark::State& state, size_t files, double bytes) {
 
 // args: tess, image size, back end (0 tbb, 1 opencl)
 void BM_EndToEnd(benchmark::State& state) {
-  hs::GenerateOptions opt;
+  hs::RunSpec opt;
   opt.poses_path = posesNpy();
   opt.out_dir = scratchDir("e2e");
   opt.profile = hs::benchProfileName(); // the profile the poses were drawn for
   opt.tess = int(state.range(0));
-  opt.width = opt.height = int(state.range(1));
+  opt.view.width = opt.view.height = int(state.range(1));
   opt.backend = state.range(2) ? hs::Backend::kOpenCl : hs::Backend::kTbb;
   opt.outputs.mesh = hs::MeshFormat::kPly;
   opt.quiet = true;

@@ -318,7 +318,7 @@ int main(int argc, char** argv) {
       ->transform(wholeNumber(hs::kMinTess, hs::kMaxTess));
   section->add_option("--scale", sec.scale, "Pixels per mm")->check(CLI::Range(0.5, 40.0));
 
-  hs::GenerateOptions gen;
+  hs::RunSpec gen;
   int threads = 0;
   std::string backend = "auto", mesh_format = "ply", maps = "exr", size = "256x256";
   std::string codec = hs::exrCodecName(hs::kDefaultExrCodec);
@@ -361,7 +361,7 @@ int main(int argc, char** argv) {
           return std::string(e.what());
         }
       });
-  generate->add_option("--camera", gen.cameras,
+  generate->add_option("--camera", gen.view.cameras,
                        "Camera preset (back, palm, thumb, little, tips), 'all', a comma list, or "
                        "a camera JSON file");
   generate->add_option("--size", size, "Map size WxH (default 256x256)")
@@ -430,27 +430,27 @@ int main(int argc, char** argv) {
       ->excludes(resume_opt);
   CLI::Option* camera_opt = generate->get_option("--camera");
   CLI::Option* views_opt =
-      generate->add_option("--views", gen.views, "Sampled cameras: K views per pose (1..256)")
+      generate->add_option("--views", gen.view.views, "Sampled cameras: K views per pose (1..256)")
           ->transform(wholeNumber(1, 256));
   views_opt->excludes(camera_opt);
   CLI::Option* setup_opt =
       generate
-          ->add_option("--camera-setup", gen.camera_setup,
+          ->add_option("--camera-setup", gen.view.setup,
                        "With --views: sphere (default), egocentric, desk, third-person")
           ->check(oneOf({"sphere", "egocentric", "desk", "third-person"}));
   CLI::Option* fit_opt =
       generate
-          ->add_option("--fit", gen.fit,
+          ->add_option("--fit", gen.view.fit,
                        "With --views: frame each view so the keypoints span this fraction of "
                        "min(W, H) (0 = off)")
           ->check(CLI::Range(0.0, 1.0));
   CLI::Option* camseed_opt = generate
-                                 ->add_option("--camera-seed", gen.camera_seed,
+                                 ->add_option("--camera-seed", gen.view.camera_seed,
                                               "With --views: seed (default: --seed, or 0)")
                                  ->transform(wholeNumber(0, kAnySeed));
   CLI::Option* minpx_opt =
       generate
-          ->add_option("--min-pixels", gen.min_pixels,
+          ->add_option("--min-pixels", gen.view.min_pixels,
                        "With --views: redraw views whose keypoints span fewer pixels (default 0)")
           ->check(CLI::Range(0.0, 65536.0));
   for (CLI::Option* o : {setup_opt, fit_opt, camseed_opt, minpx_opt}) o->needs(views_opt);
@@ -531,7 +531,7 @@ int main(int argc, char** argv) {
     }
     if (*generate) {
       gen_sampler.check(gen_sample, !gen_sample.empty());
-      if (camseed_opt->count() == 0) gen.camera_seed = gen_sampler.opt.seed;
+      if (camseed_opt->count() == 0) gen.view.camera_seed = gen_sampler.opt.seed;
       gen.hand = hand == "left"   ? hs::HandSide::kLeft
                  : hand == "both" ? hs::HandSide::kBoth
                                   : hs::HandSide::kRight;
@@ -545,8 +545,8 @@ int main(int argc, char** argv) {
       gen.backend = hs::parseBackend(backend);
       hs::parseMapFormats(maps, gen.outputs);
       std::array<int, 2> wh = hs::parseSize(size);
-      gen.width = wh[0];
-      gen.height = wh[1];
+      gen.view.width = wh[0];
+      gen.view.height = wh[1];
       gen.outputs.exr_codec = hs::parseExrCodec(codec);
       if (shard_opt->count()) gen.shard = hs::parseShard(shard); // '' too: an error
       hs::setFsyncEveryFile(fsync_all);

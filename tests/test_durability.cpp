@@ -728,7 +728,7 @@ TEST(Durability, EmptyOutIsRejected) {
   expectNothingNewAtRoot();
 
   // The library refuses it as well (the CLI's check is not the only guard).
-  hs::GenerateOptions opt;
+  hs::RunSpec opt;
   opt.poses_path = hs_test::dataFile("gestures.csv");
   opt.out_dir = "";
   opt.backend = hs::Backend::kTbb;

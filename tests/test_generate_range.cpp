@@ -20,14 +20,14 @@ using hs_test::TempDir;
 
 TEST(GenerateRange, GlobalIndicesBatchRowsAndContactSheet) {
   TempDir tmp;
-  hs::GenerateOptions opt;
+  hs::RunSpec opt;
   opt.poses_path = hs_test::dataFile("poses.csv");
   opt.out_dir = tmp / "out";
   opt.rows.first = 14; // past the 16 poses a sheet shows: global indices would miss most
   opt.rows.count = 6;
   opt.tess = 3;
-  opt.width = 32;
-  opt.height = 24;
+  opt.view.width = 32;
+  opt.view.height = 24;
   opt.chunk = 4;
   opt.backend = hs::Backend::kSerial;
   opt.outputs.mesh = hs::MeshFormat::kNpy;
@@ -53,8 +53,8 @@ TEST(GenerateRange, GlobalIndicesBatchRowsAndContactSheet) {
   EXPECT_EQ(vertices.shape[0], 6u);
   // Six previews (2 W x H each) on a sheet 4 wide: two rows, 2-pixel gutters.
   const hs::Rgb8Image sheet = hs::readPng(tmp / "out/previews/contact_sheet.png");
-  EXPECT_EQ(sheet.width, 4 * (2 * opt.width + 2) - 2);
-  EXPECT_EQ(sheet.height, 2 * (opt.height + 2) - 2);
+  EXPECT_EQ(sheet.width, 4 * (2 * opt.view.width + 2) - 2);
+  EXPECT_EQ(sheet.height, 2 * (opt.view.height + 2) - 2);
 }
 
 } // namespace

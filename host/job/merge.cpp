@@ -350,9 +350,7 @@ void writeMerged(const MergePlan& plan, const std::string& out, std::vector<std:
   if (rec0["outputs"]["preview"].get<bool>() && plan.poses > 0) {
     std::vector<Rgb8Image> images;
     for (size_t i = 0; i < std::min(sheet_poses, plan.poses); ++i) {
-      char name[32];
-      std::snprintf(name, sizeof name, "%06zu", first.lo + i);
-      const std::string path = out + "/previews/" + name + ".png";
+      const std::string path = out + "/previews/" + poseStem(first.lo + i) + ".png";
       if (!isFile(path)) break; // a pose without a view has no preview
       images.push_back(readPng(path));
     }

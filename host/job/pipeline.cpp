@@ -30,12 +30,6 @@ double secondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-std::string indexName(size_t index) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%06zu", index);
-  return buf;
-}
-
 // Chunks in flight: read, evaluate and write overlap.
 constexpr size_t kChunksInFlight = 3;
 
@@ -126,7 +120,7 @@ PipelineStats runPipeline(PipelineInput& in) {
   auto writePose = [&](Chunk& ch, size_t i) {
     PoseResult pose;
     pose.index = ch.first + i;
-    pose.name = indexName(pose.index);
+    pose.name = poseStem(pose.index);
     pose.id = ch.poses.ids[i].empty() ? pose.name : ch.poses.ids[i];
     pose.dofs_file = ch.poses.pose(i);
     pose.rig = ch.rigs.empty() ? &in.profile->rig : &ch.rigs[i];

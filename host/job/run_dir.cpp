@@ -1,5 +1,6 @@
 #include "host/job/run_dir.h"
 
+#include "host/poses/sampler.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 #include "host/util/hash.h"
@@ -296,7 +297,7 @@ PriorRun inspectPriorRun(const std::string& dir, const RunNames& names, size_t f
     if (rec.contains("draws") && rec["draws"].is_number_unsigned()) {
       const size_t draws = rec["draws"].get<size_t>();
       const bool unresolved = rec.value("unresolved", false);
-      prior.rejected_draws += draws - (unresolved || draws == 0 ? 0 : 1);
+      prior.rejected_draws += rejectedDraws(draws, unresolved);
       prior.unresolved += unresolved;
     }
     ++prior.complete;
@@ -420,6 +421,84 @@ std::string recordDifference(const std::string& old_record, const std::string& n
   std::string out;
   differences(a, b, "", out);
   return out;
+}
+
+std::vector<FoundRun> RunDirectory::otherRuns(const std::string& record, bool sharded,
+                                              size_t count, bool overwrite) const {
+  std::vector<FoundRun> others;
+  std::error_code ec;
+  if (!fs::is_directory(dir_, ec)) return others;
+  const nlohmann::json identity = runIdentity(nlohmann::json::parse(record));
+  for (FoundRun& found : findRuns(dir_)) {
+    if (found.names.suffix == own_.names.suffix) continue; // this run's names: the prior run
+    const bool sibling =
+        found.record && sharded && found.shard.count == count &&
+        runIdentity(nlohmann::json::parse(found.record_text, nullptr, false)) == identity;
+    if (!sibling) others.push_back(std::move(found));
+  }
+  if (!others.empty() && !overwrite) {
+    const FoundRun& other = others[0];
+    throw Error(dir_ + ": holds the outputs of another run (" +
+                (other.record ? other.names.record() : other.names.manifest()) +
+                (others.size() > 1 ? " and " + std::to_string(others.size() - 1) + " more" : "") +
+                "); --overwrite replaces them");
+  }
+  return others;
+}
+
+RunDirectory::RunDirectory(const std::string& dir, const ShardSpec& shard,
+                           const std::string& record, Claim claim, std::FILE* notes)
+    : dir_(dir), own_(runFilesOf(record, runNames(shard))) {
+  const RunNames& names = own_.names;
+  const bool overwrite = claim == Claim::kOverwrite;
+  otherRuns(record, shard.sharded(), shard.count, overwrite); // refused before the lock
+  makeDirectories(dir_);
+  lock_ = std::make_unique<RunLock>(dir_, names.lock());
+  const std::vector<FoundRun> others = otherRuns(record, shard.sharded(), shard.count, overwrite);
+  {
+    // Every path that can be checked before the first write (a directory named like the
+    // manifest, a file named like a folder).
+    std::vector<std::string> files = {names.manifest(), names.record(), names.dataset()};
+    std::vector<std::string> folders;
+    for (const std::string& f : own_.batch)
+      (f.find('/') == std::string::npos ? files : folders).push_back(f);
+    for (std::string& f : folders) f.resize(f.rfind('/'));
+    for (const std::string& p : own_.per_pose)
+      if (p.find('/') != std::string::npos) folders.push_back(p.substr(0, p.rfind('/')));
+    checkOutputPaths(dir_, files, folders);
+  }
+  for (const FoundRun& other : others) {
+    RunLock other_lock(dir_, other.names.lock()); // not while it runs
+    removeRunOutputs(dir_, runFilesOf(other.record_text, other.names));
+    std::remove((dir_ + "/" + other.names.lock()).c_str()); // its lock, held here
+  }
+  prior_ = inspectPriorRun(dir_, names, own_.lo);
+  if (prior_.any() && claim == Claim::kResume) {
+    if (!prior_.record)
+      throw Error(dir_ + ": --resume: no run record (" + names.record() +
+                  ") beside the manifest: not a run that can be resumed");
+    const std::string diff = recordDifference(prior_.record_text, record);
+    if (!diff.empty())
+      throw Error(dir_ + ": --resume: this command is not the run the directory holds (" +
+                  names.record() + "):\n" + diff + "run the same command, or --overwrite");
+    resumed_ = std::min(prior_.complete, own_.hi - own_.lo);
+  } else if (prior_.any() && overwrite) {
+    // Exactly the old run's files: what its manifest lists and its record names.
+    removeRunOutputs(dir_, runFilesOf(prior_.record_text, names));
+  } else if (prior_.any()) {
+    throw Error(dir_ + ": holds the outputs of another run (" +
+                (prior_.manifest
+                     ? names.manifest() + " lists " + std::to_string(prior_.complete) + " poses"
+                     : names.record()) +
+                "); --overwrite replaces them, --resume continues that run");
+  }
+  const size_t stale = removeStaleTemporaries(dir_, own_);
+  if (notes && stale)
+    std::fprintf(notes, "handsynth: removed %zu temporary files of a killed run\n", stale);
+  if (resumed_ == 0) writeFileAtomic(dir_ + "/" + names.record(), record);
+  if (notes && resumed_ > 0)
+    std::fprintf(notes, "handsynth: resuming after %zu complete poses of %zu\n", resumed_,
+                 own_.hi - own_.lo);
 }
 
 void checkOutputPaths(const std::string& dir, const std::vector<std::string>& files,

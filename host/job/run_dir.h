@@ -8,7 +8,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string_view>
 #include <string>
@@ -116,6 +118,39 @@ size_t removeStaleTemporaries(const std::string& dir, const RunFiles& run);
 // The values that differ between two run records (JSON objects), as "key: old -> new" lines,
 // nested keys named by their path ("sampler.seed: 1 -> 2"); empty when they are the same run.
 std::string recordDifference(const std::string& old_record, const std::string& new_record);
+
+// A run's claim on its output directory, held for the run's whole length. The constructor
+// refuses (hs::Error, nothing written) a directory holding any other run (another shard layout,
+// another run's shards, a whole run beside shards, or these names with another record) unless
+// `overwrite`, which removes that run first; shards of the same run share the directory. It
+// then holds the lock, checks the paths the run writes, removes temporaries of a killed run,
+// and writes the run record, or with `resume` and the same record continues after the poses
+// the earlier run completed.
+class RunDirectory {
+public:
+  enum class Claim { kFresh, kResume, kOverwrite };
+  RunDirectory(const std::string& dir, const ShardSpec& shard, const std::string& record,
+               Claim claim, std::FILE* notes);
+  RunDirectory(const RunDirectory&) = delete;
+  RunDirectory& operator=(const RunDirectory&) = delete;
+
+  const std::string& dir() const { return dir_; }
+  const RunNames& names() const { return own_.names; }
+  // Poses of this run's slice that an earlier run completed and listed (resume: continue after
+  // them), and that run's manifest state.
+  size_t resumed() const { return resumed_; }
+  const PriorRun& prior() const { return prior_; }
+
+private:
+  std::vector<FoundRun> otherRuns(const std::string& record, bool sharded, size_t count,
+                                  bool overwrite) const;
+
+  std::string dir_;
+  RunFiles own_;
+  PriorRun prior_;
+  size_t resumed_ = 0;
+  std::unique_ptr<RunLock> lock_;
+};
 
 // Before anything is written: every file the run will write directly under `dir` must not be
 // a directory (or other non-file), and every folder it writes into must be a directory if it

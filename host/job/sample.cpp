@@ -163,7 +163,7 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
     std::string text;
     for (size_t i = 0; i < n; ++i) {
       totals.samples++;
-      totals.rejected_draws += size_t(info[i].attempts - (info[i].unresolved ? 0 : 1));
+      totals.rejected_draws += rejectedDraws(size_t(info[i].attempts), info[i].unresolved);
       totals.unresolved += info[i].unresolved;
       if (csv) {
         text += info[i].id;

@@ -7,6 +7,7 @@
 #include "host/eval/evaluator_factory.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
+#include "host/render/camera_provider.h"
 #include "host/sinks/array_sink.h"
 #include "host/sinks/output_sink.h"
 
@@ -26,18 +27,6 @@ struct SynthesizerOptions {
   HandSide hand = HandSide::kRight; // kBoth: per pose, isLeftHand(kBoth, side_seed, index)
   std::string joint_order = "mediapipe21";
   bool clamp = false; // clamp out-of-limit values (else an error naming row and column)
-};
-
-// The views of a render call: fixed cameras (a preset, "all", a comma list or a camera file,
-// as --cameras) or `views` sampled ones (as --views, --camera-setup, --fit, --min-pixels,
-// --camera-seed).
-struct ViewOptions {
-  std::string cameras = "back";
-  size_t views = 0; // > 0: sampled cameras
-  std::string setup = "sphere";
-  double fit = 0, min_pixels = 0;
-  uint64_t camera_seed = 0;
-  int width = 256, height = 256;
 };
 
 // Poses of one call: count x kNumDofs floats (file units), optional shapes (count x

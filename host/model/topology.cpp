@@ -1,8 +1,10 @@
 #include "host/model/topology.h"
 
 #include "host/model/profile.h"
+#include "host/util/error.h"
 
 #include <cassert>
+#include <string>
 #include <utility>
 
 namespace hs {
@@ -172,6 +174,12 @@ Topology buildTopology(int tess, const HsRig& rig) {
   for (size_t t = 0; t < topo.triangle_count; ++t)
     std::swap(topo.indices_mirrored[t * 3 + 1], topo.indices_mirrored[t * 3 + 2]);
   return topo;
+}
+
+void checkTess(int tess) {
+  if (tess < kMinTess || tess > kMaxTess)
+    throw Error("tessellation " + std::to_string(tess) + " outside " + std::to_string(kMinTess) +
+                ".." + std::to_string(kMaxTess));
 }
 
 } // namespace hs

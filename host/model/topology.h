@@ -63,6 +63,8 @@ struct Topology {
 
 constexpr int kMinTess = 2; // T = 1 makes upper and bottom patches the same flat quad
 constexpr int kMaxTess = 64;
+// Throws hs::Error unless kMinTess <= tess <= kMaxTess.
+void checkTess(int tess);
 constexpr int kDefaultTess = 8;
 
 // Build the topology for tessellation T (kMinTess..kMaxTess; asserts otherwise) and the rig's

@@ -476,7 +476,7 @@ public:
     if (totals_)
       for (const SampleInfo& s : info) {
         totals_->samples++;
-        totals_->rejected_draws += size_t(s.attempts - (s.unresolved ? 0 : 1));
+        totals_->rejected_draws += rejectedDraws(size_t(s.attempts), s.unresolved);
         totals_->unresolved += s.unresolved;
       }
     next_ += n;

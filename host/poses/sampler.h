@@ -128,6 +128,12 @@ struct SamplerTotals {
   std::atomic<size_t> samples{0}, rejected_draws{0}, unresolved{0};
 };
 
+// Draws of one sample rejected for penetration: all but the kept one, or all of them when the
+// sample is unresolved (no draw passed; the least penetrating is kept).
+inline size_t rejectedDraws(size_t attempts, bool unresolved) {
+  return attempts - (unresolved || attempts == 0 ? 0 : 1);
+}
+
 // Samples first .. first + count - 1 as a PoseSource (chunks drawn in parallel under oneTBB;
 // the same poses for any chunk size or thread count). Ids: "s000123" (uniform, prior),
 // "s000123-fist" (gestures), "q000004-f007-fist-open" (sequence).

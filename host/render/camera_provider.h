@@ -2,10 +2,13 @@
 // per-pose camera (sampled, fitted to the hand) is one new provider, not a pipeline change.
 #pragma once
 
+#include "host/model/profile.h"
 #include "host/render/camera.h"
 #include "kernels/hand_model.h"
 
 #include <cstddef>
+#include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -42,5 +45,21 @@ public:
 private:
   std::vector<Camera> cameras_;
 };
+
+// The views of a run or a render call: fixed cameras (a preset, "all", a comma list or a camera
+// file: host/render/camera.h loadCameras) or `views` sampled ones per pose
+// (host/render/sampled_cameras.h).
+struct ViewOptions {
+  std::string cameras = "back";
+  size_t views = 0; // > 0: sampled cameras
+  std::string setup = "sphere";
+  double fit = 0, min_pixels = 0;
+  uint64_t camera_seed = 0;
+  int width = 256, height = 256;
+};
+
+// The provider of `views` (throws hs::Error naming a bad camera spec or setup).
+std::unique_ptr<CameraProvider> makeCameraProvider(const HandProfile& profile,
+                                                   const ViewOptions& views);
 
 } // namespace hs

@@ -180,4 +180,13 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units, cons
   }
 }
 
+std::unique_ptr<CameraProvider> makeCameraProvider(const HandProfile& profile,
+                                                   const ViewOptions& v) {
+  if (v.views > 0)
+    return std::make_unique<SampledCameras>(
+        profile,
+        CameraSampling{v.setup, v.views, v.camera_seed, v.width, v.height, v.fit, v.min_pixels});
+  return std::make_unique<FixedCameras>(loadCameras(v.cameras, v.width, v.height));
+}
+
 } // namespace hs

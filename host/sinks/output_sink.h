@@ -38,6 +38,10 @@ struct RunNames {
   std::string contactSheet() const { return "previews/contact_sheet" + suffix + ".png"; }
 };
 
+// The stem of every per-pose file of pose `index` (PoseResult::name): the index zero-padded to
+// six digits ("000042"; more digits past 999999).
+std::string poseStem(size_t index);
+
 struct RunContext {
   std::string out_dir; // existing, writable; files go below it
   HandSide hand = HandSide::kRight;

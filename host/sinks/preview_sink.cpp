@@ -49,9 +49,7 @@ public:
     for (size_t i = 0; first_view_ && i < run.resume_poses; ++i) {
       const size_t index = run.shard_first + i;
       if (index - run.first_index >= sheet_poses_) break;
-      char name[32];
-      std::snprintf(name, sizeof name, "%06zu", index);
-      done_.push_back(readPng(out_dir_ + "/previews/" + name + ".png"));
+      done_.push_back(readPng(out_dir_ + "/" + previewFile(poseStem(index))));
     }
   }
   void writePose(const PoseResult& pose, PoseFiles& files) override {

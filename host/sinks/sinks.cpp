@@ -3,6 +3,8 @@
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 
+#include <cstdio>
+
 namespace hs {
 
 MeshFormat parseMeshFormat(const std::string& name) {
@@ -31,6 +33,12 @@ void parseMapFormats(const std::string& list, OutputOptions& o) {
     if (comma == std::string::npos) return;
     start = comma + 1;
   }
+}
+
+std::string poseStem(size_t index) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%06zu", index);
+  return buf;
 }
 
 void SinkTotals::addFile(const std::string& path) {

@@ -1,0 +1,152 @@
+#include "host/job/run_spec.h"
+
+#include "host/render/keypoints.h"
+#include "host/util/error.h"
+#include "host/util/file_util.h"
+#include "host/util/json_text.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cinttypes>
+#include <sys/stat.h>
+
+#ifndef HANDSYNTH_VERSION
+#define HANDSYNTH_VERSION "unknown"
+#endif
+
+namespace hs {
+
+bool isRegularFile(const std::string& path) {
+  struct stat st;
+  return path != "-" && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+void RunSpec::validate() const {
+  const RunSpec& opt = *this;
+  checkTess(opt.tess);
+  if (opt.out_dir.empty()) throw Error("output directory: empty path");
+  if (opt.chunk == 0) throw Error("chunk size must be >= 1");
+  if (opt.sample && !opt.poses_path.empty())
+    throw Error("--poses and --sample: give one pose source, not both");
+  if (!opt.sample && opt.poses_path.empty()) throw Error("no poses: give --poses or --sample");
+  if (opt.hand != HandSide::kRight && opt.outputs.controlnets)
+    throw Error("--controlnets: not written for left hands yet (--hand left or both)");
+  if (opt.resume && opt.overwrite)
+    throw Error("--resume and --overwrite: continue the run, or replace it, not both");
+  if (!opt.sample && !isRegularFile(opt.poses_path) && (opt.resume || opt.shard.sharded()))
+    throw Error(std::string(opt.resume ? "--resume" : "--shard") + ": " + opt.poses_path +
+                " is not a regular file (a pipe or standard input is read once; its poses "
+                "cannot be read again to continue or to split)");
+}
+
+std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
+                          const PoseSampler* sampler, const std::string& backend,
+                          const std::string& profile_hash, const RunFileList& files,
+                          size_t first, size_t n, size_t lo, size_t hi) {
+  auto hex = [](uint64_t h) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%016" PRIx64, h);
+    return std::string(text);
+  };
+  nlohmann::json r;
+  r["program"] = "handsynth";
+  r["version"] = HANDSYNTH_VERSION;
+  r["profile"] = profile.name;
+  r["profile_fnv1a64"] = profile_hash;
+  r["tess"] = opt.tess;
+  r["backend"] = backend;
+  const OutputOptions& o = opt.outputs;
+  r["outputs"] = {{"mesh", int(o.mesh)},
+                  {"maps", o.maps},
+                  {"depth_png16", o.depth_png16},
+                  {"exr_codec", exrCodecName(o.exr_codec)},
+                  {"exr_zip_level", o.exr_zip_level},
+                  {"float_normals", o.float_normals},
+                  {"geometry_image", o.geometry_image},
+                  {"preview", o.preview},
+                  {"contact_sheet_poses", o.contact_sheet_poses},
+                  {"controlnets", o.controlnets}};
+  // Outputs added later are recorded only when on, so earlier runs' records stay comparable.
+  if (o.depth_exr) r["outputs"]["depth_exr"] = true;
+  if (o.preview_keypoints) r["outputs"]["preview_keypoints"] = true;
+  r["size"] = {opt.view.width, opt.view.height};
+  if (opt.view.views > 0) {
+    r["cameras"] = {{"views", opt.view.views},
+                    {"setup", opt.view.setup},
+                    {"fit", opt.view.fit},
+                    {"min_pixels", opt.view.min_pixels},
+                    {"seed", opt.view.camera_seed}};
+  } else {
+    r["cameras"] = {{"spec", opt.view.cameras}};
+    if (opt.view.cameras.find(".json") != std::string::npos)
+      r["cameras"]["fnv1a64"] = hex(fileFnv1a64(opt.view.cameras));
+  }
+  r["joint_order"] = opt.joint_order;
+  r["hand"] = int(opt.hand);
+  r["clamp"] = opt.rows.clamp;
+  r["range"] = {opt.rows.first, opt.rows.count == SIZE_MAX ? -1 : (long long)opt.rows.count};
+  if (sampler)
+    r["sampler"] = nlohmann::json::parse(sampler->settingsJson());
+  else if (isRegularFile(opt.poses_path))
+    r["poses"] = {{"path", opt.poses_path}, {"fnv1a64", hex(fileFnv1a64(opt.poses_path))}};
+  else // a pipe is read once: not hashed (and such a run cannot be resumed)
+    r["poses"] = {{"path", opt.poses_path}, {"fnv1a64", "not a regular file"}};
+  r["poses_in_run"] = {first, n};
+  r["shard"] = {opt.shard.index, opt.shard.count};
+  r["slice"] = {lo, hi};
+  r["files"] = runFilesJson(files);
+  return r.dump(1) + "\n";
+}
+
+std::string conventionsJson(const OutputOptions& outputs, HandSide hand,
+                            const std::string& joint_order) {
+  std::string s = "\"conventions\":{";
+  auto text = [&](const char* key, const char* value) {
+    appendKey(s, key);
+    appendJsonString(s, value);
+    s += ',';
+  };
+  text("units", "millimetres; angles in degrees (dofs)");
+  text("hand", hand == HandSide::kRight  ? "right"
+               : hand == HandSide::kLeft ? "left: the right hand mirrored in x (hand space), "
+                                           "triangles wound the other way, cameras mirrored"
+                                         : "both: per pose (the record's side); a left hand is "
+                                           "the right hand mirrored in x, triangles wound the "
+                                           "other way, cameras mirrored");
+  text("hand_frame", "wrist point 0 at the origin, fingers toward -z, the back of the hand "
+                     "toward +y, the thumb on the -x side");
+  text("camera", "OpenCV: x right, y down, z forward along the optical axis; pixel (i, j) "
+                 "covers [i, i+1) x [j, j+1), (0, 0) the top-left corner; u = fx x / z + cx");
+  text("camera_from_hand", "row-major 4x4 rigid transform taking hand-space points (mm) to "
+                           "camera space: p_camera = camera_from_hand * p_hand");
+  text("depth", "z-depth along the optical axis in mm (not the distance to the camera centre)");
+  text("depth_background", "EXR Z: +infinity; 16-bit PNG: 0");
+  if (outputs.depth_exr)
+    text("depth_exr", "maps/<index>_<camera>_depth.exr (the view's depth_exr): one FLOAT channel "
+                      "Y equal to the map file's Z (mm, +infinity background), for image "
+                      "readers that take only R, G, B, A or Y (OpenCV)");
+  appendKey(s, "depth_png16_scale_mm");
+  appendDouble(s, outputs.depth_png16 ? kPng16DepthScaleMm : 0.0);
+  s += ',';
+  text("normals", "unit, camera space (EXR N.X N.Y N.Z); background 0, 0, 0");
+  text("joint_order", joint_order.c_str());
+  appendKey(s, "joints");
+  s += '[';
+  for (size_t j = 0; j < keypointNames().size(); ++j) {
+    if (j) s += ',';
+    appendJsonString(s, keypointNames()[size_t(jointOrder(joint_order)[j])]);
+  }
+  s += "],";
+  text("keypoints", "joint centres; the five tips on the skin (the tip caps' apexes); 2-D "
+                    "keypoints in pixels, visible = not occluded in the view's depth map");
+  appendKey(s, "part_ids");
+  s += '[';
+  for (size_t p = 0; p < partNames().size(); ++p) {
+    if (p) s += ',';
+    appendJsonString(s, partNames()[p]);
+  }
+  s += "]}";
+  return s;
+}
+
+} // namespace hs
