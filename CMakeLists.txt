@@ -61,10 +61,22 @@ else()
 endif()
 message(STATUS "handsynth: TBB ${TBB_VERSION}, OpenEXR ${OpenEXR_VERSION}")
 
-# The one list of kernel sources: kernels/hand_model.h is the math (compiled by C++ too), the
-# .cl file the OpenCL entry points. With OpenCL they travel inside the binary: a generated
-# header of raw string literals, regenerated whenever a kernel file changes.
-set(HANDSYNTH_KERNEL_FILES kernels/hand_model.h kernels/hand_model.cl)
+# The one list of kernel sources, in order: the modules of the math (C++ includes them, in this
+# order, through the umbrella kernels/hand_model.h; tests/test_layers.cpp checks that the orders
+# agree), then the .cl file's OpenCL entry points. The OpenCL program is their concatenation in
+# this order; with OpenCL they travel inside the binary: a generated header of raw string
+# literals, regenerated whenever a kernel file changes.
+set(HANDSYNTH_KERNEL_FILES
+  kernels/hs_platform.h
+  kernels/hs_vec.h
+  kernels/hs_layout.h
+  kernels/hs_rig.h
+  kernels/hs_skeleton.h
+  kernels/hs_chain_nets.h
+  kernels/hs_palm_sheet.h
+  kernels/hs_control_net.h
+  kernels/hs_eval.h
+  kernels/hand_model.cl)
 
 # host/ in stage folders; includes run one way (tests/test_layers.cpp checks it):
 # util <- model <- poses, eval, render <- io <- sinks <- job <- cli, bench, tests.

@@ -2,7 +2,8 @@
  * handsynth OpenCL kernels (PoCL CPU device). The host prepends, in this order:
  *   #define HS_TESS <T>         quads per patch side (fixed per run)
  *   #define HS_EVAL_PATCHES <P> patches evaluated per pose (the topology's, per palm rule)
- *   the text of kernels/hand_model.h (the same math the oneTBB path compiles)
+ *   the kernel modules kernels/hs_*.h, concatenated in the order of HANDSYNTH_KERNEL_FILES
+ *   (CMakeLists.txt; the same math the oneTBB path compiles through kernels/hand_model.h)
  * and embeds the whole source in the binary at build time.
  */
 #pragma OPENCL FP_CONTRACT OFF
@@ -24,9 +25,7 @@ __kernel void hs_control_nets(__global const HsRig* rigs, int rig_stride,
   for (int i = 0; i < HS_NUM_DOFS; ++i) dof[i] = dofs[pose * HS_NUM_DOFS + i];
   HsSkeleton sk;
   hs_skeleton(rig, dof, &sk);
-  hs_control_net(rig, &sk,
-                 ctrl +
-                     (size_t)pose * HS_NUM_PATCHES * HS_CTRL_PER_PATCH * HS_FLOATS_PER_CTRL_POINT);
+  hs_control_net(rig, &sk, ctrl + (size_t)pose * HS_NUM_PATCHES * HS_FLOATS_PER_PATCH);
   for (int j = 0; j < HS_NUM_JOINTS; ++j) {
     __global float* q = joints + ((size_t)pose * HS_NUM_JOINTS + j) * 3;
     q[0] = sk.joint[j].x;
@@ -48,8 +47,7 @@ __kernel void hs_surfaces(__global const float* ctrl, __constant float* basis,
   if (pose >= (size_t)count) return;
   int slot = slots[patch];
   size_t vertex = (pose * HS_EVAL_PATCHES + patch) * HS_PATCH_VERTS + row * HS_GRID;
-  hs_eval_patch_row(ctrl + (pose * HS_NUM_PATCHES + (size_t)slot) * HS_CTRL_PER_PATCH *
-                               HS_FLOATS_PER_CTRL_POINT,
-                    HS_TESS, (int)row, hs_patch_collapse(slot), basis, dbasis, pos + vertex * 3,
+  hs_eval_patch_row(ctrl + (pose * HS_NUM_PATCHES + (size_t)slot) * HS_FLOATS_PER_PATCH, HS_TESS,
+                    (int)row, hs_patch_collapse(slot), basis, dbasis, pos + vertex * 3,
                     nrm + vertex * 3);
 }

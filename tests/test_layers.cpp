@@ -207,6 +207,76 @@ IncludeGraph readSourceTree(const std::string& root) {
   return graph;
 }
 
+// The kernel file list of CMakeLists.txt (the files of `set(HANDSYNTH_KERNEL_FILES ...)`, in
+// order; comments skipped), empty if there is none.
+std::vector<std::string> kernelFileList(const std::string& cmake_text) {
+  std::string code; // the text without # comments
+  std::istringstream in(cmake_text);
+  for (std::string line; std::getline(in, line);) code += line.substr(0, line.find('#')) + "\n";
+  static const std::regex set_re(R"re(set\(\s*HANDSYNTH_KERNEL_FILES\s+([^)]*)\))re");
+  std::smatch m;
+  std::vector<std::string> files;
+  if (!std::regex_search(code, m, set_re)) return files;
+  std::istringstream words(m[1].str());
+  for (std::string w; words >> w;) files.push_back(w);
+  return files;
+}
+
+// The kernel modules travel two ways: C++ includes kernels/hand_model.h, which includes the
+// modules in order; the OpenCL program is the concatenation of the kernel file list (the one
+// source of truth for the order), modules first, then the .cl files. Every violation of the
+// rules that keep the two the same, one line each.
+std::vector<std::string> checkKernelModules(const std::vector<std::string>& list,
+                                            const IncludeGraph& graph) {
+  const std::string umbrella = "kernels/hand_model.h";
+  std::vector<std::string> problems, modules;
+  auto isHeader = [](const std::string& f) {
+    return f.size() > 2 && f.compare(f.size() - 2, 2, ".h") == 0;
+  };
+  bool saw_cl = false;
+  for (const std::string& f : list) {
+    if (f.rfind("kernels/", 0) != 0) problems.push_back(f + ": kernel file outside kernels/");
+    if (f == umbrella) {
+      problems.push_back(f + ": the umbrella is for C++ only, not in the kernel file list");
+    } else if (isHeader(f)) {
+      if (saw_cl) problems.push_back(f + ": module after a .cl file in the kernel file list");
+      modules.push_back(f);
+    } else {
+      saw_cl = true;
+    }
+    if (!graph.count(f)) problems.push_back(f + ": listed kernel file does not exist");
+  }
+  if (!saw_cl) problems.push_back("kernel file list: no .cl file");
+  if (!graph.count(umbrella)) {
+    problems.push_back(umbrella + ": missing");
+    return problems;
+  }
+  std::vector<std::string> included;
+  for (const Include& inc : graph.at(umbrella)) included.push_back(inc.target);
+  if (included != modules) {
+    std::string want, got;
+    for (const std::string& f : modules) want += " " + f;
+    for (const std::string& f : included) got += " " + f;
+    problems.push_back(umbrella + ": includes" + got +
+                       ", but the kernel file list (the OpenCL order) is" + want);
+  }
+  for (const auto& [file, includes] : graph) {
+    const bool is_module = std::find(modules.begin(), modules.end(), file) != modules.end();
+    if (is_module)
+      for (const Include& inc : includes)
+        problems.push_back(file + ":" + std::to_string(inc.line) + " -> \"" + inc.target +
+                           "\": a kernel module includes nothing (OpenCL concatenates them)");
+    if (file.rfind("kernels/", 0) == 0 && isHeader(file) && file != umbrella && !is_module)
+      problems.push_back(file + ": kernel header not in the kernel file list");
+    if (file.rfind("kernels/", 0) != 0)
+      for (const Include& inc : includes)
+        if (std::find(modules.begin(), modules.end(), inc.target) != modules.end())
+          problems.push_back(file + ":" + std::to_string(inc.line) + " -> \"" + inc.target +
+                             "\": include " + umbrella + ", not a kernel module");
+  }
+  return problems;
+}
+
 bool contains(const std::vector<std::string>& problems, const std::string& a,
               const std::string& b = "") {
   return std::any_of(problems.begin(), problems.end(), [&](const std::string& p) {
@@ -233,6 +303,52 @@ TEST(Layers, IncludeGraphHasNoCycleAndRunsOneWay) {
   const std::vector<std::string> problems = checkLayers(graph);
   EXPECT_TRUE(problems.empty()) << problems.size() << " layering violation(s):\n"
                                 << joinLines(problems);
+}
+
+TEST(Layers, KernelModulesReachCppAndOpenClInOneOrder) {
+  const IncludeGraph graph = readSourceTree(HANDSYNTH_SOURCE_DIR);
+  std::ifstream in(fs::path(HANDSYNTH_SOURCE_DIR) / "CMakeLists.txt", std::ios::binary);
+  std::ostringstream cmake;
+  cmake << in.rdbuf();
+  const std::vector<std::string> list = kernelFileList(cmake.str());
+  // Not vacuous: the list was found, with several modules and the .cl file last.
+  ASSERT_GT(list.size(), 3u);
+  EXPECT_EQ(list.front(), "kernels/hs_platform.h");
+  EXPECT_EQ(list.back(), "kernels/hand_model.cl");
+  const std::vector<std::string> problems = checkKernelModules(list, graph);
+  EXPECT_TRUE(problems.empty()) << joinLines(problems);
+
+  // The checker itself, on a small tree.
+  const IncludeGraph clean = {
+      {"kernels/hand_model.h", {{"kernels/a.h", 3}, {"kernels/b.h", 4}}},
+      {"kernels/a.h", {}},
+      {"kernels/b.h", {}},
+      {"kernels/k.cl", {}},
+      {"host/model/x.h", {{"kernels/hand_model.h", 1}}},
+  };
+  EXPECT_EQ(kernelFileList("# set(HANDSYNTH_KERNEL_FILES kernels/old.h)\n"
+                           "set(HANDSYNTH_KERNEL_FILES\n  kernels/a.h # first\n  kernels/b.h\n"
+                           "  kernels/k.cl)\n"),
+            (std::vector<std::string>{"kernels/a.h", "kernels/b.h", "kernels/k.cl"}));
+  const std::vector<std::string> good = {"kernels/a.h", "kernels/b.h", "kernels/k.cl"};
+  EXPECT_TRUE(checkKernelModules(good, clean).empty())
+      << joinLines(checkKernelModules(good, clean));
+  IncludeGraph bad = clean;
+  bad["kernels/hand_model.h"] = {{"kernels/b.h", 3}, {"kernels/a.h", 4}}; // order swapped
+  bad["kernels/b.h"] = {{"kernels/a.h", 2}};                              // module includes
+  bad["kernels/c.h"] = {};                                                // not listed
+  bad["host/model/y.h"] = {{"kernels/a.h", 5}};                           // module directly
+  const std::vector<std::string> found = checkKernelModules(good, bad);
+  const std::string all = joinLines(found);
+  EXPECT_TRUE(contains(found, "kernels/hand_model.h: includes kernels/b.h kernels/a.h",
+                       "is kernels/a.h kernels/b.h"))
+      << all;
+  EXPECT_TRUE(contains(found, "kernels/b.h:2 -> \"kernels/a.h\"", "includes nothing")) << all;
+  EXPECT_TRUE(contains(found, "kernels/c.h", "not in the kernel file list")) << all;
+  EXPECT_TRUE(contains(found, "host/model/y.h:5 -> \"kernels/a.h\"", "not a kernel module")) << all;
+  EXPECT_EQ(found.size(), 4u) << all;
+  const std::vector<std::string> misordered = {"kernels/a.h", "kernels/k.cl", "kernels/b.h"};
+  EXPECT_TRUE(contains(checkKernelModules(misordered, clean), "kernels/b.h", "after a .cl"));
 }
 
 TEST(Layers, CheckerReportsCyclesUpwardAndSideIncludes) {

@@ -205,8 +205,7 @@ ClEvaluatorImpl::ClEvaluatorImpl(int device_index, const Topology& topo,
   // on-disk kernel cache serves the second run without recompiling.
   std::string source = "#define HS_TESS " + std::to_string(topo.tess) + "\n";
   source += "#define HS_EVAL_PATCHES " + std::to_string(topo.patches.size()) + "\n";
-  source += kSource_hand_model_h;
-  source += kSource_hand_model_cl;
+  for (const char* part : kKernelSources) source += part; // the modules, then hand_model.cl
   source += source_suffix;
   const char* text = source.c_str();
   size_t length = source.size();
