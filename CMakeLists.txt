@@ -197,13 +197,17 @@ if(HANDSYNTH_WITH_PYTHON)
     target_compile_options(handsynth_core PRIVATE -fno-semantic-interposition)
     # NO_EXTRAS: no LTO (GCC warns about its serial link step; the core is a static library
     # compiled without it anyway).
-    pybind11_add_module(_handsynth NO_EXTRAS python/src/module.cpp)
+    pybind11_add_module(_handsynth NO_EXTRAS python/src/module.cpp python/src/bind_common.cpp
+                        python/src/bind_io.cpp python/src/bind_model.cpp python/src/bind_runtime.cpp
+                        python/src/bind_sampler.cpp python/src/bind_synthesizer.cpp)
     set_target_properties(_handsynth PROPERTIES CXX_VISIBILITY_PRESET hidden)
     target_link_libraries(_handsynth PRIVATE handsynth_core)
     set(HANDSYNTH_PYTHON_BUILD_DIR ${CMAKE_CURRENT_BINARY_DIR}/python)
     set_target_properties(_handsynth PROPERTIES
       LIBRARY_OUTPUT_DIRECTORY ${HANDSYNTH_PYTHON_BUILD_DIR}/handsynth)
-    file(GLOB HANDSYNTH_PYTHON_FILES CONFIGURE_DEPENDS python/handsynth/*.py)
+    # The package's files: its modules, the bound module's stub and the PEP 561 marker.
+    file(GLOB HANDSYNTH_PYTHON_FILES CONFIGURE_DEPENDS python/handsynth/*.py
+         python/handsynth/*.pyi python/handsynth/py.typed)
     add_custom_target(handsynth_python ALL
       COMMAND ${CMAKE_COMMAND} -E make_directory ${HANDSYNTH_PYTHON_BUILD_DIR}/handsynth
       COMMAND ${CMAKE_COMMAND} -E copy_if_different ${HANDSYNTH_PYTHON_FILES}
