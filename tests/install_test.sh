@@ -34,6 +34,8 @@ cmp -s "$src/LICENSE" "$prefix/share/doc/handsynth/LICENSE" ||
 if [ "$python_built" = ON ]; then
   [ -f "$prefix/$pydir/handsynth/__init__.py" ] && [ ! -e "$prefix/lib/python3/dist-packages" ] ||
     { echo "FAIL: the module is not in $prefix/$pydir:" >&2; find "$prefix/lib" >&2; exit 1; }
+  [ -f "$prefix/$pydir/handsynth/_handsynth.pyi" ] && [ -f "$prefix/$pydir/handsynth/py.typed" ] ||
+    { echo "FAIL: the stub or py.typed is not installed beside the module" >&2; exit 1; }
 fi
 
 cat >"$tmp/inner.sh" <<INNER

@@ -12,7 +12,7 @@ y down, z forward); depth is z along the optical axis, +inf where there is no ha
 Quick start::
 
     import handsynth
-    synth = handsynth.Synthesizer()                      # default profile, T = 8
+    synth = handsynth.Synthesizer()                      # default profile and T
     poses = handsynth.sample(16, mode="prior", seed=1)["poses"]
     out = synth.render(poses, cameras="back", height=240, width=320)
     out["depth"].shape                                   # (16, 1, 240, 320) float32, mm
@@ -79,6 +79,14 @@ __all__ = [
 
 
 _MAX_INDEX = 2**64 - 1
+
+# The defaults of the bound callables, from the C++ option structs (hs::SynthesizerOptions,
+# hs::ViewOptions, hs::SamplerOptions, ...): the wrappers below take theirs from here.
+_DEFAULTS = _handsynth.defaults()
+_SYNTH = _DEFAULTS["Synthesizer"]
+_MESHES = _DEFAULTS["Synthesizer.meshes"]
+_RENDER = _DEFAULTS["Synthesizer.render"]
+_SAMPLE = _DEFAULTS["sample"]
 
 
 def _integer(name, value, lo=0, hi=_MAX_INDEX):
@@ -153,48 +161,63 @@ def _size(size, height, width):
                                  "(height, width) or the command line's WxH?): give height= and "
                                  "width=")
             height, width = pair
-    height = 256 if height is None else height
-    width = 256 if width is None else width
+    height = _RENDER["height"] if height is None else height
+    width = _RENDER["width"] if width is None else width
     return _integer("height", height, 1, 8192), _integer("width", width, 1, 8192)
 
 
 class Synthesizer(_handsynth.Synthesizer):
     """Meshes and rendered views of poses, computed by generate's own pipeline.
 
-    Synthesizer(profile="default", tess=8, backend="auto", hand="right",
-    joint_order="mediapipe21", clamp=False, cl_device=-1). backend: "auto" (OpenCL if usable,
-    else oneTBB; .notice says which), "opencl", "tbb", "serial". Attributes: backend, notice,
-    tess, profile, vertex_count; topology() -> faces (F, 3) int64, faces_left, part_ids.
+    Synthesizer(profile, tess, backend, hand, joint_order, clamp, cl_device), each with the
+    library's default (hs::SynthesizerOptions; see the signature). profile: a bundled name or
+    a .json path; tess: the tessellation T; backend: "auto" (OpenCL if usable, else oneTBB;
+    .notice says which), "opencl", "tbb", "serial"; hand: "right", "left" or "both" (per pose);
+    joint_order: the keypoints' order (joint_orders()); clamp: clamp out-of-limit values
+    rather than raise; cl_device: the OpenCL device (-1: the first usable). Attributes:
+    backend, notice, tess, profile, vertex_count; topology() -> faces (F, 3) int64,
+    faces_left, part_ids.
     """
 
-    def __init__(self, profile="default", tess=8, backend="auto", hand="right",
-                 joint_order="mediapipe21", clamp=False, cl_device=-1):
+    def __init__(self, profile=_SYNTH["profile"], tess=_SYNTH["tess"], backend=_SYNTH["backend"],
+                 hand=_SYNTH["hand"], joint_order=_SYNTH["joint_order"], clamp=_SYNTH["clamp"],
+                 cl_device=_SYNTH["cl_device"]):
         super().__init__(_text("profile", profile), _integer("tess", tess, -2**31, 2**31 - 1),
                          _text("backend", backend), _text("hand", hand),
                          _text("joint_order", joint_order), bool(clamp),
                          _integer("cl_device", cl_device, -1, 1023))
 
-    def meshes(self, poses, shapes=None, ids=None, first_index=0, side_seed=0):
+    def meshes(self, poses, shapes=_MESHES["shapes"], ids=_MESHES["ids"],
+               first_index=_MESHES["first_index"], side_seed=_MESHES["side_seed"]):
         """Posed meshes: vertices and normals (N, V, 3) float32 mm, left (N,) bool,
-        keypoints_3d (N, 21, 3), plus topology(). Pose i has global index first_index + i."""
+        keypoints_3d (N, 21, 3), plus topology().
+
+        poses: (N, 26) or (26,) DOFs in file units (degrees, mm), or (N, 38) with the shape
+        factors after them; shapes: (N, 12) shape factors (None: the mean shape); ids: N pose
+        ids; pose i has global index first_index + i (hand="both" takes its side from
+        side_seed and that index)."""
         poses = _poses_array(poses)
         _warn_if_radians(poses)
         return super().meshes(poses, shapes, ids, _integer("first_index", first_index),
                               _integer("side_seed", side_seed))
 
-    def render(self, poses, cameras=None, size=None, shapes=None, ids=None, views=0,
-               camera_setup=None, fit=None, min_pixels=None, camera_seed=None, first_index=0,
-               side_seed=0, meshes=False, *, height=None, width=None):
+    def render(self, poses, cameras=None, size=None, shapes=_RENDER["shapes"], ids=_RENDER["ids"],
+               views=_RENDER["views"], camera_setup=None, fit=None, min_pixels=None,
+               camera_seed=None, first_index=_RENDER["first_index"],
+               side_seed=_RENDER["side_seed"], meshes=_RENDER["meshes"], *, height=None,
+               width=None):
         """Rendered views: depth (N, K, H, W) float32 mm (+inf background), normals
         (N, K, H, W, 3), part (N, K, H, W) uint8, keypoints_2d (N, K, 21, 2), keypoints_camera
         (N, K, 21, 3), keypoints_3d (N, 21, 3), visible (N, K, 21), intrinsics (N, K, 3, 3),
         extrinsics (N, K, 4, 4), bbox (N, K, 4), left (N,), camera_names; with meshes=True
         also vertices and mesh_normals.
 
-        Cameras: `cameras` (a preset, "all", a comma list or a camera file; default "back"),
-        or views=K sampled cameras per pose, which alone take camera_setup ("sphere",
-        "egocentric", "desk", "third-person"), fit, min_pixels and camera_seed. Size:
-        height= and width= (default 256 each), or size=n / size=(n, n)."""
+        poses, shapes, ids, first_index, side_seed: as in meshes(). Cameras: `cameras` (a
+        preset, "all", a comma list or a camera file; None: the library's default), or views=K
+        sampled cameras per pose, which alone take camera_setup ("sphere", "egocentric",
+        "desk", "third-person"), fit, min_pixels and camera_seed (None: the library's
+        defaults; handsynth._handsynth.defaults() lists them). Size: height= and width= (None:
+        the library's default), or size=n / size=(n, n)."""
         h, w = _size(size, height, width)
         poses = _poses_array(poses)
         _warn_if_radians(poses)
@@ -207,7 +230,7 @@ class Synthesizer(_handsynth.Synthesizer):
             bool(meshes))
 
 
-def sample(count, mode="prior", seed=0, first=0, **options):
+def sample(count, mode=_SAMPLE["mode"], seed=_SAMPLE["seed"], first=_SAMPLE["first"], **options):
     """Draws poses with the sampler of ``handsynth sample`` / ``generate --sample``.
 
     Sample k depends only on (seed, k): ``sample(10, first=5)`` equals rows 5..14 of
@@ -215,7 +238,8 @@ def sample(count, mode="prior", seed=0, first=0, **options):
     mode: "uniform", "prior", "gestures" or "sequence". Options (the CLI's flags):
     profile, shapes ("mean" or "sample"), rotation_deg, translation_mm, max_penetration_mm
     (<= 0: no check), max_attempts, gestures (a gesture CSV), weights ({name: weight}),
-    noise_deg, frames, fps, dip_pip_ratio, dip_noise_deg, mcp_correlation.
+    noise_deg, frames, fps, dip_pip_ratio, dip_noise_deg, mcp_correlation; their defaults
+    are the sampler's (handsynth._handsynth.defaults()["sample"]).
 
     Returns a dict: poses (count, 26) float32 (file units, canonical order, see dofs()),
     shapes (count, 12) float32 or None (mean shape), ids (list of str), time_s (count,) or
@@ -265,14 +289,14 @@ def profiles():
     return sorted(f[:-5] for f in _os.listdir(directory) if f.endswith(".json"))
 
 
-def profile(name="default"):
+def profile(name=_DEFAULTS["profile_info"]["name"]):
     """A profile's name, origin file, rest pose and joint limits (lower, upper; (26,) arrays
     in file units)."""
     return _handsynth.profile_info(name)
 
 
-def rest_pose(name="default", count=None):
-    """The profile's rest pose, (26,) float32, or (count, 26) repeated."""
+def rest_pose(name=_DEFAULTS["profile_info"]["name"], count=None):
+    """The rest pose of profile `name`, (26,) float32, or (count, 26) repeated."""
     rest = _np.asarray(profile(name)["rest"], dtype=_np.float32)
     return rest if count is None else _np.tile(rest, (count, 1))
 
@@ -320,14 +344,16 @@ def _bone_color(a, b):
     return _FINGER_COLORS[(max(a, b) - 1) // 4]
 
 
-def draw_keypoints(image, keypoints_2d, visible=None, joint_order="mediapipe21", radius=2):
+# The keypoints' order by default: the one a Synthesizer writes by default.
+def draw_keypoints(image, keypoints_2d, visible=None, joint_order=_SYNTH["joint_order"], radius=2):
     """An RGB picture (H, W, 3) uint8 of `image` with the hand's skeleton drawn over it.
 
     image: (H, W) (a depth map: scaled to grey, +inf / 0 background black), (1, H, W) or
     (3, H, W) (a dataset item's depth or normals tensor), or (H, W, 3); numpy or torch.
     keypoints_2d: (21, 2) pixels (x right, y down) in `joint_order`; NaN points (behind the
     camera) are skipped, and so are the invisible ones when `visible` (21,) is given (drawn
-    as hollow points otherwise). No dependency beyond numpy."""
+    as hollow points otherwise). radius: the points' radius in pixels. No dependency beyond
+    numpy."""
     picture = _rgb(_np.asarray(image.detach().cpu() if hasattr(image, "detach") else image))
     kp = _np.asarray(keypoints_2d.detach().cpu() if hasattr(keypoints_2d, "detach")
                      else keypoints_2d, dtype=_np.float64)

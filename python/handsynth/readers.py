@@ -58,14 +58,15 @@ def read_manifest(out_dir):
 
 
 def read_run_record(out_dir, name="dataset.json"):
-    """The run's record (dataset.json: conventions and how the poses were made; run.json:
-    what decides the outputs' bytes)."""
+    """The run's record in `out_dir`: `name` "dataset.json" (conventions and how the poses
+    were made) or "run.json" (what decides the outputs' bytes)."""
     with open(os.path.join(out_dir, name), encoding="utf-8") as f:
         return json.load(f)
 
 
 def read_maps(path):
-    """One view's maps from an EXR file written by ``generate`` (maps/<index>_<camera>.exr).
+    """One view's maps from the EXR file at `path` written by ``generate``
+    (maps/<index>_<camera>.exr).
 
     Returns a dict: depth (H, W) float32 mm (+inf background), normals (H, W, 3) in camera
     space (float16 as stored by default, float32 with --float-normals; 0 background), part
@@ -90,8 +91,9 @@ def read_maps(path):
 
 
 def read_depth_exr(path):
-    """The depth-only EXR (maps/<index>_<camera>_depth.exr, ``maps="depth-exr"``): its one
-    channel Y, float32 millimetres, +inf background; the same values as read_maps' depth."""
+    """The depth-only EXR at `path` (maps/<index>_<camera>_depth.exr, ``maps="depth-exr"``):
+    its one channel Y, float32 millimetres, +inf background; the same values as read_maps'
+    depth."""
     image = _handsynth.read_exr(os.fspath(path))
     if "Y" not in image["channels"]:
         raise ValueError(f"{path}: no channel Y (not a handsynth depth-only EXR)")
@@ -99,8 +101,8 @@ def read_depth_exr(path):
 
 
 def read_depth_png16(path):
-    """The 16-bit PNG depth (maps/<index>_<camera>_depth.png) as float32 millimetres, +inf
-    where the file holds 0 (background, or beyond 65,535 units)."""
+    """The 16-bit PNG depth at `path` (maps/<index>_<camera>_depth.png) as float32
+    millimetres, +inf where the file holds 0 (background, or beyond 65,535 units)."""
     units = _handsynth.read_png16(os.fspath(path))
     depth = units.astype(np.float32) * np.float32(PNG16_DEPTH_SCALE_MM)
     depth[units == 0] = np.inf
@@ -108,8 +110,8 @@ def read_depth_png16(path):
 
 
 def read_batch(out_dir, stem):
-    """A batched array of a ``--mesh npy`` run: stem is "vertices", "normals" (N, V, 3),
-    "faces", "faces_left" (F, 3) or "part_ids" (V,). Unmerged shards' arrays
+    """A batched array of a ``--mesh npy`` run in `out_dir`: stem is "vertices", "normals"
+    (N, V, 3), "faces", "faces_left" (F, 3) or "part_ids" (V,). Unmerged shards' arrays
     (<stem>-shard-*.npy) are concatenated in shard order for the per-pose ones."""
     single = os.path.join(out_dir, stem + ".npy")
     if os.path.exists(single):

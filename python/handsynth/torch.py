@@ -41,9 +41,13 @@ import torch
 from torch.utils.data import Dataset, IterableDataset, get_worker_info
 
 from . import Synthesizer, _size, dofs, readers, sample, shape_factors
-from ._handsynth import camera_count, set_num_threads
+from ._handsynth import camera_count, defaults, set_num_threads
 
 DEFAULT_SPLITS = {"train": 0.8, "val": 0.1, "test": 0.1}
+# The sampler's and the renderer's defaults (the C++ option structs'), as handsynth.sample and
+# Synthesizer.render take them.
+_SAMPLE = defaults()["sample"]
+_RENDER = defaults()["Synthesizer.render"]
 
 
 def split_of(index, splits=None, seed=0):
@@ -98,14 +102,14 @@ _MAP_SOURCES = (("file", "exr"), ("depth_exr", "depth-exr"), ("depth_png16", "pn
 
 
 class HandDataset(Dataset):
-    """A map-style dataset over a directory ``handsynth generate`` wrote (merged shards, or the
-    shards' manifests side by side, included).
+    """A map-style dataset over `out_dir`, a directory ``handsynth generate`` wrote (merged
+    shards, or the shards' manifests side by side, included).
 
     split: None (every pose) or a name of `splits` ({name: fraction}, default train 0.8, val
     0.1, test 0.1), assigned per pose by split_of(index, splits, split_seed). views: None
     (every view) or a list of view numbers. Only the manifest is read here; each item opens
     and closes its map file, so the dataset is safe to use with num_workers > 0. transform: a
-    callable applied to each item.
+    callable applied to each item. background_depth: the depth of pixels without the hand.
 
     `maps` says what the items hold, from the best source every view has: "exr" (EXR maps:
     depth, normals, part), "depth-exr" or "png16" (the depth alone, as a one-channel EXR or a
@@ -208,9 +212,12 @@ class SynthesizedDataset(IterableDataset):
     The Synthesizer is made inside each process on first use (nothing is opened before the
     fork); each worker runs `threads_per_worker` oneTBB threads (default 1; 0 = all cores).
     Bad options raise ValueError / handsynth.Error here, not in a worker mid-epoch.
+    background_depth: the depth of pixels without the hand; transform: a callable applied to
+    each item.
     """
 
-    def __init__(self, length, seed=0, mode="prior", sampler=None, synthesizer=None,
+    def __init__(self, length, seed=_SAMPLE["seed"], mode=_SAMPLE["mode"], sampler=None,
+                 synthesizer=None,
                  render=None, block=None, threads_per_worker=1, background_depth=0.0,
                  transform=None):
         if isinstance(length, bool) or not isinstance(length, (int, np.integer)) or length < 1:
@@ -239,7 +246,7 @@ class SynthesizedDataset(IterableDataset):
             raise ValueError(f"render: views= must be 0 (fixed cameras) or 1..256, got {views!r}")
         if views > 0:
             self.render.setdefault("camera_seed", self.seed)  # as generate's --camera-seed
-        self.frames = self.sampler.get("frames", 30) if mode == "sequence" else 1
+        self.frames = self.sampler.get("frames", _SAMPLE["frames"]) if mode == "sequence" else 1
         if isinstance(self.frames, bool) or not isinstance(self.frames, (int, np.integer)) or \
                 self.frames < 1:
             raise ValueError(f"sampler: frames= must be an integer >= 1, got {self.frames!r}")
@@ -259,7 +266,7 @@ class SynthesizedDataset(IterableDataset):
         # one sequence's draw, the cameras by their count, the size by its parsing.
         sample(self.frames, mode=self.mode, seed=self.seed, **self.sampler)
         self.views_per_pose = views if views > 0 else camera_count(
-            self.render.get("cameras") or "back")
+            self.render.get("cameras") or _RENDER["cameras"])
         poses = -(-int(length) // self.views_per_pose)
         # Whole sequences per epoch, so every epoch and block starts on a sequence.
         self.poses_per_epoch = -(-poses // self.frames) * self.frames
@@ -270,6 +277,7 @@ class SynthesizedDataset(IterableDataset):
 
     @property
     def epoch(self):
+        """The epoch whose samples the next pass gives (set_epoch sets it)."""
         return int(self._epoch)
 
     def set_epoch(self, epoch):
