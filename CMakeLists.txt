@@ -12,7 +12,7 @@ option(HANDSYNTH_WITH_TESTS "Build the GoogleTest suite" ON)
 option(HANDSYNTH_WITH_BENCH "Build the Google Benchmark suite" ON)
 option(HANDSYNTH_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 option(HANDSYNTH_WITH_OPENCL "Build the OpenCL evaluator (PoCL); OFF builds the oneTBB-only program" ON)
-# Issue 13: the Python module (python/), built when pybind11 and Python 3 are found.
+# The Python module (python/), built when pybind11 and Python 3 are found.
 option(HANDSYNTH_WITH_PYTHON "Build the Python module when pybind11 is found" ON)
 include(GNUInstallDirs)
 # Where `cmake --install` puts the module, relative to the prefix. Empty: where Debian's
@@ -33,7 +33,7 @@ else()
   set(HANDSYNTH_PYTHON_LAYOUT_DIR "lib/python3/dist-packages") # the same depth as python3.X
 endif()
 set(HANDSYNTH_DATA_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/handsynth")
-# Issue 12: sanitizers for the whole build (e.g. "address,undefined" or "thread"), and the
+# Sanitizers for the whole build (e.g. "address,undefined" or "thread"), and the
 # libFuzzer targets of the input readers (clang; tests/fuzz, run by .ci/fuzz).
 set(HANDSYNTH_SANITIZE "" CACHE STRING "Build everything with -fsanitize=<list> (empty: none)")
 option(HANDSYNTH_FUZZ "Build the libFuzzer targets (clang; implies address,undefined)" OFF)
@@ -175,7 +175,7 @@ endif()
 add_executable(handsynth cli/main.cpp)
 target_link_libraries(handsynth PRIVATE handsynth_core CLI11::CLI11)
 
-# The Python module (issue 13): handsynth._handsynth beside the package's .py files in
+# The Python module: handsynth._handsynth beside the package's .py files in
 # <build>/python/handsynth, so `PYTHONPATH=<build>/python` imports the build's copy. Debian's
 # /usr/bin/python3 by default (a python3 earlier on PATH may lack numpy and torch).
 set(HANDSYNTH_PYTHON_BUILT OFF)
@@ -231,7 +231,7 @@ if(HANDSYNTH_WITH_TESTS)
   add_dependencies(handsynth_tests handsynth)
   include(GoogleTest)
   gtest_discover_tests(handsynth_tests DISCOVERY_TIMEOUT 60)
-  # A one-node Slurm cluster runs the array recipe (issue 11); skips (77) without slurm-wlm and
+  # A one-node Slurm cluster runs the array recipe; skips (77) without slurm-wlm and
   # munge unless HANDSYNTH_REQUIRE_SLURM=1. Serial: it starts daemons on local ports.
   add_test(NAME slurm.ArrayJobThenMergeEqualsSingleRun
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/slurm_test.sh $<TARGET_FILE:handsynth>
@@ -275,7 +275,7 @@ if(HANDSYNTH_WITH_BENCH)
   target_link_libraries(handsynth_bench PRIVATE handsynth_core benchmark::benchmark)
 endif()
 
-# Installing (issue 13): the program, its data, the Slurm recipes and the Python package; the
+# Installing: the program, its data, the Slurm recipes and the Python package; the
 # installed program and module find the data relative to themselves (host/util/data_dir.h).
 install(TARGETS handsynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY data/profiles DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR})
