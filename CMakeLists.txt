@@ -238,6 +238,10 @@ if(HANDSYNTH_WITH_TESTS)
                    ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(slurm.ArrayJobThenMergeEqualsSingleRun PROPERTIES SKIP_RETURN_CODE 77
                        TIMEOUT 600 RUN_SERIAL TRUE)
+  # Every relative link of README.md, CONTRIBUTING.md and docs/ resolves; no issue numbers there.
+  add_test(NAME docs.RelativeLinksResolve
+           COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/docs_links_test.py
+                   ${CMAKE_CURRENT_SOURCE_DIR})
   if(HANDSYNTH_PYTHON_BUILT)
     # The Python front end's tests (pytest, tests/python): skip (77) without pytest, numpy or
     # torch unless HANDSYNTH_REQUIRE_PYTHON=1 (.ci/run sets it).
