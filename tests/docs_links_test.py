@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""ctest's docs.RelativeLinksResolve: every relative link in README.md, CONTRIBUTING.md and
-docs/*.md points at an existing file (and, with a #fragment, at a heading of that file, by
+"""ctest's docs.RelativeLinksResolve: every relative link in README.md, CONTRIBUTING.md,
+data/README.md and docs/*.md points at an existing file (and, with a #fragment, at a heading of that file, by
 GitHub's anchor rule), and none of them cites an issue number ("issue 9", "issues 4 and 5"):
 the docs state behaviour, not history. Usage: docs_links_test.py SOURCE_DIR"""
 
@@ -42,7 +42,8 @@ def anchors(path):
 
 
 def check(root):
-    files = [os.path.join(root, name) for name in ("README.md", "CONTRIBUTING.md")]
+    files = [os.path.join(root, name) for name in ("README.md", "CONTRIBUTING.md",
+                                                       "data/README.md")]
     docs = os.path.join(root, "docs")
     if os.path.isdir(docs):
         files += sorted(os.path.join(docs, n) for n in os.listdir(docs) if n.endswith(".md"))
