@@ -238,7 +238,7 @@ if(HANDSYNTH_WITH_TESTS)
                    ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(slurm.ArrayJobThenMergeEqualsSingleRun PROPERTIES SKIP_RETURN_CODE 77
                        TIMEOUT 600 RUN_SERIAL TRUE)
-  # Every relative link of README.md, CONTRIBUTING.md and docs/ resolves; no issue numbers there.
+  # Every relative link of the Markdown docs (README.md, docs/, ...) resolves; no issue numbers.
   add_test(NAME docs.RelativeLinksResolve
            COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/docs_links_test.py
                    ${CMAKE_CURRENT_SOURCE_DIR})
