@@ -38,10 +38,14 @@ set(HANDSYNTH_DATA_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/handsynth")
 set(HANDSYNTH_SANITIZE "" CACHE STRING "Build everything with -fsanitize=<list> (empty: none)")
 option(HANDSYNTH_FUZZ "Build the libFuzzer targets (clang; implies address,undefined)" OFF)
 
-# -fno-math-errno: sqrt without an errno branch, so the evaluation loops vectorize.
-# Determinism: no FMA contraction, so the same expression gives the same bits in every
-# inlined copy (shared patch boundaries must evaluate bit-identically).
-add_compile_options(-Wall -Wextra -ffp-contract=off -fno-math-errno)
+add_compile_options(-Wall -Wextra)
+# The floating-point flags the outputs' bytes depend on, carried by every target that compiles
+# or links the kernel math (through handsynth_core). Determinism: no FMA contraction, so the
+# same expression gives the same bits in every inlined copy (shared patch boundaries must
+# evaluate bit-identically). -fno-math-errno: sqrt without an errno branch, so the evaluation
+# loops vectorize.
+add_library(handsynth_fp INTERFACE)
+target_compile_options(handsynth_fp INTERFACE -ffp-contract=off -fno-math-errno)
 if(HANDSYNTH_NATIVE)
   add_compile_options(-march=native)
 endif()
@@ -61,7 +65,6 @@ elseif(HANDSYNTH_SANITIZE)
 endif()
 
 find_package(TBB REQUIRED)
-find_package(glm REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -149,7 +152,7 @@ set(HANDSYNTH_HOST_SOURCES
 )
 add_library(handsynth_core STATIC ${HANDSYNTH_HOST_SOURCES} ${HANDSYNTH_KERNEL_FILES})
 target_include_directories(handsynth_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(handsynth_core PUBLIC TBB::tbb nlohmann_json::nlohmann_json glm::glm
+target_link_libraries(handsynth_core PUBLIC handsynth_fp TBB::tbb nlohmann_json::nlohmann_json
   OpenEXR::OpenEXR PNG::PNG)
 # The bundled data: installed beside the program and the module (host/util/data_dir.h), the
 # source tree's data/ for binaries inside this build tree only.

@@ -152,7 +152,7 @@ BENCHMARK(BM_WriteMapsExr)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
-// zlib levels of zip and zips (issue 11: the default job is bound by the EXR encoder). Args:
+// zlib levels of zip and zips (the default job is bound by the EXR encoder). Args:
 // codec index (2 zips, 3 zip), level 1..9.
 void BM_WriteMapsExrZipLevel(benchmark::State& state) {
   const hs::ExrCodec codec = kCodecs[state.range(0)];

@@ -36,7 +36,7 @@ std::string scratchDir(const char* what) {
 }
 
 const hs::HandProfile& profile() {
-  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before issue 9).
+  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before the palm sheet).
   static const hs::HandProfile prof = hs::loadProfile(hs::benchProfileName());
   return prof;
 }
@@ -95,7 +95,7 @@ void BM_EndToEnd(benchmark::State& state) {
   opt.quiet = true;
   hs::GenerateReport report;
   for (auto _ : state) {
-    // Each iteration a fresh directory (since issue 11 a run refuses another run's outputs;
+    // Each iteration a fresh directory (a run refuses another run's outputs;
     // --overwrite would time their removal too).
     state.PauseTiming();
     std::filesystem::remove_all(opt.out_dir);

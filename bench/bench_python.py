@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The Python front end's figures (issue 13), each measured in one run on a quiet machine:
+"""The Python front end's figures, each measured in one run on a quiet machine:
 
 1. latency: one pose through Synthesizer.meshes and .render (T = 8, 256 x 256, one view)
    per call from Python, next to the per-pose time of a 64-pose batch, per back end;
@@ -8,7 +8,7 @@
 3. data loading: samples/s from SynthesizedDataset through a DataLoader with 0, 1 and 2
    workers next to HandDataset reading the same samples from a directory generate wrote.
 
-Prints Markdown tables (README "Python front end"). Run with the build's module:
+Prints Markdown tables (docs/python.md). Run with the build's module:
     PYTHONPATH=build/python /usr/bin/python3 bench/bench_python.py --cli build/handsynth
 """
 

@@ -25,7 +25,7 @@ namespace {
 constexpr size_t kBatch = 1000;
 
 const hs::HandProfile& profile() {
-  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before issue 9).
+  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before the palm sheet).
   static const hs::HandProfile prof = hs::loadProfile(hs::benchProfileName());
   return prof;
 }
@@ -179,7 +179,7 @@ void BM_ReadPosesCsv(benchmark::State& state) {
       benchmark::Counter(double(rows), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// Both stages over T and the batch size (issue 13's report, bench/report.py): one call of
+// Both stages over T and the batch size (the report of bench/report.py): one call of
 // `batch` poses (the first of the 1,000), control nets then surfaces, per back end. Thread
 // count: the whole binary runs with HANDSYNTH_BENCH_THREADS (bench_main.cpp; PoCL reads its
 // cap once per process, so report.py runs the binary once per count).

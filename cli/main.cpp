@@ -251,7 +251,7 @@ void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
       "");
   add(app->add_option("--shapes", f.shapes,
                       "Hand shapes: mean (default, the profile) or sample (a shape per sample "
-                      "from the population spread, README 'Hand shapes')")
+                      "from the population spread, docs/hand-model.md)")
           ->check(oneOf({"mean", "sample"})),
       "");
 }

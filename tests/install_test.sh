@@ -1,5 +1,5 @@
 #!/bin/sh
-# ctest install.InstalledCopyRunsWithoutTheSources (issue 13):
+# ctest install.InstalledCopyRunsWithoutTheSources:
 # 1. `cmake --install` into a temporary prefix; the installed program and Python module run
 #    from another directory with the whole source tree hidden (moved away: a private mount
 #    namespace mounts an empty tmpfs over it, when unshare is allowed: root in CI), find their

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A real Slurm in the tests (issue 11): a one-node cluster on localhost (munged, slurmctld,
+# A real Slurm in the tests: a one-node cluster on localhost (munged, slurmctld,
 # slurmd from a generated config in a temporary directory) runs the repository's array script
 # (cli/slurm/handsynth-array.sbatch) with sbatch --wait, every task's exit code is checked with
 # scontrol, the merge runs as a job depending on the array (--dependency=afterok), and the

@@ -1,4 +1,4 @@
-// Robustness (issue 12): a table of bad inputs, each run through the program. Every one must
+// Robustness: a table of bad inputs, each run through the program. Every one must
 // exit 1 with its own message (naming the file and the row, column or key), write nothing into
 // the output directory (not even the directory's files of a run: no manifest, no record), and
 // the same command with the input fixed must succeed (so each row tests the one fault it names).

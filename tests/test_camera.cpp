@@ -344,7 +344,7 @@ TEST(Camera, JsonFileErrorsNameFileCameraAndField) {
   j["fy"] = 0;
   expectError(j, "camera 0", "fy", "must be in (0, 1e6]");
   j = cameraJson(good);
-  j["fx"] = 1e308; // finite in double, garbage in every float projection (issue 12)
+  j["fx"] = 1e308; // finite in double, garbage in every float projection
   expectError(j, "camera 0", "fx", "must be in (0, 1e6]");
   j = cameraJson(good);
   j["cx"] = "32";

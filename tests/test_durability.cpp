@@ -148,7 +148,7 @@ size_t countNewlines(const std::string& path) {
 // with a newline (an empty file is fine).
 // The manifest's records: its complete lines. A process killed (SIGKILL, power cut) while
 // appending a chunk can leave a torn tail: bytes after the last '\n' that are the start of a
-// record. That is the only partial thing a kill can leave (README "Outputs"); `torn` receives
+// record. That is the only partial thing a kill can leave (docs/conventions.md "Outputs"); `torn` receives
 // it, and when `torn` is null none is allowed.
 std::vector<nlohmann::json> readManifest(const std::string& path, std::string* torn = nullptr) {
   std::vector<nlohmann::json> records;
@@ -462,7 +462,7 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
   // One 8000-pose chunk, one write: Linux stops a write to a regular file between pages when
   // SIGKILL arrives, so the append may be torn. What must hold: every complete line is a
   // record whose files are complete, in index order, and what follows the last newline is
-  // the start of the next record (readers drop it; README "Outputs").
+  // the start of the next record (readers drop it; docs/conventions.md "Outputs").
   std::string torn;
   std::vector<nlohmann::json> records = readManifest(manifest, &torn);
   EXPECT_LE(records.size(), total) << bytes << " bytes after the kill";

@@ -1,5 +1,5 @@
 // Golden outputs: every file `generate` writes for a few small batches with all outputs on,
-// against SHA-256 hashes taken with `sha256sum` (first before the host redesign, issue 8). A
+// against SHA-256 hashes taken with `sha256sum` (first taken before the host was rebuilt around the pipeline). A
 // change that must not alter outputs keeps these; a change that alters them on purpose (the
 // surface) regenerates tests/golden/ with tests/golden/make_golden.sh and says so.
 // The manifest is the exception: it is kept whole (tests/golden/<case>.manifest.jsonl) and its
@@ -145,7 +145,7 @@ void checkCase(const std::string& name, const std::string& args) {
   }
   for (const auto& [rel, hash] : actual)
     // Not hashed: the manifest (compared to a tolerance below), the records (they name the pose
-    // file's path) and the lock (empty after the run; issue 11).
+    // file's path) and the lock (empty after the run).
     EXPECT_TRUE(expected.count(rel) || rel == "manifest.jsonl" || rel == "dataset.json" ||
                 rel == "run.json" || rel == ".handsynth.lock")
         << name << ": unexpected file " << rel;

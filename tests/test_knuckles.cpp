@@ -3,7 +3,7 @@
 // the skin of the whole hand (one closed surface), no normal points inward nor any triangle
 // flips, here and in every bundled pose, and a finger bent to its limits keeps its volume. The
 // `paper` profile keeps MODEL section 6's join; the same hand with that join is what these tests'
-// figures are compared with (README "Hand model").
+// figures are compared with (docs/hand-model.md).
 #include "host/eval/posed_mesh.h"
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
@@ -40,7 +40,7 @@ hs::HandProfile withPaperJoins(hs::HandProfile prof) {
   return prof;
 }
 
-// The documented fractions (README "Hand model"): a joint centre lies at least this fraction of
+// The documented fractions (docs/hand-model.md): a joint centre lies at least this fraction of
 // the local half-thickness under the skin, at any bend within the default profile's limits.
 constexpr double kMinDepthFraction = 0.8; // measured: at least 0.83
 // The thumb's CMC sits at the base of the thenar, where the collar meets the palm: measured 0.45.
@@ -152,7 +152,7 @@ double movableVolume(const hs::Topology& topo, const hs::PosedBatch& hand, int c
 // hand's enclosed volume (the finger, its knuckle and the palm around it) relative to the
 // finger's own volume straight. The ball joints keep it within 3% (measured -0.8 to +1.6%); the
 // same hand with the paper's midpoint join loses several times more. Single joints and the
-// thumb change more (README "Known limitations": an MCP bent alone to 90 deg loses 10-14% of
+// thumb change more (docs/limitations.md: an MCP bent alone to 90 deg loses 10-14% of
 // its finger, the thumb's MCP and IP bent together gain 13%); printed here.
 TEST(Knuckles, FingersKeepTheirVolumeWhenBent) {
   const hs::HandProfile& ball = hs_test::defaultProfile();

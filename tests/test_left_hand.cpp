@@ -1,4 +1,4 @@
-// Left hands (issue 10, `generate --hand left|both`): a left hand is the right hand mirrored in
+// Left hands (`generate --hand left|both`): a left hand is the right hand mirrored in
 // hand-space x. Checked against the right hand's own outputs reflected here: PLY vertices and
 // normals, faces wound the other way (so the mesh is still closed and outward), part ids,
 // keypoints, penetration; and the maps: each view is the mirror image of the right hand's.

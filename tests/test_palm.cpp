@@ -57,15 +57,14 @@ TEST(Section, CubeSquareAndAVNotch) {
 }
 
 // The measure finds the tube palm's grooves between its metacarpal tubes (the `tubes` profile,
-// the default before issue 9 (issue 9: 2-5
-// mm), so it can fail.
+// the default before the palm sheet: 2-5 mm), so it can fail.
 TEST(PalmSheet, GrooveMeasureSeesTheTubePalmsGrooves) {
   const double groove = restGroove(hs::loadProfile("tubes"), -40.0);
   std::printf("  tubes palm at z = -40: deepest groove %.2f mm\n", groove);
   EXPECT_GT(groove, 1.5);
 }
 
-// Issue 9: no grooves deeper than 0.5 mm between the metacarpals. The palm's proximal row (wrist
+// No grooves deeper than 0.5 mm between the metacarpals. The palm's proximal row (wrist
 // to the mid-palm section at z = -38) is rigid and smooth, so the knuckle rings' V at the web
 // points stays in the distal row: measured 0.30-0.35 mm at z = -10..-40 and 0.45 at -45; the
 // valleys between the knuckles begin from there (0.94 mm at z = -50, 1.9 at -55, 13 to 25 mm

@@ -499,7 +499,7 @@ TEST(Penetration, ThumbTipPushedIntoThePalmIsAsDeepAsThePalmSurfaceSays) {
 
 namespace {
 
-// The bundled gestures (data/gestures.csv, retuned for the palm sheet; issue 9: under 1 mm):
+// The bundled gestures (data/gestures.csv, retuned for the palm sheet; under 1 mm):
 // no finger inside another finger or the palm, by the fast measure and by the brute-force
 // reference.
 TEST(Penetration, BundledGesturesStayUnderOneMillimetre) {

@@ -1,4 +1,4 @@
-// 16-bit PNG depth (issue 10, `--maps png16`, host/sinks/png16_sink.cpp): the value rule in
+// 16-bit PNG depth (`--maps png16`, host/sinks/png16_sink.cpp): the value rule in
 // closed form, the PNG's bytes against the PNG specification (big-endian samples, read with
 // zlib, not libpng), and the maps of a real run against the EXR depth of the same views. And
 // the run record's annotation contract (dataset.json).

@@ -1,4 +1,4 @@
-// Runs that survive (issue 11): one writer per output directory, interruption by a signal (or
+// Runs that survive: one writer per output directory, interruption by a signal (or
 // SIGKILL) then --resume ending byte for byte as an uninterrupted run, refusal of another run's
 // directory and --overwrite leaving nothing stale, shards merged into exactly the single run,
 // and merge refusing missing or duplicated shards. Every comparison is of whole output trees:

@@ -1,4 +1,4 @@
-// Sampled cameras (issue 10, host/render/sampled_cameras.h, `generate --views K`): views depend
+// Sampled cameras (host/render/sampled_cameras.h, `generate --views K`): views depend
 // only on (seed, pose, view); they are rigid; every keypoint of every pose lands in the image
 // with the margin, in every setup; `--fit` frames the keypoints to the asked fraction; the
 // manifest's per-view hand box holds the visible keypoints.

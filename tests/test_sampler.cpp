@@ -1,4 +1,4 @@
-// Pose sampling (issue 10, host/poses/sampler.h, `handsynth sample`, `generate --sample`):
+// Pose sampling (host/poses/sampler.h, `handsynth sample`, `generate --sample`):
 // sample k depends only on (seed, k) whatever the count, threads or chunking; samples stay in
 // the limits; the prior's coupling holds (DIP = 2/3 PIP, neighbouring MCPs correlated more than
 // index and little); redrawn poses really penetrate and kept ones do not; sequences are smooth

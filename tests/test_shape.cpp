@@ -1,4 +1,4 @@
-// Hand shapes (issue 10, host/model/shape.h): a shaped hand is the profile's rig with its sizes
+// Hand shapes (host/model/shape.h): a shaped hand is the profile's rig with its sizes
 // scaled. Checked against closed forms on the posed rest hand: a global scale scales every
 // vertex and joint about the wrist; a finger's length factor scales that finger's bone lengths
 // and nothing else; a breadth factor its cross-sections; the palm breadth the knuckles' spread

@@ -1,5 +1,5 @@
 #!/bin/bash
-# One shard of a handsynth run per array task (README "Runs on Slurm").
+# One shard of a handsynth run per array task (docs/runs.md "Runs on Slurm").
 #   jid=$(sbatch --parsable --array=0-7 cli/slurm/handsynth-array.sbatch OUT generate-args...)
 #   sbatch --dependency=afterok:$jid cli/slurm/handsynth-merge.sbatch OUT
 # Task I of N writes shard I/N (--shard slurm) into OUT, a directory on the cluster file system

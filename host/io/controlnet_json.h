@@ -1,5 +1,5 @@
 // handsynth: controlnets/<index>.json, one pose's joints, bone frames and control points
-// (README "Outputs").
+// (docs/conventions.md "Outputs").
 #pragma once
 
 #include "host/model/topology.h"

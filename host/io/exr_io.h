@@ -21,7 +21,7 @@ const char* exrCodecName(ExrCodec codec);
 // on 256x256 maps; see bench/bench_exr.cpp and README.
 constexpr ExrCodec kDefaultExrCodec = ExrCodec::kZip;
 // zlib's level for zip and zips (OpenEXR's own default is 4): level 3 writes the default job's
-// maps 1.4-1.75x faster for 5.5% more bytes (README "Benchmarks", issue 11).
+// maps 1.4-1.75x faster for 5.5% more bytes (docs/benchmarks.md).
 constexpr int kDefaultExrZipLevel = 3;
 
 // What makes a map file self-describing (written as EXR header attributes).

@@ -1,4 +1,4 @@
-// handsynth: stopping a run cleanly on a signal (issue 11). SIGINT, SIGTERM and SIGHUP ask the
+// handsynth: stopping a run cleanly on a signal. SIGINT, SIGTERM and SIGHUP ask the
 // run to stop: the pipeline stops reading, finishes the chunks in flight (their files complete
 // and listed), the sinks close their streamed files, and the job ends with Interrupted
 // (the CLI exits 128 + signal). A second signal of the same kind ends the process at once

@@ -1,11 +1,10 @@
 #include "host/job/merge.h"
 
-#include "host/io/png.h"
 #include "host/job/run_dir.h"
-#include "host/render/preview.h"
+#include "host/job/run_spec.h"
+#include "host/job/sample.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
-#include "host/util/npy.h"
 
 #include <nlohmann/json.hpp>
 
@@ -61,9 +60,7 @@ std::vector<Shard> findShards(const std::vector<std::string>& dirs) {
       };
       if (s.record.is_discarded() || !s.record.is_object() || !pair("slice") ||
           !pair("poses_in_run") || !s.record.contains("outputs") ||
-          !s.record["outputs"].is_object() ||
-          !s.record["outputs"].value("contact_sheet_poses", json()).is_number_unsigned() ||
-          !s.record["outputs"].value("preview", json()).is_boolean())
+          !s.record["outputs"].is_object())
         throw Error(s.path(found.names.record()) + ": not a handsynth shard run record");
       s.lo = s.record["slice"][0].get<size_t>();
       s.hi = s.record["slice"][1].get<size_t>();
@@ -119,7 +116,8 @@ void forEachListedFile(const Shard& s, const std::function<void(const std::strin
   size_t records = 0;
   forEachLine(s.path(s.found.names.manifest()), [&](std::string_view line) {
     if (records++ == s.state.complete) return false;
-    for (const std::string& rel : listedFiles(json::parse(line, nullptr, false))) fn(rel);
+    for (const std::string& rel : listedFiles(json::parse(line, nullptr, false), s.files.view_keys))
+      fn(rel);
     return true;
   });
 }
@@ -153,37 +151,6 @@ void moveFile(const std::string& from_dir, const std::string& to_dir, const std:
   if (ec) throw Error(from.string() + ": cannot remove after copying: " + ec.message());
 }
 
-// A batch array of a shard: its header, checked to hold `rows` rows of `row_floats` floats.
-NpyHeader checkedArray(const std::string& path, size_t rows, size_t row_floats) {
-  FilePtr f(std::fopen(path.c_str(), "rb"));
-  if (!f) throw Error(path + ": cannot read: " + std::strerror(errno));
-  std::vector<char> head(128);
-  if (std::fread(head.data(), 1, head.size(), f.get()) != head.size())
-    throw Error(path + ": truncated header");
-  const NpyHeader h = parseNpyHeader(path, head.data(), head.size(), false);
-  if (h.shape.size() != 3 || h.shape[0] < rows || h.shape[2] != 3 ||
-      (row_floats && h.shape[1] * 3 != row_floats))
-    throw Error(path + ": shape " + npyShapeText(h.shape) + ", expected at least " +
-                std::to_string(rows) + " rows of the run's vertices");
-  const unsigned long long need = h.data_offset + rows * h.shape[1] * 3 * sizeof(float);
-  if (fileSizeOrZero(path) < need)
-    throw Error(path + ": truncated: " + std::to_string(fileSizeOrZero(path)) + " bytes, " +
-                std::to_string(need) + " needed for its " + std::to_string(rows) + " poses");
-  return h;
-}
-
-// A number field of the dataset record, replaced (the record is written by one function,
-// host/job/sample.cpp samplerRecordJson, so the text is regular).
-std::string replaceCount(const std::string& path, const std::string& text, const std::string& key,
-                         size_t value) {
-  const std::string field = "\"" + key + "\":";
-  const size_t at = text.find(field);
-  if (at == std::string::npos) throw Error(path + ": no field " + field);
-  size_t end = at + field.size();
-  while (end < text.size() && text[end] >= '0' && text[end] <= '9') ++end;
-  return text.substr(0, at) + field + std::to_string(value) + text.substr(end);
-}
-
 std::string canonical(const std::string& dir) {
   std::error_code ec;
   const fs::path p = fs::weakly_canonical(dir, ec);
@@ -198,9 +165,9 @@ dev_t deviceOf(const std::string& path) {
 // Everything a merge needs, checked before anything moves.
 struct MergePlan {
   std::vector<const Shard*> order;
-  bool arrays = false;      // batched vertices/normals to join
-  size_t vertex_floats = 0; // per row
-  std::string dataset;      // the merged dataset record
+  std::vector<ShardOutput> outputs;               // the shards' outputs, in order
+  std::vector<std::unique_ptr<OutputSink>> sinks; // the run's, which merge their batch files
+  std::string dataset;                            // the merged dataset record
   size_t poses = 0;
 };
 
@@ -237,41 +204,36 @@ MergePlan checkShards(const std::vector<const Shard*>& order, const std::string&
     // The merged run's own files (the single run's names) must not be there already.
     const RunFiles merged = runFilesOf(first.found.record_text, RunNames());
     std::vector<std::string> names = merged.batch;
-    names.insert(names.end(), {"manifest.jsonl", "run.json", "dataset.json"});
+    names.insert(names.end(), {RunNames().manifest(), RunNames().record(), RunNames().dataset()});
     for (const std::string& name : names)
       if (fs::exists(fs::path(out) / name))
         throw Error(out + "/" + name + ": exists already; the merge writes it (remove it, or "
                                        "merge into another directory)");
   }
-  plan.arrays = std::find(first.files.batch.begin(), first.files.batch.end(),
-                          first.found.names.batch("vertices")) != first.files.batch.end();
-  if (plan.arrays) {
-    for (const Shard* s : order)
-      for (const char* stem : {"vertices", "normals"}) {
-        const NpyHeader h =
-            checkedArray(s->path(s->found.names.batch(stem)), s->state.complete, plan.vertex_floats);
-        plan.vertex_floats = h.shape[1] * 3;
-        need += s->state.complete * plan.vertex_floats * sizeof(float) + 128;
-      }
-    for (const char* stem : {"faces", "part_ids"})
-      if (!isFile(first.path(first.found.names.batch(stem))))
-        throw Error(first.path(first.found.names.batch(stem)) + ": missing");
+  // Each output checks its own files (e.g. the batch arrays whole).
+  const std::string record_path = first.path(first.found.names.record());
+  plan.sinks = makeSinks(outputOptionsOfRecord(first.record, record_path));
+  for (const Shard* s : order) {
+    plan.outputs.push_back({s->dir, s->found.names, s->lo, s->state.complete,
+                            s->state.complete_bytes});
+    for (const std::string& f : s->files.batch) need += fileSizeOrZero(s->path(f));
   }
+  for (const auto& sink : plan.sinks) sink->checkShards(plan.outputs);
   const std::string dataset_path = first.path(first.found.names.dataset());
-  plan.dataset = readFile(dataset_path);
   if (first.record.contains("sampler")) {
     size_t rejected = 0, unresolved = 0;
     for (const Shard* s : order)
       rejected += s->state.rejected_draws, unresolved += s->state.unresolved;
-    plan.dataset = replaceCount(dataset_path, plan.dataset, "samples", plan.poses);
-    plan.dataset = replaceCount(dataset_path, plan.dataset, "rejected_draws", rejected);
-    plan.dataset = replaceCount(dataset_path, plan.dataset, "unresolved", unresolved);
+    plan.dataset = withSamplerTotals(readFile(dataset_path), dataset_path, plan.poses, rejected,
+                                     unresolved);
+  } else {
+    plan.dataset = readFile(dataset_path);
   }
   struct statvfs fsinfo;
   if (::statvfs(out.c_str(), &fsinfo) == 0) {
     const unsigned long long free_bytes =
         (unsigned long long)fsinfo.f_bavail * (unsigned long long)fsinfo.f_frsize;
-    need += 1 << 20; // the records and the contact sheet
+    need += 1 << 20; // the records, and room to spare
     if (free_bytes < need)
       throw Error(out + ": not enough space for the merge: " + std::to_string(need) +
                   " bytes needed, " + std::to_string(free_bytes) + " free");
@@ -304,76 +266,23 @@ void moveListedFilesBack(const MergePlan& plan, const std::string& out) {
   }
 }
 
-// The merged files (manifest, arrays, contact sheet, records), committed with the manifest
-// last: a merged manifest means the rest is in place.
+// The merged files: the records, then each output's batch files, the manifest last (a merged
+// manifest means the rest is in place). `committed` gets every file written.
 void writeMerged(const MergePlan& plan, const std::string& out, std::vector<std::string>& committed) {
-  const Shard& first = *plan.order[0];
-  const json& rec0 = first.record;
-  AtomicFile manifest(out + "/manifest.jsonl", /*sync=*/true);
-  std::vector<char> buf(size_t(1) << 20);
-  auto copyBytes = [&](const std::string& path, size_t offset, size_t bytes, AtomicFile& to) {
-    FilePtr f(std::fopen(path.c_str(), "rb"));
-    if (!f) throw Error(path + ": cannot read: " + std::strerror(errno));
-    if (std::fseek(f.get(), long(offset), SEEK_SET) != 0)
-      throw Error(path + ": cannot seek: " + std::strerror(errno));
-    while (bytes > 0) {
-      const size_t want = std::min(bytes, buf.size());
-      if (std::fread(buf.data(), 1, want, f.get()) != want) throw Error(path + ": truncated");
-      to.write(buf.data(), want);
-      bytes -= want;
-    }
-  };
-  for (const Shard* s : plan.order)
-    copyBytes(s->path(s->found.names.manifest()), 0, s->state.complete_bytes, manifest);
-  // The batched arrays: the rows of every shard under one header; faces and parts as shard 0's.
-  std::vector<std::unique_ptr<AtomicFile>> files;
-  if (plan.arrays) {
-    for (const char* stem : {"vertices", "normals"}) {
-      auto file = std::make_unique<AtomicFile>(out + "/" + stem + ".npy", /*sync=*/true);
-      file->write(npyHeader(NpyType::kFloat32, {plan.poses, plan.vertex_floats / 3, 3}, 128));
-      for (const Shard* s : plan.order) {
-        const std::string path = s->path(s->found.names.batch(stem));
-        copyBytes(path, checkedArray(path, s->state.complete, plan.vertex_floats).data_offset,
-                  s->state.complete * plan.vertex_floats * sizeof(float), *file);
-      }
-      files.push_back(std::move(file));
-    }
-    for (const char* stem : {"faces", "faces_left", "part_ids"}) {
-      const std::string path = first.path(first.found.names.batch(stem));
-      if (!isFile(path)) continue;
-      files.push_back(std::make_unique<AtomicFile>(out + "/" + stem + ".npy", /*sync=*/true));
-      files.back()->write(readFile(path));
-    }
-  }
-  // The contact sheet of the run's first poses, from their previews.
-  const size_t sheet_poses = rec0["outputs"]["contact_sheet_poses"].get<size_t>();
-  if (rec0["outputs"]["preview"].get<bool>() && plan.poses > 0) {
-    std::vector<Rgb8Image> images;
-    for (size_t i = 0; i < std::min(sheet_poses, plan.poses); ++i) {
-      const std::string path = out + "/previews/" + poseStem(first.lo + i) + ".png";
-      if (!isFile(path)) break; // a pose without a view has no preview
-      images.push_back(readPng(path));
-    }
-    if (!images.empty()) {
-      const std::string path = out + "/previews/contact_sheet.png";
-      writePng(path, contactSheet(images, 4));
-      committed.push_back(path);
-    }
-  }
-  // The records: the run's (one shard of one), and the dataset's with the totals summed.
+  const json& rec0 = plan.order[0]->record;
   json run = rec0;
   run["shard"] = {0, 1};
   run["slice"] = {rec0["poses_in_run"][0],
                   rec0["poses_in_run"][0].get<size_t>() + rec0["poses_in_run"][1].get<size_t>()};
-  files.push_back(std::make_unique<AtomicFile>(out + "/run.json", /*sync=*/true));
-  files.back()->write(run.dump(1) + "\n");
-  files.push_back(std::make_unique<AtomicFile>(out + "/dataset.json", /*sync=*/true));
-  files.back()->write(plan.dataset);
-  for (auto& f : files) {
-    f->commit();
-    committed.push_back(f->path());
+  const RunNames whole;
+  for (const auto& [name, text] : {std::pair<std::string, std::string>{whole.record(), run.dump(1) + "\n"},
+                                   std::pair<std::string, std::string>{whole.dataset(), plan.dataset}}) {
+    AtomicFile file(out + "/" + name, /*sync=*/true);
+    file.write(text);
+    file.commit();
+    committed.push_back(file.path());
   }
-  manifest.commit();
+  for (const auto& sink : plan.sinks) sink->mergeShards(plan.outputs, out, committed);
 }
 
 // The shards' own files (manifest, records, batch arrays, lock), once the merge is in place.
@@ -417,7 +326,7 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
       throw Error(journal_path + ": a merge of other directories was cut short here; run it "
                                  "again with the same directories (" +
                   j.value("dirs", json::array()).dump() + ")");
-    if (isFile(out + "/manifest.jsonl")) {
+    if (isFile(out + "/" + RunNames().manifest())) {
       // Merged and committed; the shards' files were being removed.
       RunLock lock(out, RunNames().lock());
       std::vector<std::pair<std::string, std::string>> rest;
@@ -458,7 +367,7 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
   const std::vector<const Shard*> order = checkOneRun(shards);
   makeDirectories(out);
   RunLock lock(out, RunNames().lock());
-  if (!resumed && (isFile(out + "/manifest.jsonl") || isFile(out + "/run.json")))
+  if (!resumed && (isFile(out + "/" + RunNames().manifest()) || isFile(out + "/" + RunNames().record())))
     throw Error(out + ": already holds a merged or single run (manifest.jsonl / run.json)");
   // No shard may still be running: their locks are held until the end.
   std::vector<std::unique_ptr<RunLock>> shard_locks;

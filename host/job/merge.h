@@ -1,4 +1,4 @@
-// handsynth: the shards of a run made into the run (issue 11). `generate --shard I/N` writes
+// handsynth: the shards of a run made into the run. `generate --shard I/N` writes
 // per-pose files under the names a single run uses, and its own manifest, run record, dataset
 // record and batch arrays (names with "-shard-IIIII-of-NNNNN", host/job/run_dir.h).
 // `handsynth merge` checks that the shards are one run, every one complete, none twice, and

@@ -58,8 +58,8 @@ void negateEvery(float* v, size_t n, size_t stride) {
   for (size_t i = 0; i < n; ++i) v[i * stride] = -v[i * stride];
 }
 
-// Pose i of an evaluated chunk as a left hand: the right hand mirrored in x (README "Left
-// hands"): vertices, normals, joints and control points, in place (the batched .npy arrays
+// Pose i of an evaluated chunk as a left hand: the right hand mirrored in x (docs/hand-model.md
+// "Left hands"): vertices, normals, joints and control points, in place (the batched .npy arrays
 // then hold the left hand too).
 void mirrorPose(PosedBatch& posed, size_t i, const Topology& topo) {
   negateEvery(posed.positions.data() + i * topo.vertex_count * 3, topo.vertex_count, 3);
@@ -144,7 +144,7 @@ PipelineStats runPipeline(PipelineInput& in) {
       const size_t n =
           need == ViewNeed::kAll ? vs.cameras.size() : std::min<size_t>(1, vs.cameras.size());
       if (vs.maps.size() < n) vs.maps.resize(n);
-      // A left hand's views are its right hand's, mirrored (README "Left hands"): rasterizing
+      // A left hand's views are its right hand's, mirrored (docs/hand-model.md "Left hands"): rasterizing
       // the mirrored mesh directly would differ at pixel centres on edges (the top-left fill
       // rule mirrored is another rule) and in the rounding of u = W - (fx x / z + cx).
       const float* positions = pose.mesh.positions;

@@ -13,7 +13,7 @@ namespace hs {
 namespace {
 
 // PoCL reads these when its platform first opens and crashes on some malformed values (a
-// segfault on POCL_MAX_PTHREAD_COUNT=abc, issue 12): a value that is not a whole number in
+// segfault on POCL_MAX_PTHREAD_COUNT=abc): a value that is not a whole number in
 // 1..4096 is removed from the environment before any OpenCL call, with a notice.
 void sanitizePoclEnvironment(std::vector<std::string>& notices) {
   for (const char* name : {"POCL_MAX_PTHREAD_COUNT", "POCL_CPU_MAX_CU_COUNT"}) {

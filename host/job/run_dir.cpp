@@ -165,7 +165,7 @@ bool RunFiles::owns(const std::string& rel) const {
 }
 
 nlohmann::json runFilesJson(const RunFileList& list) {
-  return {{"per_pose", list.per_pose}, {"batch", list.batch}};
+  return {{"per_pose", list.per_pose}, {"batch", list.batch}, {"view_keys", list.view_keys}};
 }
 
 RunFiles runFilesOf(const std::string& record_text, const RunNames& names) {
@@ -196,6 +196,10 @@ RunFiles runFilesOf(const std::string& record_text, const RunNames& names) {
   };
   strings("per_pose", files.per_pose);
   strings("batch", files.batch);
+  const auto keys = list->find("view_keys");
+  if (keys != list->end() && keys->is_array())
+    for (const nlohmann::json& k : *keys)
+      if (k.is_string()) files.view_keys.push_back(k.get<std::string>());
   return files;
 }
 
@@ -306,7 +310,8 @@ PriorRun inspectPriorRun(const std::string& dir, const RunNames& names, size_t f
   return prior;
 }
 
-std::vector<std::string> listedFiles(const nlohmann::json& rec) {
+std::vector<std::string> listedFiles(const nlohmann::json& rec,
+                                     const std::vector<std::string>& view_keys) {
   std::vector<std::string> out;
   if (!rec.is_object()) return out;
   auto add = [&](const nlohmann::json& v) {
@@ -326,10 +331,8 @@ std::vector<std::string> listedFiles(const nlohmann::json& rec) {
   if (views != rec.end() && views->is_array())
     for (const nlohmann::json& view : *views)
       if (view.is_object())
-        for (const auto& [key, value] : view.items())
-          if (key == "file" || key == "depth_png16" || key == "depth_exr" ||
-              key == "preview_keypoints")
-            add(value);
+        for (const std::string& key : view_keys)
+          if (view.contains(key)) add(view[key]);
   return out;
 }
 
@@ -379,7 +382,7 @@ void removeRunOutputs(const std::string& dir, const RunFiles& run) {
   if (fs::is_regular_file(manifest, ec))
     forEachLine(manifest, [&](std::string_view line) {
       const nlohmann::json rec = nlohmann::json::parse(line, nullptr, false);
-      for (const std::string& rel : listedFiles(rec)) removeFile(fs::path(dir) / rel);
+      for (const std::string& rel : listedFiles(rec, run.view_keys)) removeFile(fs::path(dir) / rel);
       return true;
     });
   // The files the record names: per-pose files of its poses, listed or not (a chunk cut

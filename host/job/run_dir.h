@@ -55,6 +55,7 @@ struct RunFiles {
   RunNames names;                    // its manifest, records (and lock)
   std::vector<std::string> per_pose; // patterns with "{pose}" for the pose's stem
   std::vector<std::string> batch;    // file names, its shard suffix applied
+  std::vector<std::string> view_keys; // keys of a view's manifest record that name its files
   size_t lo = 0, hi = 0;             // its poses [lo, hi)
   // Whether `rel` (relative to the directory) is one of these files: its manifest or a record,
   // a batch file, or a per-pose pattern filled with the stem of a pose in [lo, hi).
@@ -102,9 +103,11 @@ struct PriorRun {
 // run's first pose has. Throws hs::Error naming the file when it cannot be read.
 PriorRun inspectPriorRun(const std::string& dir, const RunNames& names, size_t first);
 
-// The per-pose files a manifest record lists (its "files" and each view's files), relative
-// to the output directory; never a path leaving it.
-std::vector<std::string> listedFiles(const nlohmann::json& record);
+// The per-pose files a manifest record lists (every path in its "files", and in each view's
+// record the values of `view_keys`), relative to the output directory; never a path leaving
+// it.
+std::vector<std::string> listedFiles(const nlohmann::json& record,
+                                     const std::vector<std::string>& view_keys);
 
 // --overwrite: removes what an earlier run wrote: the files its manifest lists, the files its
 // record names (RunFiles::owns: per-pose files of its poses, batch files), its manifest and

@@ -1,5 +1,6 @@
 #include "host/job/run_spec.h"
 
+#include "host/io/exr_io.h"
 #include "host/render/keypoints.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
@@ -147,6 +148,42 @@ std::string conventionsJson(const OutputOptions& outputs, HandSide hand,
   }
   s += "]}";
   return s;
+}
+
+OutputOptions outputOptionsOfRecord(const nlohmann::json& record, const std::string& path) {
+  const auto it = record.find("outputs");
+  if (it == record.end() || !it->is_object()) throw Error(path + ": no \"outputs\" object");
+  const nlohmann::json& o = *it;
+  auto flag = [&](const char* key, bool absent) {
+    const auto v = o.find(key);
+    if (v == o.end()) return absent; // outputs added later are recorded only when on
+    if (!v->is_boolean()) throw Error(path + ": outputs." + key + ": not true or false");
+    return v->get<bool>();
+  };
+  auto number = [&](const char* key) {
+    const auto v = o.find(key);
+    if (v == o.end() || !v->is_number_unsigned())
+      throw Error(path + ": outputs." + key + ": not a non-negative integer");
+    return v->get<size_t>();
+  };
+  OutputOptions out;
+  const size_t mesh = number("mesh");
+  if (mesh > size_t(MeshFormat::kNone)) throw Error(path + ": outputs.mesh: unknown format");
+  out.mesh = MeshFormat(mesh);
+  out.maps = flag("maps", false);
+  out.depth_png16 = flag("depth_png16", false);
+  out.depth_exr = flag("depth_exr", false);
+  const auto codec = o.find("exr_codec");
+  if (codec == o.end() || !codec->is_string()) throw Error(path + ": outputs.exr_codec: missing");
+  out.exr_codec = parseExrCodec(codec->get<std::string>());
+  out.exr_zip_level = int(number("exr_zip_level"));
+  out.float_normals = flag("float_normals", false);
+  out.geometry_image = flag("geometry_image", false);
+  out.preview = flag("preview", false);
+  out.preview_keypoints = flag("preview_keypoints", false);
+  out.contact_sheet_poses = number("contact_sheet_poses");
+  out.controlnets = flag("controlnets", false);
+  return out;
 }
 
 } // namespace hs

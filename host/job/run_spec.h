@@ -58,6 +58,11 @@ std::string runRecordJson(const RunSpec& spec, const HandProfile& profile,
                           const std::string& profile_hash, const RunFileList& files,
                           size_t first, size_t n, size_t lo, size_t hi);
 
+// The outputs a run record names (its "outputs", as runRecordJson writes them), so that a
+// merge makes the same sinks as the run. Throws hs::Error naming `path` when they are not
+// there or not of this program's kinds.
+OutputOptions outputOptionsOfRecord(const nlohmann::json& record, const std::string& path);
+
 // The annotation contract (docs: conventions), stated in every run's dataset.json:
 // "\"conventions\":{...}".
 std::string conventionsJson(const OutputOptions& outputs, HandSide hand,

@@ -103,6 +103,21 @@ std::string samplerRecordJson(const PoseSampler& sampler, const SamplerTotals& t
   return s;
 }
 
+std::string withSamplerTotals(const std::string& record, const std::string& path, size_t samples,
+                              size_t rejected_draws, size_t unresolved) {
+  // The record is written by samplerRecordJson alone, so each total is one "key":digits.
+  auto replace = [&](const std::string& text, const std::string& key, size_t value) {
+    const std::string field = "\"" + key + "\":";
+    const size_t at = text.find(field);
+    if (at == std::string::npos) throw Error(path + ": no field " + field);
+    size_t end = at + field.size();
+    while (end < text.size() && text[end] >= '0' && text[end] <= '9') ++end;
+    return text.substr(0, at) + field + std::to_string(value) + text.substr(end);
+  };
+  return replace(replace(replace(record, "samples", samples), "rejected_draws", rejected_draws),
+                 "unresolved", unresolved);
+}
+
 SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool csv = endsWith(opt.out, ".csv"), npy = endsWith(opt.out, ".npy");

@@ -1,4 +1,4 @@
-// handsynth: the `sample` job (issue 10): draws poses with hs::PoseSampler and writes them as a
+// handsynth: the `sample` job: draws poses with hs::PoseSampler and writes them as a
 // pose file (.csv or .npy) with a run record beside it, and the plausibility test the sampler
 // is given (the interpenetration measure on the posed mesh).
 #pragma once
@@ -21,6 +21,12 @@ std::string recordHeaderFields(const HandProfile& profile);
 
 // The run record of a sampler: recordHeaderFields, the sampler's settings, and the totals so
 // far. One JSON object.
+// A sampler's dataset record (samplerRecordJson's text, read from `path`) with its totals
+// replaced: the record of shards merged into one run. Throws hs::Error naming `path` when a
+// total is not in it.
+std::string withSamplerTotals(const std::string& record, const std::string& path, size_t samples,
+                              size_t rejected_draws, size_t unresolved);
+
 std::string samplerRecordJson(const PoseSampler& sampler, const SamplerTotals& totals,
                               const std::string& extra_fields = "");
 

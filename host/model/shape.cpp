@@ -10,7 +10,7 @@
 namespace hs {
 
 const std::array<ShapeInfo, kShapeDims>& shapeTable() {
-  // Spreads (README "Hand shapes"): hand length varies by about 6% (standard deviation over
+  // Spreads (docs/hand-model.md "Hand shapes"): hand length varies by about 6% (standard deviation over
   // mean) across adult men and women together (ANSUR II hand length: men 194.6 +- 9.4 mm, women
   // 180.8 +- 8.8 mm); a finger's length relative to the hand by about 2.5% (the 2D:4D digit
   // ratio, one finger over another, has a standard deviation of about 0.03); a finger's breadth

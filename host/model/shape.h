@@ -1,4 +1,4 @@
-// handsynth: hand shape (issue 10; ours, the paper has one hand): a small explicit vector of
+// handsynth: hand shape (ours; the paper has one hand): a small explicit vector of
 // factors around the profile's mean hand. The profile stays the mean shape (every factor 1);
 // a shaped hand is the profile's rig rebuilt with its sizes scaled (shapedRig), so every
 // consumer of a rig (kernels, keypoints, cameras, control-net files) sees the same hand.
@@ -36,8 +36,8 @@ constexpr float kShapeMin = 0.7f, kShapeMax = 1.3f;
 
 struct ShapeInfo {
   const char* name; // CSV column name, e.g. "shape_length_index"
-  // Population spread (standard deviation of the factor) the sampler draws with, README "Hand
-  // shapes" (approximate values and their sources).
+  // Population spread (standard deviation of the factor) the sampler draws with,
+  // docs/hand-model.md "Hand shapes" (approximate values and their sources).
   double sd;
 };
 

@@ -49,7 +49,7 @@ struct PoseFileOptions {
 // Opens a pose file by extension, or by options.format: ".csv" (read line by line) or ".npy"
 // (chunked reads), memory bounded by the chunk, not the file. "-" is standard input (format
 // required). Every input is read once, front to back (a pipe or FIFO included; only a regular
-// file's rows are counted up front, for progress). Rules (README "Pose files"):
+// file's rows are counted up front, for progress). Rules (docs/conventions.md "Pose files"):
 //
 // CSV: first line a header of DOF names (any order, any subset) and an optional `id` column;
 // one pose per line; missing DOF columns take the profile's rest value. Errors name the file,

@@ -153,7 +153,7 @@ Camera cameraFromJson(const json& obj, int width, int height, const std::string&
   cam.fy = numberField(obj, "fy", where);
   cam.cx = numberField(obj, "cx", where);
   cam.cy = numberField(obj, "cy", where);
-  // Sane ranges (README "Cameras"): a float32 projection of any hand stays finite.
+  // Sane ranges (docs/sampling-and-cameras.md "Cameras"): a float32 projection of any hand stays finite.
   if (!(cam.fx > 0 && cam.fx <= kMaxPixels))
     throw Error(where + ": field \"fx\" must be in (0, 1e6]");
   if (!(cam.fy > 0 && cam.fy <= kMaxPixels))

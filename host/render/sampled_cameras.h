@@ -1,10 +1,10 @@
-// handsynth: sampled cameras (issue 10): K views per pose drawn around the hand, a
+// handsynth: sampled cameras: K views per pose drawn around the hand, a
 // CameraProvider like the fixed presets. View k of pose i depends only on (seed, i, k).
 // Each view: the camera on a sphere sector around the centre of the pose's 21 keypoints (hand
 // space; azimuth from +z toward +x, elevation toward +y, the back of the hand), at a distance
 // in a range, looking at that centre plus a jitter, image "up" toward the fingertips rolled by
 // a random angle, focal length a factor of min(W, H) times a jitter, principal point
-// jittered. Named setups fix the sector (README "Sampled cameras"). A view whose keypoints do
+// jittered. Named setups fix the sector (docs/sampling-and-cameras.md "Sampled cameras"). A view whose keypoints do
 // not all project into the image with a margin, or whose keypoints' box is smaller than
 // min_pixels along both axes, is drawn again, up to 64 times; when none passes, the in-frame
 // draw with the largest box is kept (else the last). `fit` > 0 instead frames every view so that

@@ -32,6 +32,7 @@ public:
   ViewNeed views() const override { return ViewNeed::kAll; }
   void listFiles(const RunContext& run, RunFileList& out) const override {
     for (const std::string& view : run.view_names) out.per_pose.push_back(mapFile("{pose}", view));
+    out.view_keys.push_back("file"); // the manifest sink's key of a view's map file
   }
   void begin(const RunContext& run) override {
     run_ = run;
@@ -64,6 +65,7 @@ public:
   void listFiles(const RunContext& run, RunFileList& out) const override {
     for (const std::string& view : run.view_names)
       out.per_pose.push_back(depthFile("{pose}", view));
+    out.view_keys.push_back("depth_exr");
   }
   void begin(const RunContext& run) override {
     run_ = run;

@@ -1,4 +1,4 @@
-// manifest.jsonl: one JSON record per pose, in pose order (README "Outputs"): the pose, the
+// manifest.jsonl: one JSON record per pose, in pose order (docs/conventions.md "Outputs"): the pose, the
 // files every other sink wrote for it, its keypoints in hand space and per view, and how deep
 // one body of the hand reaches into another (host/render/penetration.h).
 //
@@ -120,6 +120,16 @@ public:
   // Every view's camera, keypoints, visibility (against its depth map) and box are recorded
   // whatever else is written: a keypoints-only data set (no map files) has them too.
   ViewNeed views() const override { return ViewNeed::kAll; }
+  void mergeShards(const std::vector<ShardOutput>& shards, const std::string& out_dir,
+                   std::vector<std::string>& written) const override {
+    // The shards' complete records in order (each record already holds its global index and
+    // merged npy_row).
+    AtomicFile merged(out_dir + "/" + RunNames().manifest(), /*sync=*/true);
+    for (const ShardOutput& s : shards)
+      copyFileBytes(s.dir + "/" + s.names.manifest(), 0, s.manifest_bytes, merged);
+    merged.commit();
+    written.push_back(merged.path());
+  }
   void begin(const RunContext& run) override {
     run_ = run;
     order_ = jointOrder(run.joint_order);

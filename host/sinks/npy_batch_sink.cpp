@@ -9,10 +9,13 @@
 // append and the header rewrite leaves rows after the header's count, which numpy.load
 // ignores. Per-chunk files would need no header rewrite but change the batch layout users read.
 #include "host/sinks/sinks.h"
+#include "host/util/error.h"
 #include "host/util/file_util.h"
 #include "host/util/npy.h"
 
+#include <cerrno>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 
@@ -22,12 +25,74 @@ namespace {
 
 constexpr size_t kHeaderBytes = 128; // room for any row count; rewritten in place
 
+// The arrays that grow by a row per pose, and those the same for every pose.
+const char* const kRowArrays[] = {"vertices", "normals"};
+const char* const kFixedArrays[] = {"faces", "faces_left", "part_ids"};
+
+// A shard's row array: its header, checked to hold `rows` rows of (V, 3) float32 (V equal to
+// `vertices` when given).
+NpyHeader checkedRows(const std::string& path, size_t rows, size_t vertices) {
+  FilePtr f(std::fopen(path.c_str(), "rb"));
+  if (!f) throw Error(path + ": cannot read: " + std::strerror(errno));
+  std::vector<char> head(kHeaderBytes);
+  if (std::fread(head.data(), 1, head.size(), f.get()) != head.size())
+    throw Error(path + ": truncated header");
+  const NpyHeader h = parseNpyHeader(path, head.data(), head.size(), false);
+  if (h.shape.size() != 3 || h.shape[0] < rows || h.shape[2] != 3 ||
+      (vertices && h.shape[1] != vertices))
+    throw Error(path + ": shape " + npyShapeText(h.shape) + ", expected at least " +
+                std::to_string(rows) + " rows of the run's vertices");
+  const unsigned long long need = h.data_offset + rows * h.shape[1] * 3 * sizeof(float);
+  if (fileSizeOrZero(path) < need)
+    throw Error(path + ": truncated: " + std::to_string(fileSizeOrZero(path)) + " bytes, " +
+                std::to_string(need) + " needed for its " + std::to_string(rows) + " poses");
+  return h;
+}
+
 class NpyBatchSink final : public OutputSink {
 public:
   void listFiles(const RunContext& run, RunFileList& out) const override {
     for (const char* f : {"vertices", "normals", "faces", "part_ids"})
       out.batch.push_back(run.names.batch(f));
     if (run.hand != HandSide::kRight) out.batch.push_back(run.names.batch("faces_left"));
+  }
+  void checkShards(const std::vector<ShardOutput>& shards) const override {
+    size_t vertices = 0;
+    for (const ShardOutput& s : shards)
+      for (const char* stem : kRowArrays)
+        vertices = checkedRows(s.dir + "/" + s.names.batch(stem), s.poses, vertices).shape[1];
+    for (const char* stem : {"faces", "part_ids"}) {
+      const std::string path = shards[0].dir + "/" + shards[0].names.batch(stem);
+      if (fileSizeOrZero(path) == 0) throw Error(path + ": missing");
+    }
+  }
+  void mergeShards(const std::vector<ShardOutput>& shards, const std::string& out_dir,
+                   std::vector<std::string>& written) const override {
+    // Row arrays: every shard's rows under one header; the others as the first shard's.
+    size_t poses = 0;
+    for (const ShardOutput& s : shards) poses += s.poses;
+    const RunNames whole;
+    for (const char* stem : kRowArrays) {
+      size_t vertices = 0;
+      AtomicFile file(out_dir + "/" + whole.batch(stem), /*sync=*/true);
+      for (const ShardOutput& s : shards) {
+        const std::string path = s.dir + "/" + s.names.batch(stem);
+        const NpyHeader h = checkedRows(path, s.poses, vertices);
+        if (!vertices) file.write(npyHeader(NpyType::kFloat32, {poses, h.shape[1], 3}, kHeaderBytes));
+        vertices = h.shape[1];
+        copyFileBytes(path, h.data_offset, s.poses * vertices * 3 * sizeof(float), file);
+      }
+      file.commit();
+      written.push_back(file.path());
+    }
+    for (const char* stem : kFixedArrays) {
+      const std::string path = shards[0].dir + "/" + shards[0].names.batch(stem);
+      if (fileSizeOrZero(path) == 0) continue; // faces_left: only with left hands
+      AtomicFile file(out_dir + "/" + whole.batch(stem), /*sync=*/true);
+      file.write(readFile(path));
+      file.commit();
+      written.push_back(file.path());
+    }
   }
   void begin(const RunContext& run) override {
     run_ = run;

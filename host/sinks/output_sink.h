@@ -21,7 +21,7 @@ namespace hs {
 enum class ViewNeed { kNone = 0, kFirst = 1, kAll = 2 };
 
 // What every sink knows about the run.
-// Which hand a run makes (issue 10): kBoth picks per pose (hs::isLeftHand).
+// Which hand a run makes: kBoth picks per pose (hs::isLeftHand).
 enum class HandSide { kRight, kLeft, kBoth };
 
 // File names of a run (or of one shard of it) inside its output directory. A shard's manifest,
@@ -125,6 +125,16 @@ struct ChunkResult {
 struct RunFileList {
   std::vector<std::string> per_pose;
   std::vector<std::string> batch;
+  std::vector<std::string> view_keys; // keys of a view's manifest record that name its files
+};
+
+// One complete shard of a run, whose outputs a merge joins into the whole run's.
+struct ShardOutput {
+  std::string dir;           // the shard's directory
+  RunNames names;            // its files' names (its suffix)
+  size_t first = 0;          // global index of its first pose
+  size_t poses = 0;          // its complete poses
+  size_t manifest_bytes = 0; // the bytes of their records at the start of its manifest
 };
 
 // Files and bytes a sink wrote outside writePose (batch files), for the run's summary.
@@ -144,6 +154,19 @@ public:
   virtual void listFiles(const RunContext& run, RunFileList& out) const {
     (void)run;
     (void)out;
+  }
+  // Merging the shards of a run (`handsynth merge`, host/job/merge.h), in shard order: the
+  // merge moves the per-pose files (the manifests list them); each sink joins its own batch
+  // files. checkShards, before anything moves: throws hs::Error naming a shard's file that
+  // cannot be merged (missing, truncated); mergeShards: writes the whole run's batch files
+  // into out_dir (every shard's per-pose files already there) and appends the path of each
+  // file it committed to `written`.
+  virtual void checkShards(const std::vector<ShardOutput>& shards) const { (void)shards; }
+  virtual void mergeShards(const std::vector<ShardOutput>& shards, const std::string& out_dir,
+                           std::vector<std::string>& written) const {
+    (void)shards;
+    (void)out_dir;
+    (void)written;
   }
   // Before the first pose (after every input was checked): directories, streamed files.
   virtual void begin(const RunContext& run) { (void)run; }

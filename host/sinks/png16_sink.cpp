@@ -1,4 +1,4 @@
-// Depth as 16-bit PNG (issue 10): maps/<index>_<camera>_depth.png per rasterized view, the
+// Depth as 16-bit PNG: maps/<index>_<camera>_depth.png per rasterized view, the
 // format of most real-sensor data sets. One unit = kPng16DepthScaleMm millimetres of z-depth
 // along the optical axis (the EXR's Z), rounded to the nearest unit; 0 = background (and depths
 // beyond 65,535 units, which sensors also report as no measurement).
@@ -22,6 +22,7 @@ public:
   ViewNeed views() const override { return ViewNeed::kAll; }
   void listFiles(const RunContext& run, RunFileList& out) const override {
     for (const std::string& view : run.view_names) out.per_pose.push_back(depthFile("{pose}", view));
+    out.view_keys.push_back("depth_png16");
   }
   void begin(const RunContext& run) override {
     run_ = run;

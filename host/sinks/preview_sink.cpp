@@ -9,6 +9,7 @@
 #include "host/sinks/sinks.h"
 #include "host/util/file_util.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -16,6 +17,8 @@
 namespace hs {
 
 namespace {
+
+constexpr int kSheetColumns = 4; // of the contact sheet
 
 std::string previewFile(const std::string& stem) {
   return "previews/" + stem + ".png";
@@ -32,9 +35,11 @@ public:
   ViewNeed views() const override { return keypoints_ ? ViewNeed::kAll : ViewNeed::kFirst; }
   void listFiles(const RunContext& run, RunFileList& out) const override {
     if (run.view_names.empty()) return;
-    if (keypoints_)
+    if (keypoints_) {
       for (const std::string& view : run.view_names)
         out.per_pose.push_back(keypointsFile("{pose}", view));
+      out.view_keys.push_back("preview_keypoints");
+    }
     if (!first_view_) return;
     out.per_pose.push_back(previewFile("{pose}"));
     out.batch.push_back(run.names.contactSheet());
@@ -83,10 +88,27 @@ public:
       it = sheet_.erase(it);
     }
   }
+  void mergeShards(const std::vector<ShardOutput>& shards, const std::string& out_dir,
+                   std::vector<std::string>& written) const override {
+    // The whole run's sheet: its first poses' previews (a pose without a view has none).
+    if (!first_view_ || shards.empty()) return;
+    size_t poses = 0;
+    for (const ShardOutput& s : shards) poses += s.poses;
+    std::vector<Rgb8Image> images;
+    for (size_t i = 0; i < std::min(sheet_poses_, poses); ++i) {
+      const std::string path = out_dir + "/" + previewFile(poseStem(shards[0].first + i));
+      if (fileSizeOrZero(path) == 0) break;
+      images.push_back(readPng(path));
+    }
+    if (images.empty()) return;
+    const std::string path = out_dir + "/" + RunNames().contactSheet();
+    writePng(path, contactSheet(images, kSheetColumns));
+    written.push_back(path);
+  }
   void finish(SinkTotals& totals) override {
     if (done_.empty()) return;
     const std::string path = out_dir_ + "/" + sheet_name_;
-    writePng(path, contactSheet(done_, 4));
+    writePng(path, contactSheet(done_, kSheetColumns));
     totals.addFile(path);
   }
 

@@ -16,7 +16,7 @@ enum class MeshFormat { kPly, kObj, kNpy, kNone };
 // "ply" | "obj" | "npy" | "none"; throws hs::Error naming the value otherwise.
 MeshFormat parseMeshFormat(const std::string& name);
 
-// Which outputs a run writes (README "Outputs").
+// Which outputs a run writes (docs/conventions.md "Outputs").
 struct OutputOptions {
   MeshFormat mesh = MeshFormat::kPly;
   bool maps = true;         // maps/<index>_<camera>.exr

@@ -2,12 +2,14 @@
 
 #include "host/util/error.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <vector>
 
 namespace hs {
 
@@ -244,6 +246,21 @@ void AppendFile::close() {
     writeFailed(path_, err);
   }
   if (::close(fd) != 0) writeFailed(path_, errno);
+}
+
+void copyFileBytes(const std::string& path, unsigned long long offset, unsigned long long size,
+                   AtomicFile& to) {
+  FilePtr f(std::fopen(path.c_str(), "rb"));
+  if (!f) throw Error(path + ": cannot read: " + std::strerror(errno));
+  if (std::fseek(f.get(), long(offset), SEEK_SET) != 0)
+    throw Error(path + ": cannot seek: " + std::strerror(errno));
+  std::vector<char> buf(size_t(1) << 20);
+  while (size > 0) {
+    const size_t want = size_t(std::min<unsigned long long>(size, buf.size()));
+    if (std::fread(buf.data(), 1, want, f.get()) != want) throw Error(path + ": truncated");
+    to.write(buf.data(), want);
+    size -= want;
+  }
 }
 
 void writeFileAtomic(const std::string& path, const std::string& contents) {

@@ -62,7 +62,12 @@ private:
 // and on a file system without hard links an old `first` cannot be put back.
 void commitTogether(AtomicFile& first, AtomicFile& second);
 
-// Durability (README "Outputs"): per-pose files are renamed into place without fsync by default
+// Appends bytes [offset, offset + size) of the file at `path` to `to`, in pieces. Throws
+// hs::Error naming the file when it cannot be read or is shorter.
+void copyFileBytes(const std::string& path, unsigned long long offset, unsigned long long size,
+                   AtomicFile& to);
+
+// Durability (docs/conventions.md "Outputs"): per-pose files are renamed into place without fsync by default
 // (a power cut may lose the last seconds of them; the manifest then lists files that a resumed
 // run writes again only if they are past its last record), while the manifest and batch arrays
 // are fsynced when closed and the run and dataset records before their rename. With

@@ -1,4 +1,4 @@
-// handsynth: reading JSON input files strictly (issue 12): a duplicate key, a number that does
+// handsynth: reading JSON input files strictly: a duplicate key, a number that does
 // not fit a double (1e999) or any syntax error is bad input naming the file, never an internal
 // error.
 #pragma once

@@ -5,7 +5,7 @@ maps and keypoints of hand poses, computed in memory by the same pipeline, evalu
 annotations as ``handsynth generate`` (the arrays hold the numbers the files hold, bit for
 bit), plus readers for what ``generate`` writes and PyTorch datasets (``handsynth.torch``).
 
-Conventions (README "Outputs"): millimetres; angles in degrees; hand space has the wrist at
+Conventions (docs/conventions.md "Outputs"): millimetres; angles in degrees; hand space has the wrist at
 the origin, fingers toward -z, the back of the hand toward +y; cameras follow OpenCV (x right,
 y down, z forward); depth is z along the optical axis, +inf where there is no hand.
 

@@ -1,4 +1,4 @@
-"""Readers for what ``handsynth generate`` writes (README "Outputs").
+"""Readers for what ``handsynth generate`` writes (docs/conventions.md "Outputs").
 
 - read_manifest(out_dir): the per-pose records of manifest.jsonl (and of unmerged shards'
   manifest-shard-*.jsonl), in pose order; a torn last line (a killed run) is not a record.

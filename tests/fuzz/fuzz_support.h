@@ -1,4 +1,4 @@
-// Shared by the libFuzzer targets (tests/fuzz/*.cpp, issue 12): the input as a file (the
+// Shared by the libFuzzer targets (tests/fuzz/*.cpp): the input as a file (the
 // readers take paths, as the program does), and the one outcome besides success a reader may
 // have: hs::Error. Anything else (another exception, a crash, a sanitizer report, a hang) is a
 // finding.

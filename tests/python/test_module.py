@@ -115,7 +115,7 @@ def test_opencl_meshes_agree_with_tbb_within_float_rounding():
         pytest.skip(f"no OpenCL device: {e}")
     a = cl.meshes(poses)["vertices"]
     b = handsynth.Synthesizer(backend="tbb").meshes(poses)["vertices"]
-    # README "Back ends agree": within 1e-3 mm.
+    # docs/architecture.md "Back ends": within 1e-3 mm.
     assert np.abs(a - b).max() < 1e-3
 
 
