@@ -107,6 +107,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/model/topology.cpp
   host/model/palm.cpp
   host/model/shape.cpp
+  host/model/hand_side.cpp
   host/poses/file_pose_source.cpp
   host/poses/csv_pose_source.cpp
   host/poses/npy_pose_source.cpp

@@ -36,7 +36,8 @@ std::string scratchDir(const char* what) {
 }
 
 const hs::HandProfile& profile() {
-  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before the palm sheet).
+  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before the palm
+  // sheet).
   static const hs::HandProfile prof = hs::loadProfile(hs::benchProfileName());
   return prof;
 }

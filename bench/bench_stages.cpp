@@ -25,7 +25,8 @@ namespace {
 constexpr size_t kBatch = 1000;
 
 const hs::HandProfile& profile() {
-  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before the palm sheet).
+  // HANDSYNTH_BENCH_PROFILE picks another profile (e.g. tubes, the tube palm before the palm
+  // sheet).
   static const hs::HandProfile prof = hs::loadProfile(hs::benchProfileName());
   return prof;
 }

@@ -13,6 +13,8 @@
 #include "host/model/profile.h"
 #include "host/model/topology.h"
 #include "host/render/camera.h"
+#include "host/render/keypoints.h"
+#include "host/render/sampled_cameras.h"
 #include "host/render/section.h"
 #include "host/util/data_dir.h"
 #include "host/util/error.h"
@@ -367,7 +369,7 @@ int main(int argc, char** argv) {
   generate->add_option("--size", size, "Map size WxH (default 256x256)")
       ->check([](const std::string& text) {
         try {
-          hs::parseSize(text);
+          hs::parseImageSize(text);
           return std::string();
         } catch (const hs::Error& e) {
           return std::string(e.what());
@@ -437,7 +439,7 @@ int main(int argc, char** argv) {
       generate
           ->add_option("--camera-setup", gen.view.setup,
                        "With --views: sphere (default), egocentric, desk, third-person")
-          ->check(oneOf({"sphere", "egocentric", "desk", "third-person"}));
+          ->check(oneOf(hs::SampledCameras::setupNames()));
   CLI::Option* fit_opt =
       generate
           ->add_option("--fit", gen.view.fit,
@@ -458,12 +460,12 @@ int main(int argc, char** argv) {
       ->add_option("--joint-order", gen.joint_order,
                    "Order of the written keypoints: mediapipe21 (default), ho3d21 (MANO 16 + "
                    "tips), interhand21, rhd21")
-      ->check(oneOf({"mediapipe21", "ho3d21", "interhand21", "rhd21"}));
+      ->check(oneOf(hs::jointOrderNames()));
   std::string hand = "right";
   generate
       ->add_option("--hand", hand,
                    "right (default), left (the right hand mirrored in x), or both (per pose)")
-      ->check(oneOf({"right", "left", "both"}));
+      ->check(oneOf(hs::handSideNames()));
 
   hs::SampleJobOptions samp;
   std::string samp_mode = "prior";
@@ -532,9 +534,7 @@ int main(int argc, char** argv) {
     if (*generate) {
       gen_sampler.check(gen_sample, !gen_sample.empty());
       if (camseed_opt->count() == 0) gen.view.camera_seed = gen_sampler.opt.seed;
-      gen.hand = hand == "left"   ? hs::HandSide::kLeft
-                 : hand == "both" ? hs::HandSide::kBoth
-                                  : hs::HandSide::kRight;
+      gen.hand = hs::parseHandSide(hand);
       if (!gen_sample.empty()) {
         gen.sample = gen_sampler.opt;
         gen.sample->mode = hs::parseSampleMode(gen_sample);
@@ -544,7 +544,7 @@ int main(int argc, char** argv) {
       gen.outputs.mesh = hs::parseMeshFormat(mesh_format);
       gen.backend = hs::parseBackend(backend);
       hs::parseMapFormats(maps, gen.outputs);
-      std::array<int, 2> wh = hs::parseSize(size);
+      std::array<int, 2> wh = hs::parseImageSize(size);
       gen.view.width = wh[0];
       gen.view.height = wh[1];
       gen.outputs.exr_codec = hs::parseExrCodec(codec);

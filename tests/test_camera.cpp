@@ -386,12 +386,12 @@ TEST(Camera, JsonFileErrorsNameFileCameraAndField) {
 }
 
 TEST(Camera, ParseSize) {
-  EXPECT_EQ(hs::parseSize("256x256"), (std::array<int, 2>{256, 256}));
-  EXPECT_EQ(hs::parseSize("640x480"), (std::array<int, 2>{640, 480}));
-  EXPECT_EQ(hs::parseSize("1x8192"), (std::array<int, 2>{1, 8192}));
+  EXPECT_EQ(hs::parseImageSize("256x256"), (std::array<int, 2>{256, 256}));
+  EXPECT_EQ(hs::parseImageSize("640x480"), (std::array<int, 2>{640, 480}));
+  EXPECT_EQ(hs::parseImageSize("1x8192"), (std::array<int, 2>{1, 8192}));
   for (const char* bad : {"", "256", "x256", "256x", "0x10", "8193x1", "-1x5", "abcxdef",
                           "256x256x3", " 256x256", "256 x 256", "99999999999x1"}) {
-    const std::string msg = errorOf([&] { hs::parseSize(bad); });
+    const std::string msg = errorOf([&] { hs::parseImageSize(bad); });
     EXPECT_NE(msg.find(std::string("\"") + bad + "\""), std::string::npos) << bad << ": " << msg;
     EXPECT_NE(msg.find("WxH"), std::string::npos) << msg;
   }

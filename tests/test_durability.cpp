@@ -148,8 +148,8 @@ size_t countNewlines(const std::string& path) {
 // with a newline (an empty file is fine).
 // The manifest's records: its complete lines. A process killed (SIGKILL, power cut) while
 // appending a chunk can leave a torn tail: bytes after the last '\n' that are the start of a
-// record. That is the only partial thing a kill can leave (docs/conventions.md "Outputs"); `torn` receives
-// it, and when `torn` is null none is allowed.
+// record. That is the only partial thing a kill can leave (docs/conventions.md "Outputs"); `torn`
+// receives it, and when `torn` is null none is allowed.
 std::vector<nlohmann::json> readManifest(const std::string& path, std::string* torn = nullptr) {
   std::vector<nlohmann::json> records;
   const std::string bytes = readBytes(path);
@@ -427,12 +427,14 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
   const size_t total = bigPoseCount(times);
   const std::string out = tmp / "out", log = tmp / "log.txt";
   const pid_t pid = spawn({HANDSYNTH_CLI, "generate", "--poses", poses, "--out", out, "--tess", "2",
-                           "--mesh", "none", "--maps", "none", "--size", "16x16", "--chunk",
-                           "65536", "--quiet", "--backend", "tbb"},
+                           "--mesh", "none", "--maps", "none", "--size", "2x2", "--chunk", "65536",
+                           "--quiet", "--backend", "tbb"},
                           log);
   ASSERT_GT(pid, 0);
   const std::string manifest = out + "/manifest.jsonl";
-  const auto deadline = std::chrono::steady_clock::now() + waitLimit(8);
+  // Until the chunk's append begins: every view is rasterized for the manifest (2 x 2 pixels
+  // here) and recorded, so the one chunk takes a while in a sanitized build.
+  const auto deadline = std::chrono::steady_clock::now() + waitLimit(20);
   bool writing = false, exited = false;
   while (std::chrono::steady_clock::now() < deadline) {
     struct stat st;

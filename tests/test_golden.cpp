@@ -1,13 +1,13 @@
 // Golden outputs: every file `generate` writes for a few small batches with all outputs on,
-// against SHA-256 hashes taken with `sha256sum` (first taken before the host was rebuilt around the pipeline). A
-// change that must not alter outputs keeps these; a change that alters them on purpose (the
-// surface) regenerates tests/golden/ with tests/golden/make_golden.sh and says so.
-// The manifest is the exception: it is kept whole (tests/golden/<case>.manifest.jsonl) and its
-// numbers are compared to a tolerance, the rest of its text exactly. dataset.json (the run
-// record, which names the pose file by its path) is only required to be there. Its keypoints differ
-// in their last float bits between builds for different CPUs (-march=native; seen between an
-// AVX-512 and an AVX2 machine, and between -march=native and -march=x86-64 on one machine)
-// while every mesh, map and image stays bit for bit the same.
+// against SHA-256 hashes taken with `sha256sum` (first taken before the host was rebuilt around the
+// pipeline). A change that must not alter outputs keeps these; a change that alters them on purpose
+// (the surface) regenerates tests/golden/ with tests/golden/make_golden.sh and says so. The
+// manifest is the exception: it is kept whole (tests/golden/<case>.manifest.jsonl) and its numbers
+// are compared to a tolerance, the rest of its text exactly. dataset.json (the run record, which
+// names the pose file by its path) is only required to be there. Its keypoints differ in their last
+// float bits between builds for different CPUs (-march=native; seen between an AVX-512 and an AVX2
+// machine, and between -march=native and -march=x86-64 on one machine) while every mesh, map and
+// image stays bit for bit the same.
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>

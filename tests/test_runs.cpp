@@ -398,11 +398,14 @@ TEST(Runs, OverwriteRemovesExactlyTheOldRunsFiles) {
            "--preview --backend tbb --quiet --chunk 8 --out " + o;
   };
   ASSERT_EQ(hs_test::runCli(args(out, 20)).status, 0);
-  const std::map<std::string, std::string> users = {
-      {"maps/20240101_holiday.exr", "a holiday"}, {"previews/000123_mine.png", "mine"},
-      {"maps/999999.exr", "nines"},               {"vertices.npy", "my vertices"},
-      {"meshes/000005.ply.bak", "a backup"},      {"meshes/0000001.ply", "seven digits"},
-      {"meshes/000019_notes.txt", "notes"},       {"manifest.jsonl.old", "old"}};
+  const std::map<std::string, std::string> users = {{"maps/20240101_holiday.exr", "a holiday"},
+                                                    {"previews/000123_mine.png", "mine"},
+                                                    {"maps/999999.exr", "nines"},
+                                                    {"vertices.npy", "my vertices"},
+                                                    {"meshes/000005.ply.bak", "a backup"},
+                                                    {"meshes/0000001.ply", "seven digits"},
+                                                    {"meshes/000019_notes.txt", "notes"},
+                                                    {"manifest.jsonl.old", "old"}};
   for (const auto& [rel, bytes] : users) hs_test::writeBytes(out + "/" + rel, bytes);
   hs_test::CliRun r = hs_test::runCli(args(out, 10) + " --overwrite");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -464,9 +467,14 @@ TEST(Runs, AMergeThatFailsChangesNothingAndTheNextOneSucceeds) {
     const std::vector<std::string> shards = ownShards(dir / "f", poses);
     const auto before = trees(shards);
     const std::string out = dir / "fm";
-    std::vector<std::string> argv = {"/bin/sh", "-c",
-                                     "trap '' XFSZ; ulimit -f 3000 && exec \"$@\"", "sh",
-                                     HANDSYNTH_CLI, "merge", "--out", out};
+    std::vector<std::string> argv = {"/bin/sh",
+                                     "-c",
+                                     "trap '' XFSZ; ulimit -f 3000 && exec \"$@\"",
+                                     "sh",
+                                     HANDSYNTH_CLI,
+                                     "merge",
+                                     "--out",
+                                     out};
     argv.insert(argv.end(), shards.begin(), shards.end());
     const hs_test::Exit e = hs_test::waitFor(hs_test::spawn(argv, dir / "f.log"));
     const std::string log = hs_test::readBytes(dir / "f.log");
@@ -564,7 +572,8 @@ TEST(Runs, ResumeAndOverwriteReadTheManifestInPieces) {
   ASSERT_EQ(e.status, 0) << hs_test::readBytes(dir / "log");
   EXPECT_EQ(manifestLines(out + "/manifest.jsonl"), listed + 8);
   EXPECT_LT(resumed, fresh + 40 * 1024) << "KiB; a fresh run: " << fresh;
-  const long overwritten = peakRssKib(words(sampledRun(out, 6, 8) + " --overwrite"), dir / "log", &e);
+  const long overwritten =
+      peakRssKib(words(sampledRun(out, 6, 8) + " --overwrite"), dir / "log", &e);
   ASSERT_EQ(e.status, 0) << hs_test::readBytes(dir / "log");
   EXPECT_LT(overwritten, fresh + 40 * 1024) << "KiB; a fresh run: " << fresh;
 }
@@ -632,7 +641,8 @@ TEST(Runs, EveryOutputIsMergedFromOwnDirectoriesAndOverwritten) {
   std::vector<std::string> shards;
   for (int i = 0; i < 3; ++i) {
     shards.push_back(dir / ("s" + std::to_string(i)));
-    hs_test::CliRun r = hs_test::runCli(args(shards.back(), " --shard " + std::to_string(i) + "/3"));
+    hs_test::CliRun r =
+        hs_test::runCli(args(shards.back(), " --shard " + std::to_string(i) + "/3"));
     ASSERT_EQ(r.status, 0) << r.output;
   }
   hs_test::CliRun m = hs_test::runCli(mergeArgs(dir / "merged", shards));
@@ -641,9 +651,9 @@ TEST(Runs, EveryOutputIsMergedFromOwnDirectoriesAndOverwritten) {
   const std::string out = dir / "killed";
   std::vector<std::string> argv = words(args(out, ""));
   interruptAfter(argv, dir / "log", out + "/manifest.jsonl", 4, SIGKILL);
-  hs_test::CliRun o = hs_test::runCli(
-      "generate --poses " + posesHead(dir, 3) + " --mesh none --maps none --quiet --out " + out +
-      " --overwrite");
+  hs_test::CliRun o =
+      hs_test::runCli("generate --poses " + posesHead(dir, 3) +
+                      " --mesh none --maps none --quiet --out " + out + " --overwrite");
   ASSERT_EQ(o.status, 0) << o.output;
   ASSERT_EQ(hs_test::runCli("generate --poses " + posesHead(dir, 3) +
                             " --mesh none --maps none --quiet --out " + dir / "fresh")

@@ -49,9 +49,9 @@ std::vector<std::array<double, 3>> keypoints(const float* pose, const HsRig& rig
 
 TEST(SampledCameras, ViewsDependOnlyOnSeedPoseAndViewAndAreRigid) {
   const std::vector<float> p = poses(20);
-  const hs::SampledCameras four(prof(), {"sphere", 4, 9, 256, 256, 0});
-  const hs::SampledCameras two(prof(), {"sphere", 2, 9, 256, 256, 0});
-  const hs::SampledCameras other(prof(), {"sphere", 2, 10, 256, 256, 0});
+  const hs::SampledCameras four({"sphere", 4, 9, 256, 256, 0});
+  const hs::SampledCameras two({"sphere", 2, 9, 256, 256, 0});
+  const hs::SampledCameras other({"sphere", 2, 10, 256, 256, 0});
   for (size_t i = 0; i < 20; ++i) {
     std::vector<hs::Camera> a, b, c, again;
     four.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, a);
@@ -85,7 +85,7 @@ TEST(SampledCameras, EverySetupKeepsTheKeypointsInFrame) {
   const size_t n = 150;
   const std::vector<float> p = poses(n);
   for (const std::string& setup : hs::SampledCameras::setupNames()) {
-    const hs::SampledCameras cams(prof(), {setup, 4, 1, 320, 240, 0});
+    const hs::SampledCameras cams({setup, 4, 1, 320, 240, 0});
     double worst = 1e9;
     for (size_t i = 0; i < n; ++i) {
       std::vector<hs::Camera> views;
@@ -101,13 +101,13 @@ TEST(SampledCameras, EverySetupKeepsTheKeypointsInFrame) {
     std::printf("  %s: keypoints at least %.1f px from the border\n", setup.c_str(), worst);
     EXPECT_GE(worst, 0.08 * 240 - 1e-6) << setup;
   }
-  EXPECT_THROW(hs::SampledCameras(prof(), {"nope", 4, 1, 64, 64, 0}), hs::Error);
-  EXPECT_THROW(hs::SampledCameras(prof(), {"desk", 0, 1, 64, 64, 0}), hs::Error);
+  EXPECT_THROW(hs::SampledCameras({"nope", 4, 1, 64, 64, 0}), hs::Error);
+  EXPECT_THROW(hs::SampledCameras({"desk", 0, 1, 64, 64, 0}), hs::Error);
 }
 
 TEST(SampledCameras, FitFramesTheKeypointsToTheAskedFraction) {
   const std::vector<float> p = poses(40);
-  const hs::SampledCameras cams(prof(), {"third-person", 3, 2, 200, 160, 0.6});
+  const hs::SampledCameras cams({"third-person", 3, 2, 200, 160, 0.6});
   for (size_t i = 0; i < 40; ++i) {
     std::vector<hs::Camera> views;
     cams.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, views);
@@ -138,10 +138,10 @@ double boxPixels(const hs::Camera& cam, const std::vector<std::array<double, 3>>
 
 TEST(SampledCameras, MinPixelsRedrawsViewsWhereTheHandIsSmall) {
   const std::vector<float> p = poses(60);
-  const hs::SampledCameras plain(prof(), {"third-person", 4, 3, 256, 256, 0});
+  const hs::SampledCameras plain({"third-person", 4, 3, 256, 256, 0});
   hs::CameraSampling o{"third-person", 4, 3, 256, 256, 0};
   o.min_pixels = 64;
-  const hs::SampledCameras large(prof(), o);
+  const hs::SampledCameras large(o);
   size_t small = 0;
   double smallest = 1e9;
   for (size_t i = 0; i < 60; ++i) {
@@ -158,7 +158,7 @@ TEST(SampledCameras, MinPixelsRedrawsViewsWhereTheHandIsSmall) {
   EXPECT_GT(small, 20u); // the setup does make small views
   EXPECT_GE(smallest, 64.0);
   o.fit = 0.2; // fitted views span 0.2 x 256 = 51.2 px: fewer than asked
-  EXPECT_THROW(hs::SampledCameras(prof(), o), hs::Error);
+  EXPECT_THROW(hs::SampledCameras{o}, hs::Error);
 }
 
 TEST(SampledCameras, FitFramesAShapedHandsOwnKeypoints) {
@@ -167,7 +167,7 @@ TEST(SampledCameras, FitFramesAShapedHandsOwnKeypoints) {
   shape[hs::kShapeScale] = 1.15f;
   const HsRig rig = hs::shapedRig(prof(), shape.data());
   const std::vector<float> p = poses(10);
-  const hs::SampledCameras cams(prof(), {"sphere", 2, 4, 200, 200, 0.5});
+  const hs::SampledCameras cams({"sphere", 2, 4, 200, 200, 0.5});
   for (size_t i = 0; i < 10; ++i) {
     std::vector<hs::Camera> views;
     cams.camerasFor(i, &p[i * hs::kNumDofs], rig, views);

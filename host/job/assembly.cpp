@@ -11,10 +11,9 @@ namespace hs {
 RunPoses::RunPoses(const RunSpec& spec, const HandProfile& profile)
     : spec_(spec), profile_(profile) {
   if (spec.sample) {
-    sampler_ = std::make_unique<PoseSampler>(profile, *spec.sample,
-                                             spec.sample->max_penetration_mm > 0
-                                                 ? makePenetrationCheck(profile)
-                                                 : PenetrationCheck());
+    sampler_ = std::make_unique<PoseSampler>(
+        profile, *spec.sample,
+        spec.sample->max_penetration_mm > 0 ? makePenetrationCheck(profile) : PenetrationCheck());
     const size_t total = spec.sample->count;
     first = std::min(spec.rows.first, total);
     n = std::min(spec.rows.count, total - first);
@@ -56,7 +55,7 @@ RunParts assembleRun(const RunSpec& spec) {
   parts.sinks = makeSinks(spec.outputs);
   bool want_views = false;
   for (const auto& sink : parts.sinks) want_views |= sink->views() != ViewNeed::kNone;
-  if (want_views) parts.cameras = makeCameraProvider(parts.profile, spec.view);
+  if (want_views) parts.cameras = makeCameraProvider(spec.view);
   parts.eval = makeEvaluator(spec.backend, parts.topo, spec.cl_device);
   jointOrder(spec.joint_order); // checked before anything is written
   RunContext& run = parts.context;

@@ -135,10 +135,10 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   const std::string listed =
       "complete and listed in " + spec.out_dir + "/" + dir.names().manifest();
   if (stats.interrupted)
-    throw Interrupted(stats.interrupted, "stopped by " + signalName(stats.interrupted) +
-                                             " after " + std::to_string(dir.resumed() + stats.poses) +
-                                             " of " + std::to_string(poses.hi - poses.lo) +
-                                             " poses (" + listed +
+    throw Interrupted(stats.interrupted, "stopped by " + signalName(stats.interrupted) + " after " +
+                                             std::to_string(dir.resumed() + stats.poses) + " of " +
+                                             std::to_string(poses.hi - poses.lo) + " poses (" +
+                                             listed +
                                              "); run the same command with --resume to continue");
   writeDatasetRecord(spec, parts, poses, dir);
   const GenerateReport r = report(stats, totals, parts, poses, *source, dir.resumed(), start);

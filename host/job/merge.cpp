@@ -32,7 +32,7 @@ struct Shard {
   std::string dir;
   FoundRun found; // its names, shard and record text
   json record;
-  RunFiles files; // what its record names (batch files with its suffix)
+  RunFiles files;        // what its record names (batch files with its suffix)
   size_t lo = 0, hi = 0; // its slice
   PriorRun state;        // its manifest's complete records
   bool finished = false; // its dataset record exists (written when the shard completed)
@@ -48,8 +48,8 @@ std::vector<Shard> findShards(const std::vector<std::string>& dirs) {
     for (FoundRun& found : findRuns(dir)) {
       if (!found.shard.sharded()) continue;
       if (!found.record)
-        throw Error(dir + "/" + found.names.manifest() + ": a shard's manifest without its run record (" +
-                    found.names.record() + ")");
+        throw Error(dir + "/" + found.names.manifest() +
+                    ": a shard's manifest without its run record (" + found.names.record() + ")");
       Shard s;
       s.dir = dir;
       s.record = json::parse(found.record_text, nullptr, false);
@@ -105,10 +105,10 @@ std::vector<const Shard*> checkOneRun(const std::vector<Shard>& shards) {
 
 std::string incomplete(const Shard& s) {
   return "shard " + std::to_string(s.found.shard.index) + " of " +
-         std::to_string(s.found.shard.count) + " in " + s.dir + " is incomplete: " +
-         std::to_string(s.state.complete) + " of " + std::to_string(s.hi - s.lo) +
-         " poses (first missing: pose " + std::to_string(s.lo + s.state.complete) +
-         "); rerun it with --resume";
+         std::to_string(s.found.shard.count) + " in " + s.dir +
+         " is incomplete: " + std::to_string(s.state.complete) + " of " +
+         std::to_string(s.hi - s.lo) + " poses (first missing: pose " +
+         std::to_string(s.lo + s.state.complete) + "); rerun it with --resume";
 }
 
 // Calls fn(rel) for every per-pose file the shard's complete manifest records list.
@@ -143,8 +143,10 @@ void moveFile(const std::string& from_dir, const std::string& to_dir, const std:
     FilePtr in(std::fopen(from.c_str(), "rb"));
     if (!in) throw Error(from.string() + ": cannot read: " + std::strerror(errno));
     std::vector<char> buf(size_t(1) << 20);
-    for (size_t n; (n = std::fread(buf.data(), 1, buf.size(), in.get())) > 0;) copy.write(buf.data(), n);
-    if (std::ferror(in.get())) throw Error(from.string() + ": cannot read: " + std::strerror(errno));
+    for (size_t n; (n = std::fread(buf.data(), 1, buf.size(), in.get())) > 0;)
+      copy.write(buf.data(), n);
+    if (std::ferror(in.get()))
+      throw Error(from.string() + ": cannot read: " + std::strerror(errno));
     copy.commit();
   }
   fs::remove(from, ec);
@@ -207,15 +209,16 @@ MergePlan checkShards(const std::vector<const Shard*>& order, const std::string&
     names.insert(names.end(), {RunNames().manifest(), RunNames().record(), RunNames().dataset()});
     for (const std::string& name : names)
       if (fs::exists(fs::path(out) / name))
-        throw Error(out + "/" + name + ": exists already; the merge writes it (remove it, or "
-                                       "merge into another directory)");
+        throw Error(out + "/" + name +
+                    ": exists already; the merge writes it (remove it, or "
+                    "merge into another directory)");
   }
   // Each output checks its own files (e.g. the batch arrays whole).
   const std::string record_path = first.path(first.found.names.record());
   plan.sinks = makeSinks(outputOptionsOfRecord(first.record, record_path));
   for (const Shard* s : order) {
-    plan.outputs.push_back({s->dir, s->found.names, s->lo, s->state.complete,
-                            s->state.complete_bytes});
+    plan.outputs.push_back(
+        {s->dir, s->found.names, s->lo, s->state.complete, s->state.complete_bytes});
     for (const std::string& f : s->files.batch) need += fileSizeOrZero(s->path(f));
   }
   for (const auto& sink : plan.sinks) sink->checkShards(plan.outputs);
@@ -224,8 +227,8 @@ MergePlan checkShards(const std::vector<const Shard*>& order, const std::string&
     size_t rejected = 0, unresolved = 0;
     for (const Shard* s : order)
       rejected += s->state.rejected_draws, unresolved += s->state.unresolved;
-    plan.dataset = withSamplerTotals(readFile(dataset_path), dataset_path, plan.poses, rejected,
-                                     unresolved);
+    plan.dataset =
+        withSamplerTotals(readFile(dataset_path), dataset_path, plan.poses, rejected, unresolved);
   } else {
     plan.dataset = readFile(dataset_path);
   }
@@ -268,15 +271,17 @@ void moveListedFilesBack(const MergePlan& plan, const std::string& out) {
 
 // The merged files: the records, then each output's batch files, the manifest last (a merged
 // manifest means the rest is in place). `committed` gets every file written.
-void writeMerged(const MergePlan& plan, const std::string& out, std::vector<std::string>& committed) {
+void writeMerged(const MergePlan& plan, const std::string& out,
+                 std::vector<std::string>& committed) {
   const json& rec0 = plan.order[0]->record;
   json run = rec0;
   run["shard"] = {0, 1};
   run["slice"] = {rec0["poses_in_run"][0],
                   rec0["poses_in_run"][0].get<size_t>() + rec0["poses_in_run"][1].get<size_t>()};
   const RunNames whole;
-  for (const auto& [name, text] : {std::pair<std::string, std::string>{whole.record(), run.dump(1) + "\n"},
-                                   std::pair<std::string, std::string>{whole.dataset(), plan.dataset}}) {
+  for (const auto& [name, text] :
+       {std::pair<std::string, std::string>{whole.record(), run.dump(1) + "\n"},
+        std::pair<std::string, std::string>{whole.dataset(), plan.dataset}}) {
     AtomicFile file(out + "/" + name, /*sync=*/true);
     file.write(text);
     file.commit();
@@ -291,7 +296,8 @@ void removeShardFiles(const std::vector<std::pair<std::string, std::string>>& sh
   for (const auto& [dir, rel] : shard_files) fs::remove(fs::path(dir) / rel, ec);
 }
 
-std::vector<std::pair<std::string, std::string>> shardFiles(const std::vector<const Shard*>& order) {
+std::vector<std::pair<std::string, std::string>>
+shardFiles(const std::vector<const Shard*>& order) {
   std::vector<std::pair<std::string, std::string>> out;
   for (const Shard* s : order) {
     const RunNames& n = s->found.names;
@@ -323,8 +329,9 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
       for (const json& d : j["dirs"])
         if (d.is_string()) before.push_back(d.get<std::string>());
     if (before != given)
-      throw Error(journal_path + ": a merge of other directories was cut short here; run it "
-                                 "again with the same directories (" +
+      throw Error(journal_path +
+                  ": a merge of other directories was cut short here; run it "
+                  "again with the same directories (" +
                   j.value("dirs", json::array()).dump() + ")");
     if (isFile(out + "/" + RunNames().manifest())) {
       // Merged and committed; the shards' files were being removed.
@@ -335,7 +342,9 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
           rest.emplace_back(f[0].get<std::string>(), f[1].get<std::string>());
       removeShardFiles(rest);
       fs::remove(journal_path, ec);
-      if (log) std::fprintf(log, "handsynth: finished the merge into %s that was cut short\n", out.c_str());
+      if (log)
+        std::fprintf(log, "handsynth: finished the merge into %s that was cut short\n",
+                     out.c_str());
       return report;
     }
     resumed = true;
@@ -352,11 +361,12 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
         const PriorRun state = inspectPriorRun(dir, found.names, files.lo);
         if (state.complete != files.hi - files.lo || !isFile(dir + "/" + found.names.dataset()))
           throw Error(dir + " holds one run, not shards, and it is incomplete: " +
-                      std::to_string(state.complete) + " of " + std::to_string(files.hi - files.lo) +
-                      " poses; rerun it with --resume");
+                      std::to_string(state.complete) + " of " +
+                      std::to_string(files.hi - files.lo) + " poses; rerun it with --resume");
         if (canonical(dir) != canonical(out))
           throw Error(dir + " holds one whole run, not shards: nothing to merge into " + out);
-        if (log) std::fprintf(log, "handsynth: %s holds one whole run: nothing to merge\n", dir.c_str());
+        if (log)
+          std::fprintf(log, "handsynth: %s holds one whole run: nothing to merge\n", dir.c_str());
         report.poses = state.complete;
         return report;
       }
@@ -367,7 +377,8 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
   const std::vector<const Shard*> order = checkOneRun(shards);
   makeDirectories(out);
   RunLock lock(out, RunNames().lock());
-  if (!resumed && (isFile(out + "/" + RunNames().manifest()) || isFile(out + "/" + RunNames().record())))
+  if (!resumed &&
+      (isFile(out + "/" + RunNames().manifest()) || isFile(out + "/" + RunNames().record())))
     throw Error(out + ": already holds a merged or single run (manifest.jsonl / run.json)");
   // No shard may still be running: their locks are held until the end.
   std::vector<std::unique_ptr<RunLock>> shard_locks;
@@ -438,8 +449,7 @@ bool printStatus(const std::vector<std::string>& dirs, std::FILE* out) {
         const RunFiles files = runFilesOf(found.record_text, found.names);
         const PriorRun state = inspectPriorRun(dir, found.names, files.lo);
         const size_t want = files.hi - files.lo;
-        const bool done =
-            state.complete == want && isFile(dir + "/" + found.names.dataset());
+        const bool done = state.complete == want && isFile(dir + "/" + found.names.dataset());
         complete &= done;
         std::fprintf(out, "run  %s  %zu of %zu poses  [%zu, %zu)%s%s\n", dir.c_str(),
                      state.complete, want, files.lo, files.hi,
@@ -451,8 +461,9 @@ bool printStatus(const std::vector<std::string>& dirs, std::FILE* out) {
       for (const std::string& d : dirs) list += (list.empty() ? "" : ", ") + d;
       throw Error(list + ": no run records (run.json or run-shard-*.json; made by generate)");
     }
-    std::fprintf(out, "%s\n", complete ? "complete: one whole run, nothing to merge"
-                                       : "incomplete: run the same command with --resume");
+    std::fprintf(out, "%s\n",
+                 complete ? "complete: one whole run, nothing to merge"
+                          : "incomplete: run the same command with --resume");
     return complete;
   }
   const size_t n = shards[0].found.shard.count;
@@ -462,9 +473,9 @@ bool printStatus(const std::vector<std::string>& dirs, std::FILE* out) {
     const size_t want = s.hi - s.lo;
     const bool done = s.state.complete == want && s.finished;
     complete &= done;
-    std::fprintf(out, "shard %zu/%zu  %s  %zu of %zu poses  [%zu, %zu)%s%s\n",
-                 s.found.shard.index, s.found.shard.count, s.dir.c_str(), s.state.complete, want,
-                 s.lo, s.hi, done ? "  complete" : "  missing from pose ",
+    std::fprintf(out, "shard %zu/%zu  %s  %zu of %zu poses  [%zu, %zu)%s%s\n", s.found.shard.index,
+                 s.found.shard.count, s.dir.c_str(), s.state.complete, want, s.lo, s.hi,
+                 done ? "  complete" : "  missing from pose ",
                  done ? "" : std::to_string(s.lo + s.state.complete).c_str());
     if (s.found.shard.index < n) by_index[s.found.shard.index] = &s;
   }

@@ -51,8 +51,6 @@ struct ViewScratch {
   std::vector<float> right_positions, right_normals; // a left pose's right hand
 };
 
-constexpr uint64_t kSideStream = 0x5349444500000000ull; // "SIDE": apart from the sampler's
-
 // x -> -x of n values `stride` floats apart, in place.
 void negateEvery(float* v, size_t n, size_t stride) {
   for (size_t i = 0; i < n; ++i) v[i * stride] = -v[i * stride];
@@ -86,11 +84,6 @@ void mirrorMaps(RasterMaps& m) {
 }
 
 } // namespace
-
-bool isLeftHand(HandSide hand, uint64_t seed, size_t index) {
-  return hand == HandSide::kLeft ||
-         (hand == HandSide::kBoth && uniform01(seed, index, kSideStream) < 0.5);
-}
 
 PipelineStats runPipeline(PipelineInput& in) {
   PipelineStats stats;
@@ -144,9 +137,9 @@ PipelineStats runPipeline(PipelineInput& in) {
       const size_t n =
           need == ViewNeed::kAll ? vs.cameras.size() : std::min<size_t>(1, vs.cameras.size());
       if (vs.maps.size() < n) vs.maps.resize(n);
-      // A left hand's views are its right hand's, mirrored (docs/hand-model.md "Left hands"): rasterizing
-      // the mirrored mesh directly would differ at pixel centres on edges (the top-left fill
-      // rule mirrored is another rule) and in the rounding of u = W - (fx x / z + cx).
+      // A left hand's views are its right hand's, mirrored (docs/hand-model.md "Left hands"):
+      // rasterizing the mirrored mesh directly would differ at pixel centres on edges (the top-left
+      // fill rule mirrored is another rule) and in the rounding of u = W - (fx x / z + cx).
       const float* positions = pose.mesh.positions;
       const float* normals = pose.mesh.normals;
       const uint32_t* indices = pose.mesh.indices;

@@ -18,10 +18,6 @@
 
 namespace hs {
 
-// Whether pose `index` is a left hand: kLeft always, kBoth when uniform01(seed, index,
-// kSideStream) < 1/2 (deterministic per pose, whatever the chunking).
-bool isLeftHand(HandSide hand, uint64_t seed, size_t index);
-
 struct PipelineInput {
   HandSide hand = HandSide::kRight;
   uint64_t side_seed = 0; // the sampler's seed, else 0

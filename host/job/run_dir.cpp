@@ -157,8 +157,7 @@ bool RunFiles::owns(const std::string& rel) const {
     if (rel.size() < at + tail + 6 || rel.compare(0, at, pattern, 0, at) != 0 ||
         rel.compare(rel.size() - tail, tail, pattern, at + 6, tail) != 0)
       continue;
-    const size_t index =
-        indexOfStem(std::string_view(rel).substr(at, rel.size() - at - tail));
+    const size_t index = indexOfStem(std::string_view(rel).substr(at, rel.size() - at - tail));
     if (index != SIZE_MAX && index >= lo && index < hi) return true;
   }
   return false;
@@ -214,8 +213,7 @@ std::vector<FoundRun> findRuns(const std::string& dir) {
       if (name.size() < stem.size() + ext.size() || name.compare(0, stem.size(), stem) != 0 ||
           name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
         continue;
-      const std::string suffix =
-          name.substr(stem.size(), name.size() - stem.size() - ext.size());
+      const std::string suffix = name.substr(stem.size(), name.size() - stem.size() - ext.size());
       ShardSpec shard;
       if (!suffix.empty()) {
         // "-shard-IIIII-of-NNNNN"
@@ -382,7 +380,8 @@ void removeRunOutputs(const std::string& dir, const RunFiles& run) {
   if (fs::is_regular_file(manifest, ec))
     forEachLine(manifest, [&](std::string_view line) {
       const nlohmann::json rec = nlohmann::json::parse(line, nullptr, false);
-      for (const std::string& rel : listedFiles(rec, run.view_keys)) removeFile(fs::path(dir) / rel);
+      for (const std::string& rel : listedFiles(rec, run.view_keys))
+        removeFile(fs::path(dir) / rel);
       return true;
     });
   // The files the record names: per-pose files of its poses, listed or not (a chunk cut
@@ -409,7 +408,8 @@ void differences(const nlohmann::json& a, const nlohmann::json& b, const std::st
     }
     for (const auto& [key, value] : a.items())
       if (!b.contains(key))
-        out += "  " + (path.empty() ? key : path + "." + key) + ": " + value.dump() + " -> (none)\n";
+        out +=
+            "  " + (path.empty() ? key : path + "." + key) + ": " + value.dump() + " -> (none)\n";
     return;
   }
   if (a != b) out += "  " + path + ": " + a.dump() + " -> " + b.dump() + "\n";
@@ -426,8 +426,8 @@ std::string recordDifference(const std::string& old_record, const std::string& n
   return out;
 }
 
-std::vector<FoundRun> RunDirectory::otherRuns(const std::string& record, bool sharded,
-                                              size_t count, bool overwrite) const {
+std::vector<FoundRun> RunDirectory::otherRuns(const std::string& record, bool sharded, size_t count,
+                                              bool overwrite) const {
   std::vector<FoundRun> others;
   std::error_code ec;
   if (!fs::is_directory(dir_, ec)) return others;

@@ -12,8 +12,8 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <string_view>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace hs {
@@ -52,11 +52,11 @@ private:
 // and the poses they are for: what the run may have written into its directory, so what
 // --overwrite removes and which temporaries are its own. Nothing else in the directory is.
 struct RunFiles {
-  RunNames names;                    // its manifest, records (and lock)
-  std::vector<std::string> per_pose; // patterns with "{pose}" for the pose's stem
-  std::vector<std::string> batch;    // file names, its shard suffix applied
+  RunNames names;                     // its manifest, records (and lock)
+  std::vector<std::string> per_pose;  // patterns with "{pose}" for the pose's stem
+  std::vector<std::string> batch;     // file names, its shard suffix applied
   std::vector<std::string> view_keys; // keys of a view's manifest record that name its files
-  size_t lo = 0, hi = 0;             // its poses [lo, hi)
+  size_t lo = 0, hi = 0;              // its poses [lo, hi)
   // Whether `rel` (relative to the directory) is one of these files: its manifest or a record,
   // a batch file, or a per-pose pattern filled with the stem of a pose in [lo, hi).
   bool owns(const std::string& rel) const;

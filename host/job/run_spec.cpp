@@ -42,8 +42,8 @@ void RunSpec::validate() const {
 
 std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
                           const PoseSampler* sampler, const std::string& backend,
-                          const std::string& profile_hash, const RunFileList& files,
-                          size_t first, size_t n, size_t lo, size_t hi) {
+                          const std::string& profile_hash, const RunFileList& files, size_t first,
+                          size_t n, size_t lo, size_t hi) {
   auto hex = [](uint64_t h) {
     char text[32];
     std::snprintf(text, sizeof text, "%016" PRIx64, h);

@@ -55,8 +55,8 @@ bool isRegularFile(const std::string& path);
 // this shard's slice [lo, hi) of them, and the files the sinks write.
 std::string runRecordJson(const RunSpec& spec, const HandProfile& profile,
                           const PoseSampler* sampler, const std::string& backend,
-                          const std::string& profile_hash, const RunFileList& files,
-                          size_t first, size_t n, size_t lo, size_t hi);
+                          const std::string& profile_hash, const RunFileList& files, size_t first,
+                          size_t n, size_t lo, size_t hi);
 
 // The outputs a run record names (its "outputs", as runRecordJson writes them), so that a
 // merge makes the same sinks as the run. Throws hs::Error naming `path` when they are not

@@ -34,7 +34,7 @@ std::string Synthesizer::backendName() const {
 }
 
 size_t Synthesizer::viewCount(const ViewOptions& views) const {
-  return makeCameraProvider(profile_, views)->viewsPerPose();
+  return makeCameraProvider(views)->viewsPerPose();
 }
 
 void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets) {
@@ -42,7 +42,7 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
     throw std::logic_error("synthesizer: targets do not match the poses");
   std::unique_ptr<CameraProvider> cameras;
   if (views) {
-    cameras = makeCameraProvider(profile_, *views);
+    cameras = makeCameraProvider(*views);
     if (targets.views != cameras->viewsPerPose() || targets.width != views->width ||
         targets.height != views->height)
       throw std::logic_error("synthesizer: targets do not match the views");

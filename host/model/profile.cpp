@@ -29,8 +29,9 @@ std::string profileDir() {
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
-// Sane ranges (docs/hand-model.md "Hand profiles"): every number at most kMaxMagnitude in size, every size
-// (lengths, half sizes, caps, palm sizes) in (0, kMaxSize] mm: a float32 hand stays finite.
+// Sane ranges (docs/hand-model.md "Hand profiles"): every number at most kMaxMagnitude in size,
+// every size (lengths, half sizes, caps, palm sizes) in (0, kMaxSize] mm: a float32 hand stays
+// finite.
 constexpr double kMaxMagnitude = 10000;
 constexpr double kMaxSize = 1000;
 

@@ -10,9 +10,9 @@
 namespace hs {
 
 const std::array<ShapeInfo, kShapeDims>& shapeTable() {
-  // Spreads (docs/hand-model.md "Hand shapes"): hand length varies by about 6% (standard deviation over
-  // mean) across adult men and women together (ANSUR II hand length: men 194.6 +- 9.4 mm, women
-  // 180.8 +- 8.8 mm); a finger's length relative to the hand by about 2.5% (the 2D:4D digit
+  // Spreads (docs/hand-model.md "Hand shapes"): hand length varies by about 6% (standard deviation
+  // over mean) across adult men and women together (ANSUR II hand length: men 194.6 +- 9.4 mm,
+  // women 180.8 +- 8.8 mm); a finger's length relative to the hand by about 2.5% (the 2D:4D digit
   // ratio, one finger over another, has a standard deviation of about 0.03); a finger's breadth
   // relative to the hand by about 4%, and the palm's breadth relative to its length by about 4%
   // (ANSUR II hand breadth 88.3 +- 4.2 mm in men, which mostly follows hand length).

@@ -1,7 +1,8 @@
 // handsynth: pose sampling, a pose source that makes poses instead of reading them.
 // Sample k depends only on (seed, k): every random number comes from the counter-based
 // uniform01(seed, k, stream) of host/poses/random_poses.h, so sample k is the same whatever the
-// count, the thread count, the chunking or the shard. Modes (docs/sampling-and-cameras.md "Sampling"):
+// count, the thread count, the chunking or the shard. Modes (docs/sampling-and-cameras.md
+// "Sampling"):
 //   uniform   every articulation DOF uniform within the profile's limits;
 //   prior     anatomical coupling: DIP = ratio x PIP (+- dip_noise_deg), the four MCP flexions
 //             correlated along the hand (a Gaussian copula, AR(1) from index to little with

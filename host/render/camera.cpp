@@ -153,7 +153,8 @@ Camera cameraFromJson(const json& obj, int width, int height, const std::string&
   cam.fy = numberField(obj, "fy", where);
   cam.cx = numberField(obj, "cx", where);
   cam.cy = numberField(obj, "cy", where);
-  // Sane ranges (docs/sampling-and-cameras.md "Cameras"): a float32 projection of any hand stays finite.
+  // Sane ranges (docs/sampling-and-cameras.md "Cameras"): a float32 projection of any hand stays
+  // finite.
   if (!(cam.fx > 0 && cam.fx <= kMaxPixels))
     throw Error(where + ": field \"fx\" must be in (0, 1e6]");
   if (!(cam.fy > 0 && cam.fy <= kMaxPixels))
@@ -301,7 +302,7 @@ std::vector<Camera> loadCameras(const std::string& spec, int width, int height) 
   return cams;
 }
 
-std::array<int, 2> parseSize(const std::string& text) {
+std::array<int, 2> parseImageSize(const std::string& text) {
   const std::string error = "invalid image size \"" + text + "\": expected WxH (e.g. 256x256), " +
                             "each 1.." + std::to_string(kMaxImageSize);
   const size_t x = text.find_first_of("xX");

@@ -50,6 +50,6 @@ Camera presetCamera(const std::string& name, int width, int height);
 std::vector<Camera> loadCameras(const std::string& spec, int width, int height);
 
 // Parses "WxH" (e.g. "256x256"), 1..8192 each; throws hs::Error otherwise.
-std::array<int, 2> parseSize(const std::string& text);
+std::array<int, 2> parseImageSize(const std::string& text);
 
 } // namespace hs

@@ -2,7 +2,6 @@
 // per-pose camera (sampled, fitted to the hand) is one new provider, not a pipeline change.
 #pragma once
 
-#include "host/model/profile.h"
 #include "host/render/camera.h"
 #include "kernels/hand_model.h"
 
@@ -59,7 +58,6 @@ struct ViewOptions {
 };
 
 // The provider of `views` (throws hs::Error naming a bad camera spec or setup).
-std::unique_ptr<CameraProvider> makeCameraProvider(const HandProfile& profile,
-                                                   const ViewOptions& views);
+std::unique_ptr<CameraProvider> makeCameraProvider(const ViewOptions& views);
 
 } // namespace hs

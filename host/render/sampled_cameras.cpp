@@ -62,8 +62,7 @@ const std::vector<std::string>& SampledCameras::setupNames() {
   return names;
 }
 
-SampledCameras::SampledCameras(const HandProfile& profile, CameraSampling options)
-    : profile_(profile), options_(std::move(options)) {
+SampledCameras::SampledCameras(CameraSampling options) : options_(std::move(options)) {
   const CameraSampling& o = options_;
   if (o.views < 1 || o.views > 256) throw Error("--views must be in [1, 256]");
   if (!(std::isfinite(o.fit) && o.fit >= 0 && o.fit <= 1))
@@ -180,11 +179,9 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units, cons
   }
 }
 
-std::unique_ptr<CameraProvider> makeCameraProvider(const HandProfile& profile,
-                                                   const ViewOptions& v) {
+std::unique_ptr<CameraProvider> makeCameraProvider(const ViewOptions& v) {
   if (v.views > 0)
     return std::make_unique<SampledCameras>(
-        profile,
         CameraSampling{v.setup, v.views, v.camera_seed, v.width, v.height, v.fit, v.min_pixels});
   return std::make_unique<FixedCameras>(loadCameras(v.cameras, v.width, v.height));
 }

@@ -4,12 +4,12 @@
 // space; azimuth from +z toward +x, elevation toward +y, the back of the hand), at a distance
 // in a range, looking at that centre plus a jitter, image "up" toward the fingertips rolled by
 // a random angle, focal length a factor of min(W, H) times a jitter, principal point
-// jittered. Named setups fix the sector (docs/sampling-and-cameras.md "Sampled cameras"). A view whose keypoints do
-// not all project into the image with a margin, or whose keypoints' box is smaller than
-// min_pixels along both axes, is drawn again, up to 64 times; when none passes, the in-frame
-// draw with the largest box is kept (else the last). `fit` > 0 instead frames every view so that
-// the keypoints' bounding box spans that fraction of min(W, H) (training crops): focal length from
-// the box, centred.
+// jittered. Named setups fix the sector (docs/sampling-and-cameras.md "Sampled cameras"). A view
+// whose keypoints do not all project into the image with a margin, or whose keypoints' box is
+// smaller than min_pixels along both axes, is drawn again, up to 64 times; when none passes, the
+// in-frame draw with the largest box is kept (else the last). `fit` > 0 instead frames every view
+// so that the keypoints' bounding box spans that fraction of min(W, H) (training crops): focal
+// length from the box, centred.
 #pragma once
 
 #include "host/model/profile.h"
@@ -33,7 +33,7 @@ struct CameraSampling {
 // Throws hs::Error naming the setup or value when invalid.
 class SampledCameras final : public CameraProvider {
 public:
-  SampledCameras(const HandProfile& profile, CameraSampling options);
+  explicit SampledCameras(CameraSampling options);
   void camerasFor(size_t index, const float* pose_file_units, const HsRig& rig,
                   std::vector<Camera>& out) const override;
   size_t viewsPerPose() const override { return options_.views; }
@@ -47,7 +47,6 @@ public:
   static const std::vector<std::string>& setupNames();
 
 private:
-  HandProfile profile_;
   CameraSampling options_;
   Sector sector_;
 };

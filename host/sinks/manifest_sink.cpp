@@ -1,6 +1,6 @@
-// manifest.jsonl: one JSON record per pose, in pose order (docs/conventions.md "Outputs"): the pose, the
-// files every other sink wrote for it, its keypoints in hand space and per view, and how deep
-// one body of the hand reaches into another (host/render/penetration.h).
+// manifest.jsonl: one JSON record per pose, in pose order (docs/conventions.md "Outputs"): the
+// pose, the files every other sink wrote for it, its keypoints in hand space and per view, and how
+// deep one body of the hand reaches into another (host/render/penetration.h).
 //
 // Durable: records are appended per completed chunk (every file of every pose in it is
 // complete by then), in one write each, under the final name; after any stop, a crash

@@ -78,7 +78,8 @@ public:
       for (const ShardOutput& s : shards) {
         const std::string path = s.dir + "/" + s.names.batch(stem);
         const NpyHeader h = checkedRows(path, s.poses, vertices);
-        if (!vertices) file.write(npyHeader(NpyType::kFloat32, {poses, h.shape[1], 3}, kHeaderBytes));
+        if (!vertices)
+          file.write(npyHeader(NpyType::kFloat32, {poses, h.shape[1], 3}, kHeaderBytes));
         vertices = h.shape[1];
         copyFileBytes(path, h.data_offset, s.poses * vertices * 3 * sizeof(float), file);
       }

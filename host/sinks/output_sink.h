@@ -4,6 +4,7 @@
 // pipeline. Sinks are made by makeSinks (host/sinks/sinks.h), in the order they run.
 #pragma once
 
+#include "host/model/hand_side.h"
 #include "host/model/mesh.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
@@ -21,8 +22,6 @@ namespace hs {
 enum class ViewNeed { kNone = 0, kFirst = 1, kAll = 2 };
 
 // What every sink knows about the run.
-// Which hand a run makes: kBoth picks per pose (hs::isLeftHand).
-enum class HandSide { kRight, kLeft, kBoth };
 
 // File names of a run (or of one shard of it) inside its output directory. A shard's manifest,
 // record, lock and batch arrays carry "-shard-IIIII-of-NNNNN" (host/job/run_dir.h); per-pose

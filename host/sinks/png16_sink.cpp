@@ -21,7 +21,8 @@ class DepthPng16Sink final : public OutputSink {
 public:
   ViewNeed views() const override { return ViewNeed::kAll; }
   void listFiles(const RunContext& run, RunFileList& out) const override {
-    for (const std::string& view : run.view_names) out.per_pose.push_back(depthFile("{pose}", view));
+    for (const std::string& view : run.view_names)
+      out.per_pose.push_back(depthFile("{pose}", view));
     out.view_keys.push_back("depth_png16");
   }
   void begin(const RunContext& run) override {

@@ -67,10 +67,10 @@ void commitTogether(AtomicFile& first, AtomicFile& second);
 void copyFileBytes(const std::string& path, unsigned long long offset, unsigned long long size,
                    AtomicFile& to);
 
-// Durability (docs/conventions.md "Outputs"): per-pose files are renamed into place without fsync by default
-// (a power cut may lose the last seconds of them; the manifest then lists files that a resumed
-// run writes again only if they are past its last record), while the manifest and batch arrays
-// are fsynced when closed and the run and dataset records before their rename. With
+// Durability (docs/conventions.md "Outputs"): per-pose files are renamed into place without fsync
+// by default (a power cut may lose the last seconds of them; the manifest then lists files that a
+// resumed run writes again only if they are past its last record), while the manifest and batch
+// arrays are fsynced when closed and the run and dataset records before their rename. With
 // setFsyncEveryFile(true) (`generate --fsync`) every file is fsynced before its rename and its
 // directory after it: slower, but what the manifest lists survives a power cut.
 void setFsyncEveryFile(bool on);

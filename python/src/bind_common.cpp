@@ -46,23 +46,12 @@ void warn(PyObject* category, const std::string& message) {
   if (PyErr_WarnEx(category, message.c_str(), 1) != 0) throw py::error_already_set();
 }
 
-namespace {
-
-const std::pair<const char*, HandSide> kHands[] = {
-    {"right", HandSide::kRight}, {"left", HandSide::kLeft}, {"both", HandSide::kBoth}};
-
-} // namespace
-
 HandSide parseHand(const std::string& hand) {
-  for (const auto& [name, side] : kHands)
-    if (hand == name) return side;
-  throw Error("hand: unknown value '" + hand + "' (right, left, both)");
+  return parseHandSide(hand);
 }
 
 const char* handName(HandSide hand) {
-  for (const auto& [name, side] : kHands)
-    if (side == hand) return name;
-  return "?";
+  return handSideName(hand);
 }
 
 std::string docstring(const std::string& summary, std::initializer_list<ArgDoc> args,
