@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -552,6 +553,19 @@ TEST(Runs, ResumeAndOverwriteReadTheManifestInPieces) {
   // Memory of --resume and --overwrite does not grow with the manifest: an 80 MB manifest
   // (8,000 records padded to 10 KB) costs them no more than a fresh run plus 40 MiB.
   TempDir dir;
+  // AddressSanitizer keeps freed memory in quarantine (256 MB by default), which is not the
+  // program's: the measured processes run without it.
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  const std::string asan_before = asan ? asan : "";
+  ::setenv("ASAN_OPTIONS", (asan_before + (asan_before.empty() ? "" : ":") +
+                            "quarantine_size_mb=0:thread_local_quarantine_size_kb=0")
+                               .c_str(),
+           1);
+  struct Restore {
+    std::string value;
+    bool had;
+    ~Restore() { had ? ::setenv("ASAN_OPTIONS", value.c_str(), 1) : ::unsetenv("ASAN_OPTIONS"); }
+  } restore{asan_before, asan != nullptr};
   const size_t listed = 8000;
   const std::string out = dir / "big";
   const std::string cmd = sampledRun(out, 5, listed + 8);

@@ -352,9 +352,13 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
 
   const std::vector<Shard> shards = findShards(dirs);
   if (shards.empty()) {
-    // No shards: a whole run (e.g. a one-task array, --shard 0/1) is already what a merge
-    // makes.
-    for (const std::string& dir : dirs)
+    // No shards: a whole run (e.g. a one-task array, --shard 0/1), or the merged run of an
+    // earlier merge of these shards, is already what a merge makes.
+    std::vector<std::string> places = dirs;
+    if (std::find(given.begin(), given.end(), canonical(out)) == given.end() &&
+        isFile(out + "/" + RunNames().record()))
+      places.insert(places.begin(), out);
+    for (const std::string& dir : places)
       for (const FoundRun& found : findRuns(dir)) {
         if (found.shard.sharded() || !found.record) continue;
         const RunFiles files = runFilesOf(found.record_text, found.names);
