@@ -13,8 +13,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -557,9 +557,10 @@ TEST(Runs, ResumeAndOverwriteReadTheManifestInPieces) {
   // program's: the measured processes run without it.
   const char* asan = std::getenv("ASAN_OPTIONS");
   const std::string asan_before = asan ? asan : "";
-  ::setenv("ASAN_OPTIONS", (asan_before + (asan_before.empty() ? "" : ":") +
-                            "quarantine_size_mb=0:thread_local_quarantine_size_kb=0")
-                               .c_str(),
+  ::setenv("ASAN_OPTIONS",
+           (asan_before + (asan_before.empty() ? "" : ":") +
+            "quarantine_size_mb=0:thread_local_quarantine_size_kb=0")
+               .c_str(),
            1);
   struct Restore {
     std::string value;
