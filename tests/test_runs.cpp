@@ -625,6 +625,29 @@ TEST(Runs, AOneShardRunIsMergedAndReported) {
   EXPECT_NE(m2.output.find("incomplete"), std::string::npos) << m2.output;
 }
 
+TEST(Runs, AMergeOfAWholeRunChecksThatNoRunIsWritingIt) {
+  // Merging a directory that holds one whole run changes nothing, but only once no run holds
+  // its lock; the note a killed writer left in the lock is cleared as by any run that ends.
+  TempDir dir;
+  const std::string poses = posesHead(dir, 16);
+  ASSERT_EQ(hs_test::runCli(argsText(runArgs(poses, dir / "one"))).status, 0);
+  const auto before = tree(dir / "one");
+  ASSERT_EQ(before.at(".handsynth.lock"), "") << "a finished run leaves its lock empty";
+  {
+    hs::RunLock writer(dir / "one", ".handsynth.lock");
+    hs_test::CliRun m = hs_test::runCli("merge " + dir / "one");
+    EXPECT_EQ(m.status, 1) << m.output;
+    EXPECT_NE(m.output.find("another handsynth run holds"), std::string::npos) << m.output;
+  }
+  {
+    std::ofstream note(dir / "one/.handsynth.lock", std::ios::trunc);
+    note << "pid 1 on elsewhere since 2026-01-01T00:00:00Z\n";
+  }
+  hs_test::CliRun m = hs_test::runCli("merge " + dir / "one");
+  EXPECT_EQ(m.status, 0) << m.output;
+  EXPECT_TRUE(tree(dir / "one") == before) << "the killed writer's note is still in the lock";
+}
+
 TEST(Runs, AResumeRefusalNamesTheChangedNestedField) {
   TempDir dir;
   ASSERT_EQ(hs_test::runCli(sampledRun(dir / "o", 1, 8)).status, 0);

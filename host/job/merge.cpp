@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sys/stat.h>
 #include <sys/statvfs.h>
 #include <system_error>
@@ -361,6 +362,10 @@ MergeReport runMerge(const std::vector<std::string>& dirs, const std::string& ou
     for (const std::string& dir : places)
       for (const FoundRun& found : findRuns(dir)) {
         if (found.shard.sharded() || !found.record) continue;
+        // Not while a run writes it (the note a killed run left in the lock goes as it is
+        // released).
+        std::optional<RunLock> lock;
+        if (canonical(dir) == canonical(out)) lock.emplace(dir, found.names.lock());
         const RunFiles files = runFilesOf(found.record_text, found.names);
         const PriorRun state = inspectPriorRun(dir, found.names, files.lo);
         if (state.complete != files.hi - files.lo || !isFile(dir + "/" + found.names.dataset()))
