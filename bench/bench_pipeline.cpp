@@ -56,7 +56,7 @@ const std::vector<float>& poses() {
 // The first n of poses() posed on the oneTBB evaluator at tessellation `tess`.
 hs::PosedBatch posedHands(int tess, size_t n) {
   std::unique_ptr<hs::Evaluator> eval =
-      hs::makeTbbEvaluator(hs::buildTopology(tess, profile().rig));
+      hs::makeTbbEvaluator(hs::buildSharedTopology(tess, profile().rig));
   hs::PosedBatch out;
   hs::evaluatePoses(out, *eval, profile().rig, poses().data(), n);
   return out;

@@ -45,7 +45,7 @@ const HandBatch& hands() {
     std::vector<float> poses = hs::randomPoses(prof, 11, b.count, range);
     std::copy(prof.rest.begin(), prof.rest.end(), poses.begin()); // pose 0: the rest pose
     for (int i = HS_DOF_ROT_X; i < HS_NUM_DOFS; ++i) poses[size_t(i)] = 0;
-    std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(b.topo);
+    std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(hs::borrowTopology(b.topo));
     hs::PosedBatch posed;
     hs::evaluatePoses(posed, *eval, prof.rig, poses.data(), b.count);
     b.pos = std::move(posed.positions);
@@ -144,7 +144,7 @@ const ProfileBatch& profileBatch(const std::string& name) {
         hs::readPoses(std::string(HANDSYNTH_DATA_DIR) + "/poses.csv", b.prof);
     const size_t count = std::min<size_t>(64, file.count);
     b.poses.assign(file.pose(0), file.pose(0) + count * hs::kNumDofs);
-    std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(b.topo);
+    std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(hs::borrowTopology(b.topo));
     hs::evaluatePoses(b.posed, *eval, b.prof.rig, b.poses.data(), count);
     const hs::PosedBatch rest = hs::posedMesh(b.prof, b.topo, b.prof.rest.data());
     b.model = hs::makePenetrationModel(b.topo, rest.positions.data());
@@ -168,7 +168,7 @@ void BM_PenetrationPerPose(benchmark::State& state, const std::string& profile) 
 
 void BM_SurfacesPerPose(benchmark::State& state, const std::string& profile) {
   const ProfileBatch& b = profileBatch(profile);
-  std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(b.topo);
+  std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(hs::borrowTopology(b.topo));
   std::vector<float> pos(b.posed.positions.size()), nrm(pos.size());
   for (auto _ : state) {
     eval->surfaces(pos.data(), nrm.data(), b.posed.ctrl.data(), b.posed.count);
@@ -180,7 +180,7 @@ void BM_SurfacesPerPose(benchmark::State& state, const std::string& profile) {
 
 void BM_EvaluatePerPose(benchmark::State& state, const std::string& profile) {
   const ProfileBatch& b = profileBatch(profile);
-  std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(b.topo);
+  std::unique_ptr<hs::Evaluator> eval = hs::makeSerialEvaluator(hs::borrowTopology(b.topo));
   hs::PosedBatch posed;
   for (auto _ : state) {
     hs::evaluatePoses(posed, *eval, b.prof.rig, b.poses.data(), b.posed.count);

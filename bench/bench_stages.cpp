@@ -51,7 +51,7 @@ hs::Evaluator* evaluator(hs::Backend backend, int tess) {
   static std::map<std::pair<hs::Backend, int>, std::unique_ptr<hs::Evaluator>> made;
   auto& slot = made[{backend, tess}];
   if (!slot) {
-    const hs::Topology topo = hs::buildTopology(tess, profile().rig);
+    const hs::SharedTopology topo = hs::buildSharedTopology(tess, profile().rig);
     if (backend == hs::Backend::kOpenCl) {
       if (hs::listClDevices().empty()) return nullptr;
       slot = hs::makeClEvaluator(0, topo);
@@ -60,7 +60,7 @@ hs::Evaluator* evaluator(hs::Backend backend, int tess) {
     }
     // Warm-up: first launches compile and cache per-kernel code on PoCL.
     std::vector<float> ctrl(kBatch * hs::kCtrlFloatsPerPose);
-    std::vector<float> pos(kBatch * topo.vertex_count * 3), nrm(pos.size());
+    std::vector<float> pos(kBatch * topo->vertex_count * 3), nrm(pos.size());
     slot->controlNets(ctrl.data(), nullptr, profile().rig, batchDofs().data(), kBatch);
     slot->surfaces(pos.data(), nrm.data(), ctrl.data(), kBatch);
   }
@@ -145,7 +145,7 @@ void BM_Surfaces(benchmark::State& state, hs::Backend backend) {
 void BM_ProgramBuild(benchmark::State& state) {
   if (hs::listClDevices().empty()) return state.SkipWithError("no OpenCL device");
   const bool cold = state.range(0) == 1;
-  const hs::Topology topo = hs::buildTopology(8, profile().rig);
+  const hs::SharedTopology topo = hs::buildSharedTopology(8, profile().rig);
   static int serial = 0;
   double build = 0;
   for (auto _ : state) {

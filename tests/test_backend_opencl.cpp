@@ -61,9 +61,10 @@ TEST_P(BackendAgreement, ControlPointsVerticesNormalsAgree) {
 
   std::vector<float> ctrl_tbb(count * hs::kCtrlFloatsPerPose), ctrl_cl(ctrl_tbb.size());
   std::vector<float> joints_tbb(count * hs::kJointFloatsPerPose), joints_cl(joints_tbb.size());
-  std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(topo);
+  std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(hs::borrowTopology(topo));
   tbb->controlNets(ctrl_tbb.data(), joints_tbb.data(), prof.rig, dofs.data(), count);
-  std::unique_ptr<hs::ClEvaluator> cl_owner = hs::makeClEvaluator(hs::defaultClDevice(), topo);
+  std::unique_ptr<hs::ClEvaluator> cl_owner =
+      hs::makeClEvaluator(hs::defaultClDevice(), hs::borrowTopology(topo));
   hs::ClEvaluator& cl = *cl_owner;
   cl.controlNets(ctrl_cl.data(), joints_cl.data(), prof.rig, dofs.data(), count);
   float worst_ctrl = 0, worst_joint = 0;
@@ -132,10 +133,11 @@ TEST(OpenClBackend, PerPoseRigsAgreeWithTheCpuPath) {
   }
   std::vector<float> ctrl_tbb(count * hs::kCtrlFloatsPerPose), ctrl_cl(ctrl_tbb.size()),
       ctrl_mean(ctrl_tbb.size());
-  std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(topo);
+  std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(hs::borrowTopology(topo));
   tbb->controlNets(ctrl_tbb.data(), nullptr, hs::RigSpan(rigs.data(), 1), dofs.data(), count);
   tbb->controlNets(ctrl_mean.data(), nullptr, prof.rig, dofs.data(), count);
-  std::unique_ptr<hs::ClEvaluator> cl = hs::makeClEvaluator(hs::defaultClDevice(), topo);
+  std::unique_ptr<hs::ClEvaluator> cl =
+      hs::makeClEvaluator(hs::defaultClDevice(), hs::borrowTopology(topo));
   cl->controlNets(ctrl_cl.data(), nullptr, prof.rig, dofs.data(), count); // cache the mean rig
   cl->controlNets(ctrl_cl.data(), nullptr, hs::RigSpan(rigs.data(), 1), dofs.data(), count);
   for (size_t p = 0; p < count; ++p) {
@@ -153,7 +155,7 @@ TEST(OpenClBackend, NoSuchDeviceIsAnError) {
   SKIP_WITHOUT_OPENCL();
   hs::Topology topo = hs_test::defaultTopology(4);
   try {
-    hs::makeClEvaluator(999, topo);
+    hs::makeClEvaluator(999, hs::borrowTopology(topo));
     FAIL() << "expected an error";
   } catch (const hs::Error& e) {
     EXPECT_NE(std::string(e.what()).find("no device 999"), std::string::npos) << e.what();

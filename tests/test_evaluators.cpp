@@ -92,8 +92,8 @@ TEST(Evaluators, SerialAndTbbAreBitIdentical) {
     for (int tess : {4, 9}) {
       SCOPED_TRACE(std::string(profile_name) + " T=" + std::to_string(tess));
       const hs::Topology topo = hs::buildTopology(tess, prof.rig);
-      std::unique_ptr<hs::Evaluator> serial = hs::makeSerialEvaluator(topo);
-      std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(topo);
+      std::unique_ptr<hs::Evaluator> serial = hs::makeSerialEvaluator(hs::borrowTopology(topo));
+      std::unique_ptr<hs::Evaluator> tbb = hs::makeTbbEvaluator(hs::borrowTopology(topo));
       EXPECT_EQ(serial->name(), "serial");
       EXPECT_EQ(tbb->name(), "tbb");
       EXPECT_EQ(tbb->topology().vertex_count, topo.vertex_count);
@@ -128,30 +128,33 @@ TEST(Evaluators, SerialAndTbbAreBitIdentical) {
 
 TEST(EvaluatorFactory, SerialAndTbbAreNamedWithoutNotice) {
   const hs::Topology topo = hs_test::defaultTopology(4);
-  hs::EvaluatorChoice serial = hs::makeEvaluator(hs::Backend::kSerial, topo);
+  hs::EvaluatorChoice serial = hs::makeEvaluator(hs::Backend::kSerial, hs::borrowTopology(topo));
   ASSERT_TRUE(serial.evaluator);
   EXPECT_EQ(serial.evaluator->name(), "serial");
   EXPECT_EQ(serial.notice, "");
   EXPECT_EQ(serial.evaluator->topology().tess, 4);
-  hs::EvaluatorChoice tbb = hs::makeEvaluator(hs::Backend::kTbb, topo);
+  hs::EvaluatorChoice tbb = hs::makeEvaluator(hs::Backend::kTbb, hs::borrowTopology(topo));
   ASSERT_TRUE(tbb.evaluator);
   EXPECT_EQ(tbb.evaluator->name(), "tbb");
   EXPECT_EQ(tbb.notice, "");
   // kTbb / kSerial never touch OpenCL: a bad device index does not matter.
-  EXPECT_EQ(hs::makeEvaluator(hs::Backend::kTbb, topo, 999).evaluator->name(), "tbb");
-  EXPECT_EQ(hs::makeEvaluator(hs::Backend::kSerial, topo, 999).evaluator->name(), "serial");
+  EXPECT_EQ(hs::makeEvaluator(hs::Backend::kTbb, hs::borrowTopology(topo), 999).evaluator->name(),
+            "tbb");
+  EXPECT_EQ(
+      hs::makeEvaluator(hs::Backend::kSerial, hs::borrowTopology(topo), 999).evaluator->name(),
+      "serial");
 }
 
 TEST(EvaluatorFactory, AutoPicksOpenClOrFallsBackToTbbWithNotice) {
   const hs::HandProfile& prof = hs_test::defaultProfile();
   const hs::Topology topo = hs::buildTopology(4, prof.rig);
-  hs::EvaluatorChoice choice = hs::makeEvaluator(hs::Backend::kAuto, topo);
+  hs::EvaluatorChoice choice = hs::makeEvaluator(hs::Backend::kAuto, hs::borrowTopology(topo));
   ASSERT_TRUE(choice.evaluator);
   const std::string name = choice.evaluator->name();
   EXPECT_EQ(choice.notice.find('\n'), std::string::npos) << choice.notice;
   const size_t count = 5;
   const std::vector<float> dofs = kernelPoses(prof, 77, count);
-  std::unique_ptr<hs::Evaluator> serial = hs::makeSerialEvaluator(topo);
+  std::unique_ptr<hs::Evaluator> serial = hs::makeSerialEvaluator(hs::borrowTopology(topo));
   const Evaluated want = evaluate(*serial, prof, dofs, count);
   const Evaluated got = evaluate(*choice.evaluator, prof, dofs, count);
   if (startsWith(name, "opencl (")) {
@@ -185,11 +188,13 @@ TEST(EvaluatorFactory, OpenClWithBadDeviceThrowsAndAutoFallsBack) {
     GTEST_SKIP() << "no OpenCL device (or built without OpenCL); bad-device test skipped";
   }
   const hs::Topology topo = hs_test::defaultTopology(4);
-  const std::string msg = errorOf([&] { hs::makeEvaluator(hs::Backend::kOpenCl, topo, 999); });
+  const std::string msg =
+      errorOf([&] { hs::makeEvaluator(hs::Backend::kOpenCl, hs::borrowTopology(topo), 999); });
   EXPECT_NE(msg.find("no device 999"), std::string::npos) << msg;
   EXPECT_NE(msg.find("OpenCL"), std::string::npos) << msg;
 
-  hs::EvaluatorChoice fallback = hs::makeEvaluator(hs::Backend::kAuto, topo, 999);
+  hs::EvaluatorChoice fallback =
+      hs::makeEvaluator(hs::Backend::kAuto, hs::borrowTopology(topo), 999);
   ASSERT_TRUE(fallback.evaluator);
   EXPECT_EQ(fallback.evaluator->name(), "tbb");
   EXPECT_TRUE(startsWith(fallback.notice, "back end: oneTBB (OpenCL unavailable: "))
@@ -198,7 +203,7 @@ TEST(EvaluatorFactory, OpenClWithBadDeviceThrowsAndAutoFallsBack) {
   EXPECT_EQ(fallback.notice.find('\n'), std::string::npos) << fallback.notice;
 
   // Device 0 exists: kOpenCl gives the OpenCL evaluator, without a notice.
-  hs::EvaluatorChoice cl = hs::makeEvaluator(hs::Backend::kOpenCl, topo, 0);
+  hs::EvaluatorChoice cl = hs::makeEvaluator(hs::Backend::kOpenCl, hs::borrowTopology(topo), 0);
   ASSERT_TRUE(cl.evaluator);
   EXPECT_TRUE(startsWith(cl.evaluator->name(), "opencl (")) << cl.evaluator->name();
   EXPECT_EQ(cl.notice, "");
@@ -217,7 +222,7 @@ TEST(EvaluatorFactory, ForkedChildOfAnOpenClProcessNeverCallsOpenCl) {
   const hs::HandProfile prof = hs::loadProfile("default");
   const hs::Topology topo = hs::buildTopology(4, prof.rig);
   const std::vector<float> dofs = kernelPoses(prof, 7, 3);
-  hs::EvaluatorChoice cl = hs::makeEvaluator(hs::Backend::kOpenCl, topo, 0);
+  hs::EvaluatorChoice cl = hs::makeEvaluator(hs::Backend::kOpenCl, hs::borrowTopology(topo), 0);
   ASSERT_TRUE(cl.opencl);
   const Evaluated before = evaluate(*cl.evaluator, prof, dofs, 3); // PoCL's threads run
   ASSERT_FALSE(hs::openClInheritedThroughFork());
@@ -228,12 +233,13 @@ TEST(EvaluatorFactory, ForkedChildOfAnOpenClProcessNeverCallsOpenCl) {
     int failures = 0;
     auto expect = [&](bool ok, int bit) { failures |= ok ? 0 : bit; };
     expect(hs::openClInheritedThroughFork(), 1);
-    hs::EvaluatorChoice fallback = hs::makeEvaluator(hs::Backend::kAuto, topo, 0);
+    hs::EvaluatorChoice fallback =
+        hs::makeEvaluator(hs::Backend::kAuto, hs::borrowTopology(topo), 0);
     expect(fallback.evaluator->name() == "tbb" && !fallback.opencl, 2);
     expect(fallback.notice.find("forked") != std::string::npos, 4);
     std::string explicit_error;
     try {
-      hs::makeEvaluator(hs::Backend::kOpenCl, topo, 0);
+      hs::makeEvaluator(hs::Backend::kOpenCl, hs::borrowTopology(topo), 0);
     } catch (const hs::Error& e) {
       explicit_error = e.what();
     }
@@ -299,8 +305,8 @@ TEST(PosedBatch, EvaluatePosesEqualsPosedMeshPerPose) {
 
   for (const bool use_tbb : {false, true}) {
     SCOPED_TRACE(use_tbb ? "tbb" : "serial");
-    std::unique_ptr<hs::Evaluator> ev =
-        use_tbb ? hs::makeTbbEvaluator(topo) : hs::makeSerialEvaluator(topo);
+    std::unique_ptr<hs::Evaluator> ev = use_tbb ? hs::makeTbbEvaluator(hs::borrowTopology(topo))
+                                                : hs::makeSerialEvaluator(hs::borrowTopology(topo));
     hs::PosedBatch batch;
     hs::evaluatePoses(batch, *ev, prof.rig, poses.data(), 3);
     ASSERT_EQ(batch.count, 3u);

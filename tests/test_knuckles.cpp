@@ -107,7 +107,7 @@ TEST(Knuckles, NoInwardNormalsOrFlippedTrianglesInTheBundledPoses) {
   const hs::Topology topo = hs::buildTopology(8, prof.rig);
   const hs::PoseBatch poses = hs::readPoses(hs_test::dataFile("poses.csv"), prof);
   ASSERT_EQ(poses.count, 1000u);
-  std::unique_ptr<hs::Evaluator> eval = hs::makeTbbEvaluator(topo);
+  std::unique_ptr<hs::Evaluator> eval = hs::makeTbbEvaluator(hs::borrowTopology(topo));
   hs::PosedBatch hands;
   hs::evaluatePoses(hands, *eval, prof.rig, poses.values.data(), poses.count);
   size_t bad_poses = 0;

@@ -75,7 +75,7 @@ Net netFor(const hs::HandProfile& prof, const Pose& pose) {
   float dof[HS_NUM_DOFS];
   hs::poseToKernelUnits(dof, pose.v.data());
   Net n;
-  hs::makeSerialEvaluator(hs::buildTopology(hs::kMinTess, prof.rig))
+  hs::makeSerialEvaluator(hs::buildSharedTopology(hs::kMinTess, prof.rig))
       ->controlNets(n.ctrl.data(), n.joints.data(), prof.rig, dof, 1);
   return n;
 }
@@ -502,7 +502,8 @@ Surface surfaceFor(const hs::Topology& topo, const Net& net) {
   s.grid = topo.grid;
   s.pos.resize(topo.vertex_count * 3);
   s.nrm.resize(topo.vertex_count * 3);
-  hs::makeSerialEvaluator(topo)->surfaces(s.pos.data(), s.nrm.data(), net.ctrl.data(), 1);
+  hs::makeSerialEvaluator(hs::borrowTopology(topo))
+      ->surfaces(s.pos.data(), s.nrm.data(), net.ctrl.data(), 1);
   return s;
 }
 

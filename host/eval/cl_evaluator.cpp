@@ -129,7 +129,7 @@ struct FinishOnUnwind {
 
 class ClEvaluatorImpl final : public ClEvaluator {
 public:
-  ClEvaluatorImpl(int device_index, const Topology& topo, const std::string& source_suffix);
+  ClEvaluatorImpl(int device_index, SharedTopology shared, const std::string& source_suffix);
 
   void controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                    size_t count) override;
@@ -189,10 +189,11 @@ private:
   double build_seconds_ = 0;
 };
 
-ClEvaluatorImpl::ClEvaluatorImpl(int device_index, const Topology& topo,
+ClEvaluatorImpl::ClEvaluatorImpl(int device_index, SharedTopology shared,
                                  const std::string& source_suffix)
-    : ClEvaluator(topo) {
+    : ClEvaluator(std::move(shared)) {
   refuseIfInherited();
+  const Topology& topo = topology();
   std::vector<FlatDevice> devices = allDevices();
   if (devices.empty())
     throw Error("OpenCL: no platform or device found (is pocl-opencl-icd installed?)");
@@ -317,9 +318,9 @@ void ClEvaluatorImpl::surfaces(float* positions, float* normals, const float* ct
 
 } // namespace
 
-std::unique_ptr<ClEvaluator> makeClEvaluator(int device_index, const Topology& topo,
+std::unique_ptr<ClEvaluator> makeClEvaluator(int device_index, SharedTopology topo,
                                              const std::string& source_suffix) {
-  return std::make_unique<ClEvaluatorImpl>(device_index, topo, source_suffix);
+  return std::make_unique<ClEvaluatorImpl>(device_index, std::move(topo), source_suffix);
 }
 
 } // namespace hs

@@ -44,7 +44,7 @@ protected:
 // (benchmarks pass a unique comment to force a cold, uncached build). Throws hs::Error with
 // the reason (no platform, no such device, build failure with the build log; in a child
 // forked after its parent started OpenCL, kClForkMessage, as do its evaluator's calls).
-std::unique_ptr<ClEvaluator> makeClEvaluator(int device_index, const Topology& topo,
+std::unique_ptr<ClEvaluator> makeClEvaluator(int device_index, SharedTopology topo,
                                              const std::string& source_suffix = "");
 
 } // namespace hs

@@ -13,7 +13,7 @@ int defaultClDevice() {
   return 0;
 }
 
-std::unique_ptr<ClEvaluator> makeClEvaluator(int, const Topology&, const std::string&) {
+std::unique_ptr<ClEvaluator> makeClEvaluator(int, SharedTopology, const std::string&) {
   throw Error("OpenCL: this handsynth was built without OpenCL (HANDSYNTH_WITH_OPENCL=OFF)");
 }
 

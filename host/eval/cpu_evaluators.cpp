@@ -46,7 +46,7 @@ void surfaceRange(float* positions, float* normals, const Topology& topo, const 
 
 class SerialEvaluator final : public Evaluator {
 public:
-  explicit SerialEvaluator(const Topology& topo) : Evaluator(topo) {}
+  explicit SerialEvaluator(SharedTopology topo) : Evaluator(std::move(topo)) {}
   void controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                    size_t count) override {
     controlNetRange(ctrl, joints, rigs, dofs, 0, count);
@@ -59,7 +59,7 @@ public:
 
 class TbbEvaluator final : public Evaluator {
 public:
-  explicit TbbEvaluator(const Topology& topo) : Evaluator(topo) {}
+  explicit TbbEvaluator(SharedTopology topo) : Evaluator(std::move(topo)) {}
   void controlNets(float* ctrl, float* joints, RigSpan rigs, const float* dofs,
                    size_t count) override {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 16),
@@ -88,12 +88,12 @@ void evaluatePatch(float* positions, float* normals, const Topology& topo, const
                       positions + size_t(a) * g * 3, normals + size_t(a) * g * 3);
 }
 
-std::unique_ptr<Evaluator> makeSerialEvaluator(const Topology& topo) {
-  return std::make_unique<SerialEvaluator>(topo);
+std::unique_ptr<Evaluator> makeSerialEvaluator(SharedTopology topo) {
+  return std::make_unique<SerialEvaluator>(std::move(topo));
 }
 
-std::unique_ptr<Evaluator> makeTbbEvaluator(const Topology& topo) {
-  return std::make_unique<TbbEvaluator>(topo);
+std::unique_ptr<Evaluator> makeTbbEvaluator(SharedTopology topo) {
+  return std::make_unique<TbbEvaluator>(std::move(topo));
 }
 
 } // namespace hs

@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <utility>
 
 namespace hs {
 
@@ -46,19 +47,20 @@ public:
 
   // "serial", "tbb", or "opencl (<device name>)".
   virtual std::string name() const = 0;
-  const Topology& topology() const { return topo_; }
+  const Topology& topology() const { return *topo_; }
+  const SharedTopology& sharedTopology() const { return topo_; }
 
 protected:
-  explicit Evaluator(const Topology& topo) : topo_(topo) {}
+  explicit Evaluator(SharedTopology topo) : topo_(std::move(topo)) {}
 
 private:
-  Topology topo_;
+  SharedTopology topo_; // never null
 };
 
 // The serial and oneTBB evaluators (results do not depend on the partition: both give the
 // same bits).
-std::unique_ptr<Evaluator> makeSerialEvaluator(const Topology& topo);
-std::unique_ptr<Evaluator> makeTbbEvaluator(const Topology& topo);
+std::unique_ptr<Evaluator> makeSerialEvaluator(SharedTopology topo);
+std::unique_ptr<Evaluator> makeTbbEvaluator(SharedTopology topo);
 
 // One pose, one patch, every grid row: the unit of work of the serial and oneTBB loops.
 //   positions, normals: (T+1)^2 x 3 floats; patch_ctrl: kCtrlFloatsPerPatch floats (the net of

@@ -23,7 +23,7 @@ bool openClBuiltIn() {
 #endif
 }
 
-EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_device) {
+EvaluatorChoice makeEvaluator(Backend backend, const SharedTopology& topo, int cl_device) {
   EvaluatorChoice choice;
   if (backend == Backend::kSerial) {
     choice.evaluator = makeSerialEvaluator(topo);

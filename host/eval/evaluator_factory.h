@@ -28,6 +28,6 @@ struct EvaluatorChoice {
 // inherited an OpenCL runtime through fork (host/eval/cl_fork.h), kAuto takes oneTBB
 // with a notice saying so and kOpenCl is an error naming the fix. cl_device: a device
 // index of listClDevices (host/eval/cl_evaluator.h), or -1 for defaultClDevice().
-EvaluatorChoice makeEvaluator(Backend backend, const Topology& topo, int cl_device = -1);
+EvaluatorChoice makeEvaluator(Backend backend, const SharedTopology& topo, int cl_device = -1);
 
 } // namespace hs

@@ -25,7 +25,7 @@ PosedBatch posedMesh(const HandProfile& profile, const Topology& topo,
 }
 
 PosedBatch posedMesh(const HsRig& rig, const Topology& topo, const float* pose_file_units) {
-  std::unique_ptr<Evaluator> serial = makeSerialEvaluator(topo);
+  std::unique_ptr<Evaluator> serial = makeSerialEvaluator(borrowTopology(topo)); // this call only
   PosedBatch out;
   evaluatePoses(out, *serial, rig, pose_file_units, 1);
   return out;

@@ -50,8 +50,8 @@ void RunPoses::resumeAfter(size_t done, const PriorRun& prior) {
 
 RunParts assembleRun(const RunSpec& spec) {
   RunParts parts;
-  parts.profile = loadProfile(spec.profile);
-  parts.topo = buildTopology(spec.tess, parts.profile.rig);
+  parts.profile = std::make_shared<const HandProfile>(loadProfile(spec.profile));
+  parts.topo = buildSharedTopology(spec.tess, parts.profile->rig);
   parts.sinks = makeSinks(spec.outputs);
   bool want_views = false;
   for (const auto& sink : parts.sinks) want_views |= sink->views() != ViewNeed::kNone;
@@ -59,9 +59,8 @@ RunParts assembleRun(const RunSpec& spec) {
   parts.eval = makeEvaluator(spec.backend, parts.topo, spec.cl_device);
   jointOrder(spec.joint_order); // checked before anything is written
   RunContext& run = parts.context;
+  run = runContext(parts.profile, parts.topo, spec.hand, spec.joint_order, 0);
   run.out_dir = spec.out_dir;
-  run.hand = spec.hand;
-  run.joint_order = spec.joint_order;
   run.names = runNames(spec.shard);
   if (parts.cameras) run.view_names = parts.cameras->viewNames();
   RunContext pattern = run;
@@ -70,15 +69,15 @@ RunParts assembleRun(const RunSpec& spec) {
   return parts;
 }
 
-RunContext runContext(const HandProfile& profile, const Topology& topo, HandSide hand,
-                      const std::string& joint_order, size_t first_index) {
+RunContext runContext(std::shared_ptr<const HandProfile> profile, SharedTopology topo,
+                      HandSide hand, const std::string& joint_order, size_t first_index) {
   RunContext run;
   run.hand = hand;
   run.joint_order = joint_order;
   run.first_index = first_index;
   run.shard_first = first_index;
-  run.topo = &topo;
-  run.profile = &profile;
+  run.topo = std::move(topo);
+  run.profile = std::move(profile);
   return run;
 }
 

@@ -48,13 +48,13 @@ private:
 };
 
 struct RunParts {
-  HandProfile profile;
-  Topology topo;
+  std::shared_ptr<const HandProfile> profile;
+  SharedTopology topo; // built once; the evaluator and the context share it
   std::vector<std::unique_ptr<OutputSink>> sinks;
   std::unique_ptr<CameraProvider> cameras; // null when no sink wants views
   EvaluatorChoice eval;
-  // What the sinks know of the run, as far as its description tells (the run directory's
-  // resume state and the poses' shapes and times are the driver's to add).
+  // What the sinks know of the run, as far as its description tells (runContext; the run
+  // directory's resume state and the poses' shapes and times are the driver's to add).
   RunContext context;
   // The files the sinks write, named for the run record ({shard} for the shard suffix).
   RunFileList files;
@@ -63,9 +63,10 @@ struct RunParts {
 // Profile, topology, sinks, cameras, evaluator of `spec` (hs::Error naming what is wrong).
 RunParts assembleRun(const RunSpec& spec);
 
-// What the sinks know of a run of `profile`'s hand (`generate`'s and the Synthesizer's).
-RunContext runContext(const HandProfile& profile, const Topology& topo, HandSide hand,
-                      const std::string& joint_order, size_t first_index);
+// What the sinks know of a run of `profile`'s hand from its first pose `first_index` on: the
+// one builder of RunContext (`generate`'s, through assembleRun, and the Synthesizer's).
+RunContext runContext(std::shared_ptr<const HandProfile> profile, SharedTopology topo,
+                      HandSide hand, const std::string& joint_order, size_t first_index);
 
 // The pipeline's input: the poses of `source` (its first chunk already read into first_chunk,
 // so a bad one was refused before anything was written) through `evaluator` into `sinks`.

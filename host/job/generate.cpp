@@ -19,8 +19,8 @@ namespace {
 std::string runRecord(const RunSpec& spec, const RunParts& parts, const RunPoses& poses) {
   char profile_hash[32];
   std::snprintf(profile_hash, sizeof profile_hash, "%016" PRIx64,
-                fnv1a64(readFile(parts.profile.origin)));
-  return runRecordJson(spec, parts.profile, poses.sampler(), parts.eval.evaluator->name(),
+                fnv1a64(readFile(parts.profile->origin)));
+  return runRecordJson(spec, *parts.profile, poses.sampler(), parts.eval.evaluator->name(),
                        profile_hash, parts.files, poses.first, poses.n, poses.lo, poses.hi);
 }
 
@@ -61,7 +61,7 @@ void writeDatasetRecord(const RunSpec& spec, const RunParts& parts, const RunPos
   } else {
     std::string path;
     appendJsonString(path, spec.poses_path);
-    record.write("{" + recordHeaderFields(parts.profile) + ",\"poses\":" + path + extra + "}\n");
+    record.write("{" + recordHeaderFields(*parts.profile) + ",\"poses\":" + path + extra + "}\n");
   }
   record.commit();
 }
@@ -97,7 +97,7 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   RunParts parts = assembleRun(spec);
   if (notes && !parts.eval.notice.empty())
     std::fprintf(notes, "handsynth: %s\n", parts.eval.notice.c_str());
-  RunPoses poses(spec, parts.profile);
+  RunPoses poses(spec, *parts.profile);
   std::unique_ptr<PoseSource> source = poses.open(poses.lo);
   PoseBatch first_chunk;
   source->next(first_chunk, spec.chunk);
@@ -117,12 +117,10 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   run.shard_first = poses.lo;
   run.resume_poses = dir.resumed();
   run.resume_manifest_bytes = dir.resumed() ? dir.prior().complete_bytes : 0;
-  run.topo = &parts.topo;
-  run.profile = &parts.profile;
   std::vector<OutputSink*> sinks;
   for (const auto& sink : parts.sinks) sink->begin(run), sinks.push_back(sink.get());
   Progress progress(notes, source->totalHint());
-  PipelineInput input = pipelineInput(parts.profile, *parts.eval.evaluator, parts.cameras.get(),
+  PipelineInput input = pipelineInput(*parts.profile, *parts.eval.evaluator, parts.cameras.get(),
                                       sinks, spec.hand, spec.sample ? spec.sample->seed : 0,
                                       *source, std::move(first_chunk), spec.chunk);
   input.out_dir = spec.out_dir;

@@ -17,10 +17,11 @@ constexpr size_t kChunk = 64;
 } // namespace
 
 Synthesizer::Synthesizer(const SynthesizerOptions& options)
-    : options_(options), profile_(loadProfile(options.profile)) {
+    : options_(options),
+      profile_(std::make_shared<const HandProfile>(loadProfile(options.profile))) {
   checkTess(options.tess);
   jointOrder(options.joint_order); // checked here, not at the first call
-  topo_ = buildTopology(options.tess, profile_.rig);
+  topo_ = buildSharedTopology(options.tess, profile_->rig);
   EvaluatorChoice choice = makeEvaluator(options.backend, topo_, options.cl_device);
   evaluator_ = std::move(choice.evaluator);
   notice_ = choice.notice;
@@ -51,7 +52,7 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
   }
   targets.order = jointOrder(options_.joint_order);
   std::unique_ptr<PoseSource> source =
-      makeArrayPoseSource("poses", profile_, poses.poses, poses.count, poses.shapes, poses.ids,
+      makeArrayPoseSource("poses", *profile_, poses.poses, poses.count, poses.shapes, poses.ids,
                           poses.first_index, options_.clamp);
   if (poses.count == 0) return;
   std::unique_ptr<OutputSink> sink = makeArraySink(targets);
@@ -73,7 +74,7 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
   PoseBatch first_chunk;
   source->next(first_chunk, kChunk);
   PipelineInput input =
-      pipelineInput(profile_, *evaluator_, cameras.get(), {sink.get()}, options_.hand,
+      pipelineInput(*profile_, *evaluator_, cameras.get(), {sink.get()}, options_.hand,
                     poses.side_seed, *source, std::move(first_chunk), kChunk);
   input.stop_on_signal = false; // the caller's signals are its own (Python's KeyboardInterrupt)
   runPipeline(input);

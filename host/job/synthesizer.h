@@ -48,8 +48,8 @@ public:
   explicit Synthesizer(const SynthesizerOptions& options);
   ~Synthesizer();
 
-  const HandProfile& profile() const { return profile_; }
-  const Topology& topology() const { return topo_; }
+  const HandProfile& profile() const { return *profile_; }
+  const Topology& topology() const { return *topo_; }
   const SynthesizerOptions& options() const { return options_; }
   std::string backendName() const;
   const std::string& notice() const { return notice_; } // the auto back end's choice
@@ -65,8 +65,8 @@ public:
 
 private:
   SynthesizerOptions options_;
-  HandProfile profile_;
-  Topology topo_;
+  std::shared_ptr<const HandProfile> profile_;
+  SharedTopology topo_; // shared with the evaluator and each call's run context
   std::unique_ptr<Evaluator> evaluator_;
   std::string notice_;
   bool opencl_ = false; // evaluator_ is the OpenCL one

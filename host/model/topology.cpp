@@ -182,4 +182,8 @@ void checkTess(int tess) {
                 ".." + std::to_string(kMaxTess));
 }
 
+SharedTopology buildSharedTopology(int tess, const HsRig& rig) {
+  return std::make_shared<const Topology>(buildTopology(tess, rig));
+}
+
 } // namespace hs

@@ -5,6 +5,7 @@
 #include "kernels/hand_model.h"
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -74,5 +75,16 @@ constexpr int kDefaultTess = 8;
 // quad is dropped and every apex sample is replaced by one vertex (the upper cap's), so the
 // merged mesh of each chain is a closed 2-manifold.
 Topology buildTopology(int tess, const HsRig& rig);
+
+// A run's topology is built once and shared, read-only, by everything that reads it (the
+// evaluator, the sinks' run context, the front end), as OpenSubdiv's evaluators share one
+// set of device tables: no part holds a copy.
+using SharedTopology = std::shared_ptr<const Topology>;
+SharedTopology buildSharedTopology(int tess, const HsRig& rig);
+// A handle on `topo` that does not own it (no copy): for an evaluator that lives only while the
+// caller keeps `topo` (posedMesh's, tests').
+inline SharedTopology borrowTopology(const Topology& topo) {
+  return SharedTopology(SharedTopology(), &topo);
+}
 
 } // namespace hs

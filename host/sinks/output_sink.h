@@ -12,6 +12,7 @@
 #include "host/render/raster.h"
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -55,9 +56,9 @@ struct RunContext {
   // (row 0 of its batch arrays); first_index when not sharded.
   size_t resume_poses = 0, resume_manifest_bytes = 0;
   size_t shard_first = 0;
-  std::vector<std::string> view_names; // the cameras' names, in view order (empty: no views)
-  const Topology* topo = nullptr;
-  const HandProfile* profile = nullptr;
+  std::vector<std::string> view_names;        // the cameras' names, in view order (empty: no views)
+  SharedTopology topo;                        // the run's one topology
+  std::shared_ptr<const HandProfile> profile; // its rig (shaped poses: PoseResult::rig)
 };
 
 // One rasterized view of a pose.
