@@ -3,6 +3,7 @@
 #include "host/eval/posed_mesh.h"
 #include "host/job/interrupt.h"
 #include "host/poses/random_poses.h"
+#include "host/render/penetration.h"
 #include "host/render/raster.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
@@ -93,6 +94,15 @@ PipelineStats runPipeline(PipelineInput& in) {
   for (OutputSink* sink : in.sinks) need = std::max(need, sink->views());
   if (need != ViewNeed::kNone && !in.cameras)
     throw std::logic_error("pipeline: a sink needs views but there is no camera provider");
+  // Penetration, when a sink wants it: the bodies' closing loops are topological, found once
+  // from the rest pose; every pose is then measured once for all sinks.
+  std::unique_ptr<const PenetrationModel> penetration;
+  for (OutputSink* sink : in.sinks)
+    if (sink->wantsPenetration() && !penetration) {
+      const PosedBatch rest = posedMesh(*in.profile, topo, in.profile->rest.data());
+      penetration = std::make_unique<const PenetrationModel>(
+          makePenetrationModel(topo, rest.positions.data()));
+    }
 
   std::vector<std::unique_ptr<Chunk>> pool;
   tbb::concurrent_bounded_queue<Chunk*> free_chunks;
@@ -127,8 +137,22 @@ PipelineStats runPipeline(PipelineInput& in) {
     pose.left = isLeftHand(in.hand, in.side_seed, pose.index);
     // Mirrored in place after evaluation; its triangles wound the other way to face out again.
     if (pose.left) pose.mesh.indices = topo.indices_mirrored.data();
+    // A left hand's views and penetration are its right hand's (docs/hand-model.md "Left
+    // hands"): the mirrored mesh mirrored back, with the right hand's winding.
+    ViewScratch& vs = view_scratch.local();
+    const float* right_positions = pose.mesh.positions;
+    if (pose.left && (need != ViewNeed::kNone || penetration)) {
+      const size_t floats = pose.mesh.vertex_count * 3;
+      vs.right_positions.assign(pose.mesh.positions, pose.mesh.positions + floats);
+      negateEvery(vs.right_positions.data(), pose.mesh.vertex_count, 3);
+      right_positions = vs.right_positions.data();
+    }
+    Penetration depth;
+    if (penetration) {
+      depth = measurePenetration(*penetration, right_positions);
+      pose.penetration = &depth;
+    }
     if (need != ViewNeed::kNone) {
-      ViewScratch& vs = view_scratch.local();
       in.cameras->camerasFor(pose.index, pose.dofs_file, *pose.rig, vs.cameras);
       if (vs.cameras.size() != in.cameras->viewsPerPose() || vs.cameras.empty())
         throw std::logic_error("camera provider: pose " + std::to_string(pose.index) + " has " +
@@ -140,16 +164,13 @@ PipelineStats runPipeline(PipelineInput& in) {
       // A left hand's views are its right hand's, mirrored (docs/hand-model.md "Left hands"):
       // rasterizing the mirrored mesh directly would differ at pixel centres on edges (the top-left
       // fill rule mirrored is another rule) and in the rounding of u = W - (fx x / z + cx).
-      const float* positions = pose.mesh.positions;
+      const float* positions = right_positions;
       const float* normals = pose.mesh.normals;
       const uint32_t* indices = pose.mesh.indices;
       if (pose.left) {
         const size_t floats = pose.mesh.vertex_count * 3;
-        vs.right_positions.assign(positions, positions + floats);
         vs.right_normals.assign(normals, normals + floats);
-        negateEvery(vs.right_positions.data(), pose.mesh.vertex_count, 3);
         negateEvery(vs.right_normals.data(), pose.mesh.vertex_count, 3);
-        positions = vs.right_positions.data();
         normals = vs.right_normals.data();
         indices = topo.indices.data();
       }

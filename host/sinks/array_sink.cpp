@@ -19,6 +19,7 @@ public:
   }
 
   ViewNeed views() const override { return t_.views > 0 ? ViewNeed::kAll : ViewNeed::kNone; }
+  bool wantsPenetration() const override { return t_.penetration_mm || t_.penetration_bodies; }
 
   void writePose(const PoseResult& pose, PoseFiles&) override {
     if (pose.index < t_.first || pose.index - t_.first >= t_.count)
@@ -28,6 +29,13 @@ public:
     if (t_.vertices) std::memcpy(t_.vertices + row * v3, pose.mesh.positions, v3 * sizeof(float));
     if (t_.normals) std::memcpy(t_.normals + row * v3, pose.mesh.normals, v3 * sizeof(float));
     if (t_.left) t_.left[row] = pose.left ? 1 : 0;
+    if (wantsPenetration() && !pose.penetration)
+      throw std::logic_error("array sink: the pipeline measured no penetration");
+    if (t_.penetration_mm) t_.penetration_mm[row] = pose.penetration->depth_mm;
+    if (t_.penetration_bodies) {
+      t_.penetration_bodies[row * 2] = int8_t(pose.penetration->inner);
+      t_.penetration_bodies[row * 2 + 1] = int8_t(pose.penetration->outer);
+    }
     const bool annotate = t_.keypoints_hand || t_.keypoints_camera || t_.keypoints_2d || t_.visible;
     const PoseKeypoints keypoints = annotate ? poseKeypoints(pose) : PoseKeypoints{};
     constexpr size_t J = HS_NUM_JOINTS;

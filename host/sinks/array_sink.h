@@ -24,6 +24,10 @@ struct ArrayTargets {
   float* normals = nullptr;        // count x V x 3
   uint8_t* left = nullptr;         // count: 1 for a left hand
   float* keypoints_hand = nullptr; // count x J x 3, mm (the manifest's keypoints_hand)
+  // The manifest's penetration (host/render/penetration.h) unrounded: the depth in mm (0: none)
+  // and its bodies (inner, outer; -1 -1 when none), ids as in penetrationBodyName.
+  double* penetration_mm = nullptr;     // count
+  int8_t* penetration_bodies = nullptr; // count x 2
   // Views (only when views > 0):
   float* depth = nullptr;             // count x K x H x W, mm, +infinity background (EXR Z)
   float* normal_maps = nullptr;       // count x K x H x W x 3, camera space (EXR N.X N.Y N.Z)

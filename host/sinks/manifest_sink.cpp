@@ -6,7 +6,6 @@
 // complete by then), in one write each, under the final name; after any stop, a crash
 // included, its complete lines list exactly poses whose files are complete. A kill in the
 // middle of that write can leave a torn last line (no '\n'): not a record, readers drop it.
-#include "host/eval/posed_mesh.h"
 #include "host/model/dofs.h"
 #include "host/model/layout.h"
 #include "host/model/shape.h"
@@ -120,6 +119,7 @@ public:
   // Every view's camera, keypoints, visibility (against its depth map) and box are recorded
   // whatever else is written: a keypoints-only data set (no map files) has them too.
   ViewNeed views() const override { return ViewNeed::kAll; }
+  bool wantsPenetration() const override { return true; }
   void mergeShards(const std::vector<ShardOutput>& shards, const std::string& out_dir,
                    std::vector<std::string>& written) const override {
     // The shards' complete records in order (each record already holds its global index and
@@ -133,9 +133,6 @@ public:
   void begin(const RunContext& run) override {
     run_ = run;
     order_ = jointOrder(run.joint_order);
-    // The bodies' loops from the rest pose (they are topological; any pose would do).
-    const PosedBatch rest = posedMesh(*run.profile, *run.topo, run.profile->rest.data());
-    penetration_ = makePenetrationModel(*run.topo, rest.positions.data());
     const std::string path = run.out_dir + "/" + run.names.manifest();
     file_ = run.resume_poses > 0 ? std::make_unique<AppendFile>(path, run.resume_manifest_bytes)
                                  : std::make_unique<AppendFile>(path);
@@ -182,16 +179,8 @@ public:
       appendFloats(rec, keypoints.hand + order_[size_t(j)] * 3, 3);
     }
     rec += ']';
-    if (pose.left) {
-      // Measured on the right hand (the model's winding is the right hand's; depth is the
-      // same in the mirror).
-      std::vector<float> right(pose.mesh.positions,
-                               pose.mesh.positions + pose.mesh.vertex_count * 3);
-      for (size_t v = 0; v < pose.mesh.vertex_count; ++v) right[v * 3] = -right[v * 3];
-      appendPenetration(rec, measurePenetration(penetration_, right.data()));
-    } else {
-      appendPenetration(rec, measurePenetration(penetration_, pose.mesh.positions));
-    }
+    if (!pose.penetration) throw std::logic_error("manifest: the pipeline measured no penetration");
+    appendPenetration(rec, *pose.penetration);
     if (run_.hand != HandSide::kRight)
       rec += pose.left ? ",\"side\":\"left\"" : ",\"side\":\"right\"";
     if (!pose.views.empty()) {
@@ -241,7 +230,6 @@ private:
   static inline const std::vector<std::pair<std::string, std::string>> kNoExtra;
   RunContext run_;
   JointOrder order_{}; // of the written keypoints
-  PenetrationModel penetration_;
   std::unique_ptr<AppendFile> file_;
   std::string path_;
   std::mutex mutex_;

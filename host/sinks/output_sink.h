@@ -9,6 +9,7 @@
 #include "host/model/profile.h"
 #include "host/model/topology.h"
 #include "host/render/camera.h"
+#include "host/render/penetration.h"
 #include "host/render/raster.h"
 
 #include <cstddef>
@@ -83,6 +84,10 @@ struct PoseResult {
   const float* joints;              // kJointFloatsPerPose, hand space, mm
   MeshView mesh;
   std::vector<PoseView> views; // rasterized views, in camera order (see ViewNeed)
+  // How deep one body of the hand reaches into another (host/render/penetration.h), measured
+  // once per pose when a sink wantsPenetration(), else null. A left hand's is its right
+  // hand's (the mirror image has the same depths).
+  const Penetration* penetration = nullptr;
 };
 
 // What the sinks wrote for one pose, in sink order; the manifest sink lists it.
@@ -149,6 +154,8 @@ public:
   virtual ~OutputSink() = default;
 
   virtual ViewNeed views() const { return ViewNeed::kNone; }
+  // Whether writePose reads PoseResult::penetration (the pipeline measures it only then).
+  virtual bool wantsPenetration() const { return false; }
   // Every file this sink would write in `run` (its names, hand and view_names are set), into
   // `out`: per-pose patterns for each view name the sink writes, batch files under run.names.
   virtual void listFiles(const RunContext& run, RunFileList& out) const {

@@ -64,6 +64,7 @@ __all__ = [
     "joint_order",
     "convert_keypoints",
     "part_names",
+    "body_names",
     "draw_keypoints",
     "data_dir",
     "set_num_threads",
@@ -188,29 +189,34 @@ class Synthesizer(_handsynth.Synthesizer):
                          _integer("cl_device", cl_device, -1, 1023))
 
     def meshes(self, poses, shapes=_MESHES["shapes"], ids=_MESHES["ids"],
-               first_index=_MESHES["first_index"], side_seed=_MESHES["side_seed"]):
+               first_index=_MESHES["first_index"], side_seed=_MESHES["side_seed"],
+               penetration=_MESHES["penetration"]):
         """Posed meshes: vertices and normals (N, V, 3) float32 mm, left (N,) bool,
         keypoints_3d (N, 21, 3), plus topology().
 
         poses: (N, 26) or (26,) DOFs in file units (degrees, mm), or (N, 38) with the shape
         factors after them; shapes: (N, 12) shape factors (None: the mean shape); ids: N pose
         ids; pose i has global index first_index + i (hand="both" takes its side from
-        side_seed and that index)."""
+        side_seed and that index). penetration=True also measures how deep one body of the
+        hand reaches into another: penetration_mm (N,) float64 (the manifest's, unrounded) and
+        penetration_bodies (N, 2) int8 (inner, outer: indices into body_names(); -1 when
+        none)."""
         poses = _poses_array(poses)
         _warn_if_radians(poses)
         return super().meshes(poses, shapes, ids, _integer("first_index", first_index),
-                              _integer("side_seed", side_seed))
+                              _integer("side_seed", side_seed), bool(penetration))
 
     def render(self, poses, cameras=None, size=None, shapes=_RENDER["shapes"], ids=_RENDER["ids"],
                views=_RENDER["views"], camera_setup=None, fit=None, min_pixels=None,
                camera_seed=None, first_index=_RENDER["first_index"],
                side_seed=_RENDER["side_seed"], meshes=_RENDER["meshes"], *, height=None,
-               width=None):
+               width=None, penetration=_RENDER["penetration"]):
         """Rendered views: depth (N, K, H, W) float32 mm (+inf background), normals
         (N, K, H, W, 3), part (N, K, H, W) uint8, keypoints_2d (N, K, 21, 2), keypoints_camera
         (N, K, 21, 3), keypoints_3d (N, 21, 3), visible (N, K, 21), intrinsics (N, K, 3, 3),
         extrinsics (N, K, 4, 4), bbox (N, K, 4), left (N,), camera_names; with meshes=True
-        also vertices and mesh_normals.
+        also vertices and mesh_normals; with penetration=True penetration_mm and
+        penetration_bodies as in meshes().
 
         poses, shapes, ids, first_index, side_seed: as in meshes(). Cameras: `cameras` (a
         preset, "all", a comma list or a camera file; None: the library's default), or views=K
@@ -227,7 +233,7 @@ class Synthesizer(_handsynth.Synthesizer):
             _number("fit", fit), _number("min_pixels", min_pixels),
             None if camera_seed is None else _integer("camera_seed", camera_seed),
             _integer("first_index", first_index), _integer("side_seed", side_seed),
-            bool(meshes))
+            bool(meshes), bool(penetration))
 
 
 def sample(count, mode=_SAMPLE["mode"], seed=_SAMPLE["seed"], first=_SAMPLE["first"], **options):
@@ -327,6 +333,12 @@ def convert_keypoints(keypoints, source, target):
 def part_names():
     """Part-id table of the part maps and mesh part ids (0 is the background)."""
     return _handsynth.part_names()
+
+
+def body_names():
+    """The hand's bodies by id (the fingers from the thumb, then the palm), as penetration
+    measures name them (the manifest's penetration_bodies, Synthesizer's penetration=True)."""
+    return _handsynth.body_names()
 
 
 # The hand's bones in MediaPipe order: thumb, index, middle, ring, little, and the palm.

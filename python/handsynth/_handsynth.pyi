@@ -49,6 +49,7 @@ def sample(
     dip_noise_deg: float = 5.0,
     mcp_correlation: float = 0.6,
 ) -> Dict[str, Any]: ...
+def body_names() -> List[str]: ...
 def camera_count(cameras: str) -> int: ...
 def defaults() -> Dict[str, Dict[str, Any]]: ...
 
@@ -81,6 +82,7 @@ class Synthesizer:
         ids: Optional[Sequence[str]] = None,
         first_index: int = 0,
         side_seed: int = 0,
+        penetration: bool = False,
     ) -> Dict[str, Any]: ...
     def render(
         self,
@@ -98,4 +100,5 @@ class Synthesizer:
         first_index: int = 0,
         side_seed: int = 0,
         meshes: bool = False,
+        penetration: bool = False,
     ) -> Dict[str, Any]: ...

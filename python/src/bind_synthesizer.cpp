@@ -10,6 +10,7 @@
 #include "host/model/shape.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
+#include "host/render/penetration.h"
 #include "host/util/error.h"
 
 #include <pybind11/stl.h>
@@ -108,6 +109,25 @@ py::dict topologyArrays(const Topology& topo) {
   return d;
 }
 
+// The penetration arrays of a call when asked (penetration=True): filled by the array sink.
+struct Penetrations {
+  py::array_t<double> depth;
+  py::array_t<int8_t> bodies;
+  bool asked;
+  Penetrations(py::ssize_t n, bool asked_, ArrayTargets& t) : asked(asked_) {
+    if (!asked) return;
+    depth = newArray<double>({n});
+    bodies = newArray<int8_t>({n, 2});
+    t.penetration_mm = depth.mutable_data();
+    t.penetration_bodies = bodies.mutable_data();
+  }
+  void into(py::dict& d) const {
+    if (!asked) return;
+    d["penetration_mm"] = depth;
+    d["penetration_bodies"] = bodies;
+  }
+};
+
 class PySynthesizer {
 public:
   PySynthesizer(const std::string& profile, int tess, const std::string& backend,
@@ -136,7 +156,7 @@ public:
   py::dict topology() const { return topologyArrays(synth_->topology()); }
 
   py::dict meshes(const py::object& poses, const py::object& shapes, const py::object& ids,
-                  size_t first_index, uint64_t side_seed) {
+                  size_t first_index, uint64_t side_seed, bool penetration) {
     PoseInput in = poseInput(poses, shapes, ids, first_index, side_seed);
     const auto N = py::ssize_t(in.arrays.count), V = py::ssize_t(vertexCount());
     auto vertices = newArray<float>({N, V, 3});
@@ -150,6 +170,7 @@ public:
     t.normals = normals.mutable_data();
     t.left = reinterpret_cast<uint8_t*>(left.mutable_data());
     t.keypoints_hand = keypoints.mutable_data();
+    Penetrations pen(N, penetration, t);
     {
       py::gil_scoped_release release;
       synth_->run(in.arrays, nullptr, t);
@@ -160,6 +181,7 @@ public:
     d["normals"] = normals;
     d["left"] = left;
     d["keypoints_3d"] = keypoints;
+    pen.into(d);
     return d;
   }
 
@@ -170,7 +192,7 @@ public:
                   int width, const py::object& shapes, const py::object& ids, size_t views,
                   const std::optional<std::string>& camera_setup, std::optional<double> fit,
                   std::optional<double> min_pixels, std::optional<uint64_t> camera_seed,
-                  size_t first_index, uint64_t side_seed, bool meshes) {
+                  size_t first_index, uint64_t side_seed, bool meshes, bool penetration) {
     ViewOptions v;
     if (views > 0 && cameras)
       throw Error("cameras= and views= exclude each other (fixed cameras, or views= sampled "
@@ -238,6 +260,7 @@ public:
       t.vertices = vertices.mutable_data();
       t.normals = normals.mutable_data();
     }
+    Penetrations pen(N, penetration, t);
     {
       py::gil_scoped_release release;
       synth_->run(in.arrays, &v, t);
@@ -266,6 +289,7 @@ public:
       d["vertices"] = vertices;
       d["mesh_normals"] = normals;
     }
+    pen.into(d);
     return d;
   }
 
@@ -294,6 +318,13 @@ const ArgDoc kFirstIndexDoc = {"first_index", "global index of pose 0 (pose i ha
                                               "hand=\"both\" depend on it)"};
 const ArgDoc kSideSeedDoc = {"side_seed", "hand=\"both\": the seed of the per-pose side "
                                           "(generate's sampler seed)"};
+const ArgDoc kPenetrationDoc = {"penetration", "also measure how deep one body of the hand "
+                                               "reaches into another (the manifest's "
+                                               "penetration_mm)"};
+const char* const kPenetrationResult =
+    "penetration_mm (N,) float64 (unrounded; the manifest rounds it to 0.01 mm) and "
+    "penetration_bodies (N, 2) int8 (inner, outer body: an index into body_names(); -1 -1 when "
+    "none)";
 
 } // namespace
 
@@ -317,6 +348,7 @@ py::dict meshesDefaults() {
   d["ids"] = py::none();    // null ids: the index
   d["first_index"] = p.first_index;
   d["side_seed"] = p.side_seed;
+  d["penetration"] = false; // null ArrayTargets::penetration_*: not measured
   return d;
 }
 
@@ -382,18 +414,23 @@ void registerSynthesizer(py::module_& m) {
                      "a dict: faces (F, 3) int64 (right hand), faces_left (F, 3) int64 "
                      "(mirrored winding), part_ids (V,) uint8")
                .c_str())
-      .def("meshes", &PySynthesizer::meshes, py::arg("poses"), argFrom(md, "shapes"),
-           argFrom(md, "ids"), argFrom(md, "first_index"), argFrom(md, "side_seed"),
-           docstring("Posed meshes of the poses.",
-                     {kPosesDoc, kShapesDoc, kIdsDoc, kFirstIndexDoc, kSideSeedDoc},
-                     "a dict: vertices, normals (N, V, 3) float32 mm, left (N,) bool, "
-                     "keypoints_3d (N, 21, 3) float32, and topology()'s arrays")
-               .c_str())
+      .def(
+          "meshes", &PySynthesizer::meshes, py::arg("poses"), argFrom(md, "shapes"),
+          argFrom(md, "ids"), argFrom(md, "first_index"), argFrom(md, "side_seed"),
+          argFrom(md, "penetration"),
+          docstring("Posed meshes of the poses.",
+                    {kPosesDoc, kShapesDoc, kIdsDoc, kFirstIndexDoc, kSideSeedDoc, kPenetrationDoc},
+                    "a dict: vertices, normals (N, V, 3) float32 mm, left (N,) bool, "
+                    "keypoints_3d (N, 21, 3) float32, and topology()'s arrays; with "
+                    "penetration=True " +
+                        std::string(kPenetrationResult))
+              .c_str())
       .def("render", &PySynthesizer::render, py::arg("poses"), py::arg("cameras") = py::none(),
            argFrom(r, "height"), argFrom(r, "width"), argFrom(r, "shapes"), argFrom(r, "ids"),
            argFrom(r, "views"), py::arg("camera_setup") = py::none(), py::arg("fit") = py::none(),
            py::arg("min_pixels") = py::none(), py::arg("camera_seed") = py::none(),
            argFrom(r, "first_index"), argFrom(r, "side_seed"), argFrom(r, "meshes"),
+           argFrom(r, "penetration"),
            docstring(
                "Rendered views of the poses: fixed cameras, or views= sampled ones per pose.",
                {kPosesDoc,
@@ -417,13 +454,26 @@ void registerSynthesizer(py::module_& m) {
                                     "; generate's is the run's seed)"},
                 kFirstIndexDoc,
                 kSideSeedDoc,
-                {"meshes", "also return the posed meshes (vertices, mesh_normals)"}},
+                {"meshes", "also return the posed meshes (vertices, mesh_normals)"},
+                kPenetrationDoc},
                "a dict: depth (N, K, H, W) float32 mm (+inf background), normals (N, K, H, "
                "W, 3), part (N, K, H, W) uint8, keypoints_3d (N, 21, 3), keypoints_camera (N, "
                "K, 21, 3), keypoints_2d (N, K, 21, 2), visible (N, K, 21), intrinsics (N, K, "
                "3, 3), extrinsics (N, K, 4, 4), bbox (N, K, 4) int32, left (N,), camera_names "
-               "(N lists of K), and with meshes=True vertices and mesh_normals")
+               "(N lists of K), with meshes=True vertices and mesh_normals, with "
+               "penetration=True " +
+                   std::string(kPenetrationResult))
                .c_str());
+  m.def(
+      "body_names",
+      [] {
+        std::vector<std::string> names;
+        for (int b = 0; b < kNumBodies; ++b) names.push_back(penetrationBodyName(b));
+        return names;
+      },
+      docstring("The hand's bodies by id, as penetration_bodies and the manifest name them.", {},
+                "a list of str")
+          .c_str());
   m.def(
       "camera_count", [](const std::string& spec) { return loadCameras(spec, 256, 256).size(); },
       py::arg("cameras"),

@@ -97,6 +97,39 @@ def test_sampled_run_with_shapes_both_hands_and_sampled_cameras_equals_generate(
     assert out["vertices"].tobytes() == handsynth.read_batch(out_dir, "vertices").tobytes()
 
 
+def test_penetration_of_meshes_and_render_is_the_manifests(cli, tmp_path):
+    # Unchecked uniform draws (many penetrate), shaped, both hands: the module measures what
+    # the manifest records (it rounds to 0.01 mm), once per pose for every output.
+    out_dir = tmp_path / "run"
+    cli("generate", "--sample", "uniform", "--count", "24", "--seed", "3", "--shapes", "sample",
+        "--hand", "both", "--max-penetration", "0", "--mesh", "none", "--maps", "none",
+        "--backend", "tbb", "--quiet", "--out", out_dir)
+    records = handsynth.read_manifest(out_dir)
+    drawn = handsynth.sample(24, mode="uniform", seed=3, shapes="sample", max_penetration_mm=0)
+    synth = handsynth.Synthesizer(backend="tbb", hand="both")
+    mesh = synth.meshes(drawn["poses"], shapes=drawn["shapes"], side_seed=3, penetration=True)
+    assert "penetration_mm" not in synth.meshes(drawn["poses"][:1])
+    depth, bodies = mesh["penetration_mm"], mesh["penetration_bodies"]
+    assert depth.shape == (24,) and depth.dtype == np.float64
+    assert bodies.shape == (24, 2) and bodies.dtype == np.int8
+    names = handsynth.body_names()
+    assert names == ["thumb", "index", "middle", "ring", "little", "palm"]
+    assert mesh["left"].any() and not mesh["left"].all()
+    deep = 0
+    for i, r in enumerate(records):
+        assert "%.2f" % depth[i] == "%.2f" % r["penetration_mm"]
+        if depth[i] > 0:
+            deep += 1
+            assert [names[b] for b in bodies[i]] == r["penetration_bodies"]
+        else:
+            assert list(bodies[i]) == [-1, -1] and r["penetration_bodies"] == []
+    assert deep >= 3, "too few penetrating draws to test"
+    view = synth.render(drawn["poses"][:4], shapes=drawn["shapes"][:4], side_seed=3, size=16,
+                        penetration=True)
+    assert view["penetration_mm"].tobytes() == depth[:4].tobytes()
+    assert view["penetration_bodies"].tobytes() == bodies[:4].tobytes()
+
+
 def test_a_range_of_samples_is_those_rows_of_the_whole_draw():
     whole = handsynth.sample(12, mode="gestures", seed=9)
     part = handsynth.sample(5, mode="gestures", seed=9, first=4)
