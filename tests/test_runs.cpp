@@ -552,21 +552,13 @@ std::vector<std::string> words(const std::string& text) {
 TEST(Runs, ResumeAndOverwriteReadTheManifestInPieces) {
   // Memory of --resume and --overwrite does not grow with the manifest: an 80 MB manifest
   // (8,000 records padded to 10 KB) costs them no more than a fresh run plus 40 MiB.
+#if defined(__SANITIZE_ADDRESS__)
+  // Under AddressSanitizer the peak is its allocator's (redzones, quarantine, per-thread
+  // caches), not the program's: one CI machine measured 231 MB for what the release build
+  // (where this runs, in the main stage) keeps under 96 MB.
+  GTEST_SKIP() << "memory is measured in the release build, not under AddressSanitizer";
+#endif
   TempDir dir;
-  // AddressSanitizer keeps freed memory in quarantine (256 MB by default), which is not the
-  // program's: the measured processes run without it.
-  const char* asan = std::getenv("ASAN_OPTIONS");
-  const std::string asan_before = asan ? asan : "";
-  ::setenv("ASAN_OPTIONS",
-           (asan_before + (asan_before.empty() ? "" : ":") +
-            "quarantine_size_mb=0:thread_local_quarantine_size_kb=0")
-               .c_str(),
-           1);
-  struct Restore {
-    std::string value;
-    bool had;
-    ~Restore() { had ? ::setenv("ASAN_OPTIONS", value.c_str(), 1) : ::unsetenv("ASAN_OPTIONS"); }
-  } restore{asan_before, asan != nullptr};
   const size_t listed = 8000;
   const std::string out = dir / "big";
   const std::string cmd = sampledRun(out, 5, listed + 8);
