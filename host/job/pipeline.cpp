@@ -86,6 +86,13 @@ void mirrorMaps(RasterMaps& m) {
 
 } // namespace
 
+std::shared_ptr<const PenetrationModel> handPenetrationModel(const HandProfile& profile,
+                                                             const Topology& topo) {
+  const PosedBatch rest = posedMesh(profile, topo, profile.rest.data());
+  return std::make_shared<const PenetrationModel>(
+      makePenetrationModel(topo, rest.positions.data()));
+}
+
 PipelineStats runPipeline(PipelineInput& in) {
   PipelineStats stats;
   const Topology& topo = in.evaluator->topology();
@@ -94,15 +101,11 @@ PipelineStats runPipeline(PipelineInput& in) {
   for (OutputSink* sink : in.sinks) need = std::max(need, sink->views());
   if (need != ViewNeed::kNone && !in.cameras)
     throw std::logic_error("pipeline: a sink needs views but there is no camera provider");
-  // Penetration, when a sink wants it: the bodies' closing loops are topological, found once
-  // from the rest pose; every pose is then measured once for all sinks.
-  std::unique_ptr<const PenetrationModel> penetration;
+  // Penetration, when a sink wants it: every pose measured once for all sinks.
+  std::shared_ptr<const PenetrationModel> penetration;
   for (OutputSink* sink : in.sinks)
-    if (sink->wantsPenetration() && !penetration) {
-      const PosedBatch rest = posedMesh(*in.profile, topo, in.profile->rest.data());
-      penetration = std::make_unique<const PenetrationModel>(
-          makePenetrationModel(topo, rest.positions.data()));
-    }
+    if (sink->wantsPenetration() && !penetration)
+      penetration = in.penetration ? in.penetration : handPenetrationModel(*in.profile, topo);
 
   std::vector<std::unique_ptr<Chunk>> pool;
   tbb::concurrent_bounded_queue<Chunk*> free_chunks;

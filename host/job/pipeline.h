@@ -10,9 +10,11 @@
 #include "host/job/progress.h"
 #include "host/poses/pose_source.h"
 #include "host/render/camera_provider.h"
+#include "host/render/penetration.h"
 #include "host/sinks/output_sink.h"
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,7 +33,15 @@ struct PipelineInput {
   size_t chunk = 64;              // poses per chunk
   Progress* progress = nullptr;
   bool stop_on_signal = true; // stop reading when interruptSignal() (host/job/interrupt.h)
+  // The hand's penetration model when a sink wantsPenetration(); made from `profile` when null
+  // (a caller running many calls keeps one: handPenetrationModel).
+  std::shared_ptr<const PenetrationModel> penetration;
 };
+
+// The penetration model of `profile`'s hand on `topo` (host/render/penetration.h): the bodies'
+// closing loops are topological, found once from the rest pose.
+std::shared_ptr<const PenetrationModel> handPenetrationModel(const HandProfile& profile,
+                                                             const Topology& topo);
 
 struct PipelineStats {
   size_t poses = 0, files = 0;

@@ -2,6 +2,7 @@
 
 #include "host/eval/posed_mesh.h"
 #include "host/job/interrupt.h"
+#include "host/job/pipeline.h"
 #include "host/model/dofs.h"
 #include "host/model/shape.h"
 #include "host/model/topology.h"
@@ -50,18 +51,17 @@ void checkWritable(const std::string& path) {
 PenetrationCheck makePenetrationCheck(const HandProfile& profile, int tess) {
   struct Shared {
     HandProfile prof;
-    Topology topo;
-    PenetrationModel model;
+    SharedTopology topo;
+    std::shared_ptr<const PenetrationModel> model;
   };
   auto shared = std::make_shared<Shared>();
   shared->prof = profile;
-  shared->topo = buildTopology(tess, profile.rig);
-  const PosedBatch rest = posedMesh(profile, shared->topo, profile.rest.data());
-  shared->model = makePenetrationModel(shared->topo, rest.positions.data());
+  shared->topo = buildSharedTopology(tess, profile.rig);
+  shared->model = handPenetrationModel(profile, *shared->topo);
   return [shared](const float* pose, const float* shape) {
-    const PosedBatch hand = shape ? posedMesh(shapedRig(shared->prof, shape), shared->topo, pose)
-                                  : posedMesh(shared->prof, shared->topo, pose);
-    return measurePenetration(shared->model, hand.positions.data()).depth_mm;
+    const PosedBatch hand = shape ? posedMesh(shapedRig(shared->prof, shape), *shared->topo, pose)
+                                  : posedMesh(shared->prof, *shared->topo, pose);
+    return measurePenetration(*shared->model, hand.positions.data()).depth_mm;
   };
 }
 

@@ -77,6 +77,10 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
       pipelineInput(*profile_, *evaluator_, cameras.get(), {sink.get()}, options_.hand,
                     poses.side_seed, *source, std::move(first_chunk), kChunk);
   input.stop_on_signal = false; // the caller's signals are its own (Python's KeyboardInterrupt)
+  if (sink->wantsPenetration()) {
+    if (!penetration_) penetration_ = handPenetrationModel(*profile_, *topo_);
+    input.penetration = penetration_;
+  }
   runPipeline(input);
   SinkTotals totals;
   sink->finish(totals);

@@ -8,6 +8,7 @@
 #include "host/model/profile.h"
 #include "host/model/topology.h"
 #include "host/render/camera_provider.h"
+#include "host/render/penetration.h"
 #include "host/sinks/array_sink.h"
 #include "host/sinks/output_sink.h"
 
@@ -67,6 +68,7 @@ private:
   SynthesizerOptions options_;
   std::shared_ptr<const HandProfile> profile_;
   SharedTopology topo_; // shared with the evaluator and each call's run context
+  std::shared_ptr<const PenetrationModel> penetration_; // made at the first call that asks
   std::unique_ptr<Evaluator> evaluator_;
   std::string notice_;
   bool opencl_ = false; // evaluator_ is the OpenCL one
