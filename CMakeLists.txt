@@ -78,10 +78,10 @@ endif()
 message(STATUS "handsynth: TBB ${TBB_VERSION}, OpenEXR ${OpenEXR_VERSION}")
 
 # The one list of kernel sources, in order: the modules of the math (C++ includes them, in this
-# order, through the umbrella kernels/hand_model.h; tests/test_layers.cpp checks that the orders
-# agree), then the .cl file's OpenCL entry points. The OpenCL program is their concatenation in
-# this order; with OpenCL they travel inside the binary: a generated header of raw string
-# literals, regenerated whenever a kernel file changes.
+# order, through the umbrella kernels/hand_model.h; tests/unit/test_layers.cpp checks that the
+# orders agree), then the .cl file's OpenCL entry points. The OpenCL program is their
+# concatenation in this order; with OpenCL they travel inside the binary: a generated header of
+# raw string literals, regenerated whenever a kernel file changes.
 set(HANDSYNTH_KERNEL_FILES
   kernels/hs_platform.h
   kernels/hs_vec.h
@@ -94,7 +94,7 @@ set(HANDSYNTH_KERNEL_FILES
   kernels/hs_eval.h
   kernels/hand_model.cl)
 
-# host/ in stage folders; includes run one way (tests/test_layers.cpp checks it):
+# host/ in stage folders; includes run one way (tests/unit/test_layers.cpp checks it):
 # util <- model <- poses, eval, render <- io <- sinks <- job <- cli, bench, tests.
 set(HANDSYNTH_HOST_SOURCES
   host/util/file_util.cpp
@@ -241,7 +241,9 @@ endif()
 if(HANDSYNTH_WITH_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
-  file(GLOB HANDSYNTH_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
+  # tests/unit: one component per file, library calls only; tests/e2e: files whose tests run the
+  # program or a whole run (docs/testing.md).
+  file(GLOB HANDSYNTH_TEST_SOURCES CONFIGURE_DEPENDS tests/unit/*.cpp tests/e2e/*.cpp)
   if(NOT HANDSYNTH_WITH_OPENCL)
     list(FILTER HANDSYNTH_TEST_SOURCES EXCLUDE REGEX "test_backend_opencl\\.cpp$")
   endif()

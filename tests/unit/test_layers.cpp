@@ -292,7 +292,7 @@ TEST(Layers, IncludeGraphHasNoCycleAndRunsOneWay) {
   for (const auto& entry : graph) edges += entry.second.size();
   EXPECT_GT(edges, 100u);
   for (const char* known : {"host/util/error.h", "host/eval/evaluator.h", "kernels/hand_model.h",
-                            "kernels/hand_model.cl", "cli/main.cpp", "tests/test_layers.cpp"})
+                            "kernels/hand_model.cl", "cli/main.cpp", "tests/unit/test_layers.cpp"})
     EXPECT_TRUE(graph.count(known)) << known;
   ASSERT_TRUE(graph.count("host/eval/evaluator.h"));
   bool saw_kernel_include = false;
