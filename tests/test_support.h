@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fcntl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -114,6 +115,18 @@ template <class Fn> std::string errorOf(Fn&& fn) {
   }
   ADD_FAILURE() << "expected hs::Error";
   return "";
+}
+
+// Index of the first float whose bits differ, or -1 when the arrays are bit-identical.
+inline long firstBitDifference(const float* a, const float* b, size_t n) {
+  for (size_t i = 0; i < n; ++i)
+    if (std::memcmp(a + i, b + i, sizeof(float)) != 0) return long(i);
+  return -1;
+}
+
+inline long firstBitDifference(const std::vector<float>& a, const std::vector<float>& b) {
+  if (a.size() != b.size()) return 0;
+  return firstBitDifference(a.data(), b.data(), a.size());
 }
 
 inline const hs::HandProfile& defaultProfile() {

@@ -1,6 +1,6 @@
 // The evaluator siblings and their factory: serial and oneTBB give the same bits, the factory
-// picks and names the back end (and falls back with a notice), evaluatePoses / PosedBatch are
-// the per-pose chain batched, and hs::randomPoses is counter-based and uniform in the limits.
+// picks and names the back end (and falls back with a notice), and evaluatePoses / PosedBatch
+// are the per-pose chain batched. The random poses they use: unit/test_random_poses.cpp.
 #include "host/eval/cl_evaluator.h"
 #include "host/eval/cl_fork.h"
 #include "host/eval/evaluator_factory.h"
@@ -32,6 +32,7 @@
 namespace {
 
 using hs_test::errorOf;
+using hs_test::firstBitDifference;
 
 bool requireOpenCl() {
   const char* env = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
@@ -40,18 +41,6 @@ bool requireOpenCl() {
 
 bool startsWith(const std::string& s, const std::string& prefix) {
   return s.compare(0, prefix.size(), prefix) == 0;
-}
-
-// Index of the first float whose bits differ, or -1 when the arrays are bit-identical.
-long firstBitDifference(const float* a, const float* b, size_t n) {
-  for (size_t i = 0; i < n; ++i)
-    if (std::memcmp(a + i, b + i, sizeof(float)) != 0) return long(i);
-  return -1;
-}
-
-long firstBitDifference(const std::vector<float>& a, const std::vector<float>& b) {
-  if (a.size() != b.size()) return 0;
-  return firstBitDifference(a.data(), b.data(), a.size());
 }
 
 // Random poses in kernel units (translation within +-100 mm).
@@ -350,123 +339,6 @@ TEST(PosedBatch, EvaluatePosesEqualsPosedMeshPerPose) {
     EXPECT_EQ(batch.joints.size(), 2 * hs::kJointFloatsPerPose);
     EXPECT_EQ(firstBitDifference(batch.positionsOf(0, topo), first_mesh.data(), V * 3), -1);
   }
-}
-
-// ---- (g) randomPoses -------------------------------------------------------------------------
-
-TEST(RandomPoses, CounterBasedWithinLimitsAndUniform) {
-  for (const char* profile_name : {"default", "paper", "tubes"}) {
-    SCOPED_TRACE(profile_name);
-    const hs::HandProfile prof = hs::loadProfile(profile_name);
-    hs::RandomPoseRange bounded;
-    bounded.max_joint_deg = 45;
-    bounded.max_rotation_deg = 30;
-    bounded.max_translation_mm = 50;
-    for (const hs::RandomPoseRange& range : {hs::RandomPoseRange{}, bounded}) {
-      const bool is_bounded = range.max_translation_mm > 0;
-      SCOPED_TRACE(is_bounded ? "bounded" : "default range");
-      const uint64_t seed = 12345;
-      const std::vector<float> all = hs::randomPoses(prof, seed, 100, range);
-      ASSERT_EQ(all.size(), 100u * hs::kNumDofs);
-      // Pose k alone equals pose k of the batch; so does a range in the middle.
-      for (size_t k : {0, 1, 37, 99}) {
-        std::vector<float> one(hs::kNumDofs, -999.0f);
-        hs::randomPoses(one.data(), prof, seed, k, 1, range);
-        EXPECT_EQ(firstBitDifference(one.data(), &all[k * hs::kNumDofs], hs::kNumDofs), -1) << k;
-      }
-      std::vector<float> middle(10 * hs::kNumDofs);
-      hs::randomPoses(middle.data(), prof, seed, 45, 10, range);
-      EXPECT_EQ(firstBitDifference(middle.data(), &all[45 * hs::kNumDofs], middle.size()), -1);
-
-      // Within limits and bounds; and spread over the whole allowed interval.
-      const size_t n = 2000;
-      const std::vector<float> many = hs::randomPoses(prof, seed, n, range);
-      for (int d = 0; d < hs::kNumDofs; ++d) {
-        const double bound = d >= HS_DOF_T_X     ? range.max_translation_mm
-                             : d >= HS_DOF_ROT_X ? range.max_rotation_deg
-                                                 : range.max_joint_deg;
-        const double lo = std::max(double(prof.limits[size_t(d)].lo), -bound);
-        const double hi = std::min(double(prof.limits[size_t(d)].hi), bound);
-        double mn = 1e300, mx = -1e300, sum = 0;
-        for (size_t p = 0; p < n; ++p) {
-          const float v = many[p * hs::kNumDofs + size_t(d)];
-          ASSERT_GE(v, prof.limits[size_t(d)].lo) << hs::dofTable()[size_t(d)].name;
-          ASSERT_LE(v, prof.limits[size_t(d)].hi) << hs::dofTable()[size_t(d)].name;
-          ASSERT_LE(std::fabs(double(v)), bound) << hs::dofTable()[size_t(d)].name;
-          mn = std::min(mn, double(v));
-          mx = std::max(mx, double(v));
-          sum += v;
-        }
-        const char* name = hs::dofTable()[size_t(d)].name;
-        if (hi == lo) {
-          EXPECT_EQ(mn, lo) << name;
-          EXPECT_EQ(mx, lo) << name;
-          continue;
-        }
-        const double width = hi - lo;
-        EXPECT_LE(mn, lo + 0.02 * width) << name;
-        EXPECT_GE(mx, hi - 0.02 * width) << name;
-        // Mean of a uniform on [lo, hi]: sd of the mean is width / sqrt(12 n) ~ 0.0065 width.
-        EXPECT_NEAR(sum / double(n), 0.5 * (lo + hi), 0.04 * width) << name;
-      }
-      if (!is_bounded) {
-        for (size_t p = 0; p < n; ++p)
-          for (int d = HS_DOF_T_X; d < hs::kNumDofs; ++d)
-            EXPECT_EQ(many[p * hs::kNumDofs + size_t(d)], 0.0f); // default: no translation
-      }
-    }
-  }
-}
-
-TEST(RandomPoses, SeedsAndIndicesGiveDifferentPoses) {
-  const hs::HandProfile& prof = hs_test::defaultProfile();
-  const std::vector<float> a = hs::randomPoses(prof, 1, 100);
-  const std::vector<float> b = hs::randomPoses(prof, 2, 100);
-  const std::vector<float> a2 = hs::randomPoses(prof, 1, 100);
-  EXPECT_EQ(firstBitDifference(a, a2), -1); // deterministic
-  size_t same_values = 0;
-  for (size_t p = 0; p < 100; ++p) {
-    EXPECT_NE(firstBitDifference(&a[p * hs::kNumDofs], &b[p * hs::kNumDofs], hs::kNumDofs), -1)
-        << p;
-    if (p > 0) {
-      EXPECT_NE(firstBitDifference(&a[p * hs::kNumDofs], &a[0], hs::kNumDofs), -1) << p;
-    }
-    for (int d = 0; d < HS_DOF_T_X; ++d)
-      same_values += a[p * hs::kNumDofs + size_t(d)] == b[p * hs::kNumDofs + size_t(d)];
-  }
-  EXPECT_LE(same_values, 5u); // float collisions of independent uniforms are rare
-}
-
-TEST(RandomPoses, Uniform01MeanAndVariance) {
-  const size_t n = 100000;
-  for (uint64_t stream : {0u, 3u, 25u}) {
-    double sum = 0, sum2 = 0;
-    double mn = 1, mx = 0;
-    for (size_t k = 0; k < n; ++k) {
-      const double u = hs::uniform01(42, k, stream);
-      ASSERT_GE(u, 0.0);
-      ASSERT_LT(u, 1.0);
-      sum += u;
-      sum2 += u * u;
-      mn = std::min(mn, u);
-      mx = std::max(mx, u);
-    }
-    const double mean = sum / double(n);
-    const double var = sum2 / double(n) - mean * mean;
-    EXPECT_NEAR(mean, 0.5, 0.005) << "stream " << stream;
-    EXPECT_NEAR(var, 1.0 / 12.0, 0.002) << "stream " << stream;
-    EXPECT_LT(mn, 1e-3);
-    EXPECT_GT(mx, 1 - 1e-3);
-  }
-  // Each argument matters.
-  EXPECT_NE(hs::uniform01(1, 2, 3), hs::uniform01(2, 2, 3));
-  EXPECT_NE(hs::uniform01(1, 2, 3), hs::uniform01(1, 3, 3));
-  EXPECT_NE(hs::uniform01(1, 2, 3), hs::uniform01(1, 2, 4));
-  // Neighbouring indices are not correlated: lag-1 correlation near 0.
-  double c = 0;
-  for (size_t k = 0; k + 1 < n; ++k)
-    c += (hs::uniform01(9, k, 0) - 0.5) * (hs::uniform01(9, k + 1, 0) - 0.5);
-  EXPECT_NEAR(c / double(n - 1) * 12.0, 0.0, 0.02);
 }
 
 } // namespace
