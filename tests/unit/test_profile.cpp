@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -169,6 +170,63 @@ TEST(Profile, MalformedPalmSheetNamesTheKey) {
   EXPECT_NE(e.find("palm.forearm_length: must be >= 0"), std::string::npos) << e;
   e = withChange([](nlohmann::json& j) { j["chains"]["thumb"]["section_weights"] = {1, 2, 2, 1}; });
   EXPECT_NE(e.find("chains.thumb.section_weights: must be 1"), std::string::npos) << e;
+}
+
+} // namespace
+
+namespace {
+
+double segmentDistance(const double* p0, const double* p1, const double* q0, const double* q1) {
+  // Closest points of two segments, sampled densely enough for a 0.01 mm answer.
+  double best = 1e30;
+  for (int a = 0; a <= 200; ++a) {
+    double s = a / 200.0, p[3];
+    for (int k = 0; k < 3; ++k) p[k] = p0[k] + s * (p1[k] - p0[k]);
+    double d[3], e[3];
+    for (int k = 0; k < 3; ++k) d[k] = q1[k] - q0[k], e[k] = p[k] - q0[k];
+    double len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    double t = std::clamp((e[0] * d[0] + e[1] * d[1] + e[2] * d[2]) / len2, 0.0, 1.0);
+    double dist2 = 0;
+    for (int k = 0; k < 3; ++k) dist2 += std::pow(p[k] - (q0[k] + t * d[k]), 2);
+    best = std::min(best, std::sqrt(dist2));
+  }
+  return best;
+}
+
+// Neighbouring fingers of the default profile do not interpenetrate at rest. At rest every
+// finger bone lies in the y = 0 plane with n = +y, and by the convex-hull property each patch
+// lies within |e-offset| <= w of its bone axis (the fingertip dome within the axis extended by
+// the cap length), so axis distance >= w_a + w_b (w the larger of a bone's and its
+// neighbours' half-widths, for the joint rows) rules out contact. The MCP joint row is shared
+// with the metacarpal and belongs to the palm, where the tubes overlap by design.
+TEST(DefaultProfile, NeighbouringFingersDoNotTouchAtRest) {
+  hs::HandProfile prof = hs::loadProfile("default");
+  float dof[HS_NUM_DOFS];
+  hs::poseToKernelUnits(dof, prof.rest.data());
+  HsSkeleton sk;
+  hs_skeleton(&prof.rig, dof, &sk);
+  auto axis = [&](int c, int b, double* p0, double* p1) {
+    const HsBone& bone = sk.bone[c * 4 + b];
+    double len = bone.length + (b == 3 ? prof.rig.tip_cap[c] : 0.0f);
+    double s[3] = {bone.start.x, bone.start.y, bone.start.z}, d[3] = {bone.d.x, bone.d.y, bone.d.z};
+    for (int k = 0; k < 3; ++k) p0[k] = s[k], p1[k] = s[k] + len * d[k];
+  };
+  auto width = [&](int c, int b) {
+    float w = prof.rig.half_width[c][b];
+    if (b > 1) w = std::max(w, prof.rig.half_width[c][b - 1]);
+    if (b < 3) w = std::max(w, prof.rig.half_width[c][b + 1]);
+    return double(w);
+  };
+  for (int c = 1; c + 1 < HS_NUM_CHAINS; ++c)
+    for (int a = 1; a < 4; ++a)
+      for (int b = 1; b < 4; ++b) {
+        double p0[3], p1[3], q0[3], q1[3];
+        axis(c, a, p0, p1);
+        axis(c + 1, b, q0, q1);
+        EXPECT_GE(segmentDistance(p0, p1, q0, q1), width(c, a) + width(c + 1, b))
+            << hs::chainNames()[c] << " bone " << a << " vs " << hs::chainNames()[c + 1] << " bone "
+            << b;
+      }
 }
 
 } // namespace
