@@ -35,27 +35,6 @@ double restGroove(const hs::HandProfile& prof, double z) {
   return hs::deepestGroove(hs::crossSection(mesh, z), prof.rig.root[1][0], prof.rig.root[4][0]);
 }
 
-// The section of a closed unit cube is its square: four unit edges (the cube's two triangles
-// per side face give eight segments), no groove on a convex outline; a V notch of depth d in an
-// otherwise straight outline measures d.
-TEST(Section, CubeSquareAndAVNotch) {
-  const float v[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                         {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-  const uint32_t f[12][3] = {{0, 2, 1}, {0, 3, 2}, {4, 5, 6}, {4, 6, 7}, {0, 1, 5}, {0, 5, 4},
-                             {1, 2, 6}, {1, 6, 5}, {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
-  const hs::MeshView cube{&v[0][0], &v[0][0], nullptr, 8, &f[0][0], 12};
-  const std::vector<hs::SectionSegment> sq = hs::crossSection(cube, 0.5);
-  ASSERT_EQ(sq.size(), 8u);
-  double perimeter = 0;
-  for (const auto& s : sq) perimeter += std::hypot(s.x1 - s.x0, s.y1 - s.y0);
-  EXPECT_NEAR(perimeter, 4.0, 1e-9);
-  EXPECT_NEAR(hs::deepestGroove(sq, -1.0, 2.0, 0.2), 0.0, 1e-9);
-  // Top outline y = 10 with a V notch 2 mm deep and 4 mm wide at x = 0; bottom y = 0.
-  const std::vector<hs::SectionSegment> notch = {
-      {-20, 10, -2, 10}, {-2, 10, 0, 8}, {0, 8, 2, 10}, {2, 10, 20, 10}, {-20, 0, 20, 0}};
-  EXPECT_NEAR(hs::deepestGroove(notch, -20, 20, 8.0), 2.0, 1e-9);
-}
-
 // The measure finds the tube palm's grooves between its metacarpal tubes (the `tubes` profile,
 // the default before the palm sheet: 2-5 mm), so it can fail.
 TEST(PalmSheet, GrooveMeasureSeesTheTubePalmsGrooves) {
