@@ -439,3 +439,57 @@ TEST_F(Exr, GeometryImageUnwritablePathThrows) {
 }
 
 } // namespace
+
+namespace {
+
+// hs::readExr reads back what hs::writeMapsExr wrote: channels, types and attributes.
+TEST(ExrRead, ReadsBackWhatTheMapWriterWrote) {
+  hs_test::TempDir dir;
+  hs::RasterMaps maps;
+  maps.resize(5, 3);
+  for (size_t p = 0; p < 15; ++p) {
+    maps.depth[p] = p % 4 == 0 ? INFINITY : 100.0f + float(p) * 0.125f;
+    maps.normal[p * 3 + 2] = p % 4 == 0 ? 0.0f : 1.0f;
+    maps.part[p] = uint32_t(p % 4 ? p : 0);
+  }
+  const hs::Camera cam = hs::presetCamera("palm", 5, 3);
+  const std::string path = dir.file("m.exr");
+  hs::writeMapsExr(path, maps, cam, {7, "id7", "default", "palm"}, hs::ExrCodec::kZip, false);
+  const hs::ExrImage image = hs::readExr(path);
+  EXPECT_EQ(image.width, 5);
+  EXPECT_EQ(image.height, 3);
+  bool z = false, part = false, nz = false;
+  for (const hs::ExrChannel& c : image.channels) {
+    if (c.name == "Z") {
+      z = true;
+      ASSERT_EQ(c.type, hs::ExrChannel::Type::kFloat);
+      EXPECT_EQ(std::memcmp(c.floats.data(), maps.depth.data(), 15 * sizeof(float)), 0);
+    } else if (c.name == "part") {
+      part = true;
+      ASSERT_EQ(c.type, hs::ExrChannel::Type::kUint);
+      EXPECT_EQ(c.uints, maps.part);
+    } else if (c.name == "N.Z") {
+      nz = true;
+      ASSERT_EQ(c.type, hs::ExrChannel::Type::kHalf);
+      for (size_t p = 0; p < 15; ++p) EXPECT_EQ(c.halves[p], p % 4 == 0 ? 0x0000 : 0x3c00) << p;
+    }
+  }
+  EXPECT_TRUE(z && part && nz);
+  bool fx = false, matrix = false, id = false;
+  for (const hs::ExrAttribute& a : image.attributes) {
+    if (a.name == "handsynth:fx")
+      fx = a.kind == hs::ExrAttribute::Kind::kDouble && a.numbers[0] == cam.fx;
+    if (a.name == "handsynth:pose_id")
+      id = a.kind == hs::ExrAttribute::Kind::kString && a.text == "id7";
+    if (a.name == "handsynth:camera_from_hand") {
+      matrix = a.kind == hs::ExrAttribute::Kind::kMatrix &&
+               std::vector<double>(a.numbers) ==
+                   std::vector<double>(cam.camera_from_hand.begin(), cam.camera_from_hand.end());
+    }
+  }
+  EXPECT_TRUE(fx && matrix && id);
+  hs_test::writeBytes(dir.file("bad.exr"), "not an exr");
+  EXPECT_THROW(hs::readExr(dir.file("bad.exr")), hs::Error);
+}
+
+} // namespace
