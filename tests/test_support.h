@@ -1,6 +1,8 @@
 // Shared helpers for the tests (all inline: tests/*.cpp are linked into one binary).
 #pragma once
 
+#include "host/eval/cl_evaluator.h"
+#include "host/eval/evaluator_factory.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
 #include "host/poses/pose_source.h"
@@ -128,6 +130,29 @@ inline long firstBitDifference(const std::vector<float>& a, const std::vector<fl
   if (a.size() != b.size()) return 0;
   return firstBitDifference(a.data(), b.data(), a.size());
 }
+
+// HANDSYNTH_REQUIRE_OPENCL=1 (.ci/run sets it): a missing OpenCL device is a failure, not a skip.
+inline bool requireOpenCl() {
+  const char* env = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
+  return env && std::string(env) == "1";
+}
+
+// This build has OpenCL and sees a device.
+inline bool openClUsable() {
+  return hs::openClBuiltIn() && !hs::listClDevices().empty();
+}
+
+// The one skip of the OpenCL tests: without a device (or built without OpenCL) the test skips
+// with a message, or fails under HANDSYNTH_REQUIRE_OPENCL=1. A macro: FAIL() and GTEST_SKIP()
+// return from the test body.
+#define SKIP_WITHOUT_OPENCL()                                                                      \
+  do {                                                                                             \
+    if (!hs_test::openClUsable()) {                                                                \
+      if (hs_test::requireOpenCl()) FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";  \
+      GTEST_SKIP() << "no OpenCL device (install pocl-opencl-icd) or built without OpenCL; "       \
+                      "OpenCL test skipped";                                                       \
+    }                                                                                              \
+  } while (0)
 
 inline const hs::HandProfile& defaultProfile() {
   static const hs::HandProfile profile = hs::loadProfile("default");

@@ -326,12 +326,7 @@ TEST(CliBackend, AutoFallsBackToTbbWithOneLineNotice) {
 }
 
 TEST(CliBackend, OpenClOutputAgreesWithTbb) {
-  if (hs::listClDevices().empty()) {
-    const char* req = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
-    if (req && std::string(req) == "1")
-      FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";
-    GTEST_SKIP() << "no OpenCL device; skipped";
-  }
+  SKIP_WITHOUT_OPENCL();
   TempDir tmp;
   std::string cmd = "generate --poses " + data("gestures.csv") + " --tess 16 --out ";
   ASSERT_EQ(run_env("", cmd + (tmp / "cl") + " --backend opencl").status, 0);
@@ -371,12 +366,7 @@ namespace {
 
 // PoCL's on-disk kernel cache: the second run with the same tessellation compiles nothing new.
 TEST(CliBackend, SecondRunReusesPoclKernelCache) {
-  if (hs::listClDevices().empty()) {
-    const char* req = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
-    if (req && std::string(req) == "1")
-      FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";
-    GTEST_SKIP() << "no OpenCL device; skipped";
-  }
+  SKIP_WITHOUT_OPENCL();
   TempDir tmp;
   fs::create_directories(tmp / "cache");
   std::string env = "POCL_CACHE_DIR=" + (tmp / "cache") + " ";

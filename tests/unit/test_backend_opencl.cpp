@@ -21,19 +21,6 @@
 
 namespace {
 
-bool requireOpenCl() {
-  const char* env = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
-  return env && std::string(env) == "1";
-}
-
-#define SKIP_WITHOUT_OPENCL()                                                                      \
-  do {                                                                                             \
-    if (hs::listClDevices().empty()) {                                                             \
-      if (requireOpenCl()) FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";           \
-      GTEST_SKIP() << "no OpenCL device (install pocl-opencl-icd); OpenCL tests skipped";          \
-    }                                                                                              \
-  } while (0)
-
 // Random poses inside the profile's limits (hs::randomPoses, translation within +-100 mm),
 // kernel units.
 std::vector<float> randomPoses(const hs::HandProfile& prof, size_t count, unsigned seed) {

@@ -33,11 +33,7 @@ namespace {
 
 using hs_test::errorOf;
 using hs_test::firstBitDifference;
-
-bool requireOpenCl() {
-  const char* env = std::getenv("HANDSYNTH_REQUIRE_OPENCL");
-  return env && std::string(env) == "1";
-}
+using hs_test::requireOpenCl;
 
 bool startsWith(const std::string& s, const std::string& prefix) {
   return s.compare(0, prefix.size(), prefix) == 0;
@@ -169,10 +165,7 @@ TEST(EvaluatorFactory, AutoPicksOpenClOrFallsBackToTbbWithNotice) {
 }
 
 TEST(EvaluatorFactory, OpenClWithBadDeviceThrowsAndAutoFallsBack) {
-  if (!hs::openClBuiltIn() || hs::listClDevices().empty()) {
-    if (requireOpenCl()) FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";
-    GTEST_SKIP() << "no OpenCL device (or built without OpenCL); bad-device test skipped";
-  }
+  SKIP_WITHOUT_OPENCL();
   const hs::Topology topo = hs_test::defaultTopology(4);
   const std::string msg = errorOf([&] { hs::makeEvaluator(hs::Backend::kOpenCl, topo, 999); });
   EXPECT_NE(msg.find("no device 999"), std::string::npos) << msg;
@@ -199,10 +192,7 @@ TEST(EvaluatorFactory, OpenClWithBadDeviceThrowsAndAutoFallsBack) {
 // handles are leaked). The child reports through its exit status; the parent waits at most
 // waitLimit for it (a hang is a failure, not a stuck test).
 TEST(EvaluatorFactory, ForkedChildOfAnOpenClProcessNeverCallsOpenCl) {
-  if (!hs::openClBuiltIn() || hs::listClDevices().empty()) {
-    if (requireOpenCl()) FAIL() << "no OpenCL device, but HANDSYNTH_REQUIRE_OPENCL=1";
-    GTEST_SKIP() << "no OpenCL device (or built without OpenCL)";
-  }
+  SKIP_WITHOUT_OPENCL();
   const hs::HandProfile prof = hs::loadProfile("default");
   const hs::Topology topo = hs::buildTopology(4, prof.rig);
   const std::vector<float> dofs = kernelPoses(prof, 7, 3);
