@@ -262,7 +262,8 @@ if(HANDSYNTH_WITH_TESTS)
                    ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(slurm.ArrayJobThenMergeEqualsSingleRun PROPERTIES SKIP_RETURN_CODE 77
                        TIMEOUT 600 RUN_SERIAL TRUE)
-  # Every relative link of the Markdown docs (README.md, docs/, ...) resolves; no issue numbers.
+  # Every relative link of the Markdown docs (README.md, docs/, ...) resolves; no issue numbers;
+  # docs/testing.md names every test file of tests/unit and tests/e2e with its suites.
   add_test(NAME docs.RelativeLinksResolve
            COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/docs_links_test.py
                    ${CMAKE_CURRENT_SOURCE_DIR})

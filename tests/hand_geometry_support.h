@@ -1,6 +1,6 @@
 // Geometry helpers of the hand-shape tests (knuckles, palm, penetration): closest distance to a
-// triangle, solid angles, normal orientation reports and joint sweeps. Inline: tests/*.cpp are
-// linked into one binary.
+// triangle, solid angles, normal orientation reports and joint sweeps. Inline: the test files
+// (tests/unit, tests/e2e) are linked into one binary.
 #pragma once
 
 #include "host/eval/posed_mesh.h"

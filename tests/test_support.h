@@ -1,4 +1,5 @@
-// Shared helpers for the tests (all inline: tests/*.cpp are linked into one binary).
+// Shared helpers for the tests (all inline: tests/unit/*.cpp and tests/e2e/*.cpp are linked
+// into one binary).
 #pragma once
 
 #include "host/eval/cl_evaluator.h"

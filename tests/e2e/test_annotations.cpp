@@ -1,6 +1,6 @@
 // Keypoint annotations in manifest.jsonl against the files they describe: the camera-space
 // keypoints, 2D positions and visibility flags of each view equal hs::projectKeypoints (whose
-// pinhole projection and visibility rule tests/test_keypoints.cpp checks against closed form)
+// pinhole projection and visibility rule tests/unit/test_keypoints.cpp checks against closed form)
 // applied to the manifest's camera and hand keypoints and to the depth map written for that
 // view (Z channel read back independently with OpenEXR).
 #include "host/model/dofs.h"

@@ -179,7 +179,7 @@ TEST(Sampler, PriorCouplesDipToPipAndNeighbouringMcps) {
 
 TEST(Sampler, RedrawnPosesPenetrateAndKeptOnesDoNot) {
   // The real check (hs::measurePenetration on the T = 8 mesh, itself tested against a brute
-  // force in tests/test_penetration.cpp), every call recorded.
+  // force in tests/unit/test_penetration.cpp), every call recorded.
   const hs::PenetrationCheck real = hs::makePenetrationCheck(prof());
   std::mutex m;
   std::map<std::vector<float>, double> seen;

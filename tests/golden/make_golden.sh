@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates tests/golden/*.sha256 and *.manifest.jsonl (the expected outputs of
-# tests/test_golden.cpp) with the given handsynth binary. Run it only when outputs change on purpose, and say so in the commit.
+# tests/e2e/test_golden.cpp) with the given handsynth binary. Run it only when outputs change on purpose, and say so in the commit.
 #   tests/golden/make_golden.sh ./build/handsynth
 set -euo pipefail
 bin=$(realpath "$1")
@@ -16,7 +16,7 @@ run() { # name, args
   # shellcheck disable=SC2086
   "$bin" $args --out "$tmp/out" --quiet
   # Every file's hash but the manifest's, which is kept whole: its numbers are compared to a
-  # tolerance (tests/test_golden.cpp); and not dataset.json or run.json, which name the pose
+  # tolerance (tests/e2e/test_golden.cpp); and not dataset.json or run.json, which name the pose
   # file's path, nor the (empty) lock file.
   (cd "$tmp/out" && find . -type f ! -name manifest.jsonl ! -name dataset.json ! -name run.json \
       ! -name .handsynth.lock | sed 's|^\./||' | LC_ALL=C sort |

@@ -1,6 +1,6 @@
 // The palm sheet (HsRig.palm_rule = HS_PALM_SHEET, the default profile; kernels/hand_model.h
 // hs_palm_sheet): its layout and cross-sections without grooves between the metacarpals. Joint
-// depth, orientation and volume of the whole hand: tests/test_knuckles.cpp.
+// depth, orientation and volume of the whole hand: tests/unit/test_knuckles.cpp.
 #include "host/eval/posed_mesh.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"

@@ -460,7 +460,7 @@ TEST(Joins, ControlPointsOfConsecutiveBones) {
       for (int c = 0; c < 5; ++c)
         for (int b = 0; b + 1 < 4; ++b) {
           // Joins between evaluated bones only (the palm sheet replaces the fixed bones and
-          // the thumb metacarpal: tests/test_palm.cpp).
+          // the thumb metacarpal: tests/unit/test_palm.cpp).
           if (topo.patchOfSlot(upperPatch(c, b)) < 0) continue;
           std::string what = std::string(name) + " trial " + std::to_string(trial) + " " +
                              kChain[c] + " bones " + std::to_string(b) + "-" +
