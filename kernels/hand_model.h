@@ -17,7 +17,7 @@
  *                     (hs_basis_table, hs_eval_patch_row)
  * The one list of that order is HANDSYNTH_KERNEL_FILES in CMakeLists.txt (the OpenCL program
  * is the modules' concatenation in its order, then kernels/hand_model.cl); the includes below
- * repeat it for C++, and tests/test_layers.cpp checks that the two agree. The modules include
+ * repeat it for C++, and tests/unit/test_layers.cpp checks that the two agree. The modules include
  * nothing themselves (the OpenCL program is built from strings, where #include does not
  * resolve): include this header, never a module alone.
  *

@@ -162,7 +162,7 @@ HS_FN void hs_join_paper(const HS_PRIVATE HsSkeleton* sk, int c, HS_GLOBAL float
  *     unjoined rows at L/3, 2L/3) shared by its k joined ends: the palm polygon never folds
  *     back over itself, whatever the neighbouring joint does;
  *   side a_s = (a_b + a_p) / 2, so that the reflection's palm handle is a_p.
- * Measured on the default profile (tests/test_knuckles.cpp): a finger bent to all its limits
+ * Measured on the default profile (tests/unit/test_knuckles.cpp): a finger bent to all its limits
  * keeps its volume within about 2%, joint centres stay at least 0.83 of the local half-thickness
  * under the skin.
  * Every control point of a bone lies on its own side of the bisecting plane, so the two bones'
