@@ -7,7 +7,9 @@
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
 #include "host/poses/pose_io.h"
+#include "host/poses/random_poses.h"
 #include "host/poses/sampler.h"
+#include "host/util/random.h"
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>
@@ -138,6 +140,37 @@ TEST(Sampler, EveryModeStaysInsideTheLimitsAndTheGlobalRanges) {
     }
     EXPECT_LT(lo_seen, -18.0) << sampleModeName(mode); // the range is used, not just bounded
     EXPECT_GT(hi_seen, 18.0) << sampleModeName(mode);
+  }
+}
+
+// One uniform draw for randomPoses and the sampler: the limits within the bound, at u.
+TEST(Sampler, UniformDrawsAreTheLimitsWithinTheBoundForSamplerAndRandomPoses) {
+  const hs::DofLimit lim{-30.0f, 90.0f};
+  EXPECT_EQ(hs::uniformRange(lim).at(0.0), -30.0);
+  EXPECT_EQ(hs::uniformRange(lim).at(0.25), 0.0);
+  EXPECT_EQ(hs::uniformRange(lim).at(1.0), 90.0);
+  EXPECT_EQ(hs::uniformRange(lim, 20).lo, -20.0);
+  EXPECT_EQ(hs::uniformRange(lim, 20).hi, 20.0);
+  EXPECT_EQ(hs::uniformRange(lim, 20).at(0.75), 10.0);
+  EXPECT_TRUE(hs::uniformRange(hs::DofLimit{15.0f, 90.0f}, 10).empty());
+  EXPECT_FALSE(hs::uniformRange(lim, 0).empty()); // [0, 0]: the value 0
+
+  // Uniform mode, attempt 0: articulation DOF d of sample k is u = uniform01(seed, k, d) mapped
+  // onto the limits, as randomPoses maps it (which draws every DOF on stream d).
+  const uint64_t seed = 9;
+  const hs::PoseSampler s(prof(), unchecked(hs::SampleMode::kUniform, 40, seed));
+  const std::vector<float> random = hs::randomPoses(prof(), seed, 40);
+  float pose[hs::kNumDofs];
+  for (size_t k = 0; k < 40; ++k) {
+    s.draw(k, pose);
+    for (int d = 0; d < HS_DOF_ROT_X; ++d) {
+      const hs::DofLimit& l = prof().limits[size_t(d)];
+      const double u = hs::uniform01(seed, k, uint64_t(d));
+      const float expected = float(
+          std::clamp(double(l.lo) + (double(l.hi) - double(l.lo)) * u, double(l.lo), double(l.hi)));
+      ASSERT_EQ(pose[d], expected) << "sample " << k << " dof " << d;
+      ASSERT_EQ(random[k * hs::kNumDofs + size_t(d)], expected) << "pose " << k << " dof " << d;
+    }
   }
 }
 

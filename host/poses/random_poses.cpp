@@ -2,7 +2,6 @@
 
 #include "host/util/error.h"
 
-#include <algorithm>
 #include <string>
 
 namespace hs {
@@ -15,14 +14,12 @@ void randomPoses(float* out, const HandProfile& profile, uint64_t seed, size_t f
       const double bound = i >= HS_DOF_T_X     ? range.max_translation_mm
                            : i >= HS_DOF_ROT_X ? range.max_rotation_deg
                                                : range.max_joint_deg;
-      const double lo = std::max(double(profile.limits[size_t(i)].lo), -bound);
-      const double hi = std::min(double(profile.limits[size_t(i)].hi), bound);
-      if (!(lo <= hi))
+      const UniformRange r = uniformRange(profile.limits[size_t(i)], bound);
+      if (r.empty())
         throw Error(std::string("random poses: DOF '") + dofTable()[size_t(i)].name +
                     "': the range bound " + std::to_string(bound) +
                     " excludes the profile's limits");
-      const double t = uniform01(seed, index, uint64_t(i));
-      out[p * kNumDofs + size_t(i)] = float(std::clamp(lo + (hi - lo) * t, lo, hi));
+      out[p * kNumDofs + size_t(i)] = float(r.at(uniform01(seed, index, uint64_t(i))));
     }
   }
 }

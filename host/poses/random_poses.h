@@ -6,12 +6,27 @@
 #include "host/model/profile.h"
 #include "host/util/random.h" // uniform01
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <vector>
 
 namespace hs {
+
+// The one uniform draw of a DOF, shared by randomPoses and the sampler (host/poses/sampler.h):
+// the profile's limits [lo, hi] intersected with [-bound, bound]; at(u), u in [0, 1], is
+// lo + (hi - lo) u, kept inside [lo, hi] against rounding. Empty when the bound excludes the
+// limits (lo > hi): at() is then not defined.
+struct UniformRange {
+  double lo = 0, hi = 0;
+  bool empty() const { return !(lo <= hi); }
+  double at(double u) const { return std::clamp(lo + (hi - lo) * u, lo, hi); }
+};
+inline UniformRange uniformRange(const DofLimit& limit,
+                                 double bound = std::numeric_limits<double>::infinity()) {
+  return {std::max(double(limit.lo), -bound), std::min(double(limit.hi), bound)};
+}
 
 // Each DOF is uniform over the profile's limits intersected with these bounds.
 struct RandomPoseRange {

@@ -52,11 +52,6 @@ double normalCdf(double z) {
   return 0.5 * std::erfc(-z / std::sqrt(2.0));
 }
 
-double lerpLimit(const DofLimit& lim, double t) {
-  return std::clamp(double(lim.lo) + (double(lim.hi) - double(lim.lo)) * t, double(lim.lo),
-                    double(lim.hi));
-}
-
 double clampLimit(const DofLimit& lim, double v) {
   return std::clamp(v, double(lim.lo), double(lim.hi));
 }
@@ -179,11 +174,17 @@ void PoseSampler::globalMotion(uint64_t index, uint64_t attempt, float* pose) co
   for (int axis = 0; axis < 6; ++axis) {
     const int dof = HS_DOF_ROT_X + axis;
     const double bound = axis < 3 ? options_.rotation_deg : options_.translation_mm;
-    const DofLimit& lim = profile_.limits[size_t(dof)];
-    const double lo = std::max(double(lim.lo), -bound), hi = std::min(double(lim.hi), bound);
+    const UniformRange range = uniformRange(profile_.limits[size_t(dof)], bound);
     const double u = uniform01(options_.seed, index, stream(attempt, kGlobal + uint64_t(axis)));
-    pose[dof] = float(lo <= hi ? std::clamp(lo + (hi - lo) * u, lo, hi) : 0.0);
+    pose[dof] = float(range.empty() ? 0.0 : range.at(u));
   }
+}
+
+void PoseSampler::uniformArticulation(uint64_t index, uint64_t attempt, float* pose) const {
+  for (int d = 0; d < HS_DOF_ROT_X; ++d)
+    pose[d] =
+        float(uniformRange(profile_.limits[size_t(d)])
+                  .at(uniform01(options_.seed, index, stream(attempt, kUniformDof + uint64_t(d)))));
 }
 
 // A gesture (chosen by weight) plus uniform noise on every articulation DOF. salt tells a
@@ -231,18 +232,14 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
   char id[64];
   switch (o.mode) {
   case SampleMode::kUniform:
-    for (int d = 0; d < HS_DOF_ROT_X; ++d)
-      pose[d] = float(lerpLimit(profile_.limits[size_t(d)],
-                                uniform01(seed, k, stream(attempt, kUniformDof + uint64_t(d)))));
+    uniformArticulation(k, attempt, pose);
     globalMotion(k, attempt, pose);
     std::snprintf(id, sizeof id, "s%06zu", k);
     info.id = id;
     break;
   case SampleMode::kPrior: {
     // Thumb and abductions uniform.
-    for (int d = 0; d < HS_DOF_ROT_X; ++d)
-      pose[d] = float(lerpLimit(profile_.limits[size_t(d)],
-                                uniform01(seed, k, stream(attempt, kUniformDof + uint64_t(d)))));
+    uniformArticulation(k, attempt, pose);
     // MCP flexions: z_f = rho z_{f-1} + sqrt(1 - rho^2) e_f, each z_f standard normal, mapped
     // to its limits by the normal CDF (uniform marginals).
     const double rho = o.mcp_correlation;
@@ -253,7 +250,7 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
                  uniform01(seed, k, stream(attempt, kMcpNormal + 2 * uint64_t(f) + 1)));
       z = f == 0 ? e : rho * z + std::sqrt(1 - rho * rho) * e;
       const int mcp = finger_dof_[f][0];
-      pose[mcp] = float(lerpLimit(profile_.limits[size_t(mcp)], normalCdf(z)));
+      pose[mcp] = float(uniformRange(profile_.limits[size_t(mcp)]).at(normalCdf(z)));
       // DIP follows PIP.
       const int pip = finger_dof_[f][1], dip = finger_dof_[f][2];
       const double n = uniform01(seed, k, stream(attempt, kDipNoise + uint64_t(f)));

@@ -111,6 +111,8 @@ private:
   void keyPose(uint64_t index, uint64_t attempt, uint64_t salt, float* pose,
                std::string& name) const;
   void globalMotion(uint64_t index, uint64_t attempt, float* pose) const;
+  // Every articulation DOF uniform within the limits (uniformRange, host/poses/random_poses.h).
+  void uniformArticulation(uint64_t index, uint64_t attempt, float* pose) const;
 
   HandProfile profile_;
   SamplerOptions options_;
