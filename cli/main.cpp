@@ -568,12 +568,12 @@ int main(int argc, char** argv) {
   } catch (const hs::Interrupted& e) {
     std::fprintf(stderr, "handsynth: %s\n", e.what());
     return 128 + e.signal();
-  } catch (const hs::Error& e) {
+  } catch (const hs::OutOfRangeError& e) {
     // The library names values and files; the flag that changes the rule is the CLI's to say.
-    std::string message = e.what();
-    if (message.find("(clamping is off)") != std::string::npos)
-      message += " (use --clamp to clamp)";
-    std::fprintf(stderr, "handsynth: error: %s\n", message.c_str());
+    std::fprintf(stderr, "handsynth: error: %s (use --clamp to clamp)\n", e.what());
+    return 1;
+  } catch (const hs::Error& e) {
+    std::fprintf(stderr, "handsynth: error: %s\n", e.what());
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "handsynth: internal error: %s\n", e.what());

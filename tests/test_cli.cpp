@@ -231,7 +231,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"wrong_count", "index_mcp_flex,ring_pip_flex\n1,2\n3\n", {"row 2"}},
         BadCase{"out_of_range",
                 "index_mcp_flex,ring_pip_flex\n1,2\n3,4\n500,1\n",
-                {"row 3", "index_mcp_flex", "--clamp"}}),
+                {"row 3", "index_mcp_flex", "--clamp"}},
+        BadCase{"shape_out_of_range",
+                "index_mcp_flex,shape_scale\n1,1\n3,1.5\n",
+                {"row 2", "shape_scale", "outside the shape range", "(use --clamp to clamp)"}}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.name); });
 
 TEST(Cli, ClampCountsAndSucceeds) {

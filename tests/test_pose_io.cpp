@@ -1,5 +1,6 @@
 #include "host/model/profile.h"
 #include "host/poses/pose_io.h"
+#include "host/poses/pose_source.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 #include "tests/test_support.h"
@@ -14,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -352,6 +354,40 @@ TEST(PoseIo, ApplyLimitsErrorNamesRowAndDof) {
                      "limits [-5, 110] (clamping is off)"),
             std::string::npos)
       << msg;
+}
+
+// An out-of-range value is told apart by its type (a front end adds how to clamp), a value
+// that no clamp could fix (not finite) is not; both from a file and from applyLimits.
+TEST(PoseIo, OutOfRangeValuesRaiseOutOfRangeErrorOthersDoNot) {
+  TempDir dir;
+  auto kind = [&](const std::string& csv) {
+    const std::string path = dir.file("in.csv");
+    writeBytes(path, csv);
+    try {
+      hs::HandProfile profile = defaultProfile();
+      std::unique_ptr<hs::PoseSource> source = hs::openPoseFile(path, profile);
+      hs::PoseBatch batch;
+      source->next(batch, 64);
+    } catch (const hs::OutOfRangeError&) {
+      return std::string("out of range");
+    } catch (const hs::Error&) {
+      return std::string("other");
+    }
+    return std::string("none");
+  };
+  EXPECT_EQ(kind("index_pip_flex\n10\n500\n"), "out of range");
+  EXPECT_EQ(kind("index_pip_flex,shape_scale\n10,1\n10,1.5\n"), "out of range");
+  EXPECT_EQ(kind("index_pip_flex\n10\ninf\n"), "other");
+  EXPECT_EQ(kind("index_pip_flex\n10\nabc\n"), "other");
+  EXPECT_EQ(kind("index_pip_flex\n10\n"), "none");
+
+  const hs::HandProfile& profile = defaultProfile();
+  hs::PoseBatch batch;
+  batch.count = 1;
+  batch.values.assign(hs::kNumDofs, 0.0f);
+  batch.ids.assign(1, "");
+  batch.pose(0)[hs::findDof("index_pip_flex")] = 500.0f;
+  EXPECT_THROW(hs::applyLimits(batch, profile, false, "in.csv"), hs::OutOfRangeError);
 }
 
 TEST(PoseIo, ApplyLimitsClamp) {

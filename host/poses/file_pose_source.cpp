@@ -41,6 +41,12 @@ struct LimitCheck {
   size_t clamped = 0;
   size_t bad_row = kNoRow; // batch row of the first bad value, kNoRow if none
   std::string message;
+  bool out_of_range = false; // finite and outside its range: clamping would have taken it
+
+  [[noreturn]] void raise() const {
+    if (out_of_range) throw OutOfRangeError(message);
+    throw Error(message);
+  }
 };
 
 // applyLimits' logic with the batch's first row at absolute 0-based row `first_row`; stops at
@@ -59,6 +65,7 @@ LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& l
         if (v >= kShapeMin && v <= kShapeMax) continue;
         if (!std::isfinite(v) || !clamp) {
           result.bad_row = r;
+          result.out_of_range = std::isfinite(v);
           result.message =
               path + ": row " + std::to_string(first_row + r + 1) + ", column '" +
               shapeTable()[size_t(i)].name + "': " +
@@ -81,6 +88,7 @@ LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& l
       // A NaN cannot be clamped meaningfully (the parsers never return one).
       if (!std::isfinite(v) || !clamp) {
         result.bad_row = r;
+        result.out_of_range = std::isfinite(v);
         result.message = !std::isfinite(v) ? where + "not finite"
                                            : where + "value " + floatText(v) +
                                                  " outside the joint limits [" + floatText(lim.lo) +
@@ -148,7 +156,11 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
   out.ids.clear();
   out.shapes.clear();
   out.times.clear();
-  if (error_) throw Error(*error_);
+  auto raise = [&]() {
+    if (error_out_of_range_) throw OutOfRangeError(*error_);
+    throw Error(*error_);
+  };
+  if (error_) raise();
   // All or nothing per chunk: a chunk with a bad row throws and returns none of its rows, so a
   // consumer never sees part of the chunk the error is in (generate writes nothing for it).
   const size_t rows = std::min(max_poses, options_.count - std::min(options_.count, rows_read_));
@@ -160,10 +172,13 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
     }
   }
   LimitCheck check = checkLimits(out, limits_, options_.clamp, path_, nextIndex());
-  if (check.bad_row != kNoRow) error_ = std::move(check.message); // an earlier row
+  if (check.bad_row != kNoRow) { // an earlier row
+    error_ = std::move(check.message);
+    error_out_of_range_ = check.out_of_range;
+  }
   if (error_) {
     truncateBatch(out, 0);
-    throw Error(*error_);
+    raise();
   }
   clamped_ += check.clamped;
   rows_read_ += out.count;
@@ -199,7 +214,7 @@ PoseBatch readPoses(const std::string& path, const HandProfile& profile) {
 size_t applyLimits(PoseBatch& batch, const HandProfile& profile, bool clamp,
                    const std::string& path) {
   LimitCheck check = checkLimits(batch, profile.limits, clamp, path, 0);
-  if (check.bad_row != kNoRow) throw Error(check.message);
+  if (check.bad_row != kNoRow) check.raise();
   return check.clamped;
 }
 

@@ -50,6 +50,7 @@ private:
   FilePtr file_;
   size_t rows_read_ = 0, clamped_ = 0, skipped_ = 0;
   std::optional<std::string> error_; // sticky: every later next() throws it again
+  bool error_out_of_range_ = false;  // ... as an OutOfRangeError
 };
 
 // Helpers shared by the two readers.

@@ -14,4 +14,12 @@ public:
   explicit Error(const std::string& message) : std::runtime_error(message) {}
 };
 
+// A finite value outside its range (a joint limit, the shape range) read while clamping was
+// off: the bad input that clamping would have accepted. Front ends tell it apart by this type,
+// never by the message, to name their own way of turning clamping on (the CLI: --clamp).
+class OutOfRangeError : public Error {
+public:
+  using Error::Error;
+};
+
 } // namespace hs
