@@ -22,7 +22,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <array>
+#include <cassert>
 #include <cctype>
 #include <cerrno>
 #include <cstdint>
@@ -143,9 +145,24 @@ void printSummary(const hs::GenerateReport& r, const std::string& out_dir) {
                share(r.read_s), share(r.compute_s), share(r.write_s), share(r.record_s));
 }
 
-// A flag that takes one of a fixed set of words (CLI11 names the valid ones in its message).
+// A flag that takes one of the library's names (CLI11 names the valid ones in its message).
 CLI::Validator oneOf(std::vector<std::string> names) {
   return CLI::IsMember(std::move(names));
+}
+
+// The library's names for a help text: "a (note), b, c<last>d"; `notes` annotate some of them.
+std::string choices(const std::vector<std::string>& names, const char* last,
+                    const std::vector<std::pair<std::string, std::string>>& notes = {}) {
+  for ([[maybe_unused]] const auto& note : notes)
+    assert(std::find(names.begin(), names.end(), note.first) != names.end());
+  std::string out;
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (i) out += i + 1 == names.size() ? last : ", ";
+    out += names[i];
+    for (const auto& [name, note] : notes)
+      if (name == names[i]) out += " (" + note + ")";
+  }
+  return out;
 }
 
 // Every integer flag: decimal digits only, lo..hi. CLI11 alone converts with strtoull/strtoll
@@ -180,10 +197,8 @@ struct SamplerFlags {
   hs::SamplerOptions opt;
   std::string weights;
   CLI::Option* weights_opt = nullptr;
-  std::string shapes = "mean";
-  hs::ShapeMode shapeMode() const {
-    return shapes == "sample" ? hs::ShapeMode::kSample : hs::ShapeMode::kMean;
-  }
+  std::string shapes = hs::shapeModeName(hs::ShapeMode::kMean);
+  hs::ShapeMode shapeMode() const { return hs::parseShapeMode(shapes); }
   // Each flag and the modes that use it ("" = every mode).
   std::vector<std::pair<CLI::Option*, std::string>> flags;
 
@@ -252,9 +267,12 @@ void addSamplerFlags(CLI::App* app, SamplerFlags& f) {
           ->transform(wholeNumber(1, 4096)),
       "");
   add(app->add_option("--shapes", f.shapes,
-                      "Hand shapes: mean (default, the profile) or sample (a shape per sample "
-                      "from the population spread, docs/hand-model.md)")
-          ->check(oneOf({"mean", "sample"})),
+                      "Hand shapes: " +
+                          choices(hs::shapeModeNames(), " or ",
+                                  {{"mean", "default, the profile"},
+                                   {"sample", "a shape per sample from the population spread, "
+                                              "docs/hand-model.md"}}))
+          ->check(oneOf(hs::shapeModeNames())),
       "");
 }
 
@@ -333,9 +351,9 @@ int main(int argc, char** argv) {
   CLI::Option* gen_sample_opt =
       generate
           ->add_option("--sample", gen_sample,
-                       "Draw the poses instead: uniform, prior, gestures or sequence (the "
-                       "sampler's flags as for 'sample')")
-          ->check(oneOf({"uniform", "prior", "gestures", "sequence"}));
+                       "Draw the poses instead: " + choices(hs::sampleModeNames(), " or ") +
+                           " (the sampler's flags as for 'sample')")
+          ->check(oneOf(hs::sampleModeNames()));
   gen_poses->excludes(gen_sample_opt);
   generate->require_option(1, 0);
   addSamplerFlags(generate, gen_sampler);
@@ -347,13 +365,18 @@ int main(int argc, char** argv) {
   generate->add_option("--profile", gen.profile, "Hand profile name (default, paper) or .json");
   generate->add_option("--tess", gen.tess, "Quads per patch side (2..64, default 8)")
       ->transform(wholeNumber(hs::kMinTess, hs::kMaxTess));
-  generate->add_option("--mesh", mesh_format, "Mesh output: ply, obj, npy or none")
-      ->check(oneOf({"ply", "obj", "npy", "none"}));
+  generate
+      ->add_option("--mesh", mesh_format, "Mesh output: " + choices(hs::meshFormatNames(), " or "))
+      ->check(oneOf(hs::meshFormatNames()));
   generate
       ->add_option("--maps", maps,
-                   "Maps, a comma list: exr (default: depth, normals, parts), png16 (16-bit "
-                   "depth in mm), depth-exr (the depth alone as channel Y, for OpenCV and other "
-                   "image readers); or none")
+                   "Maps, a comma list: " +
+                       choices(hs::mapFormatNames(), ", ",
+                               {{"exr", "default: depth, normals, parts"},
+                                {"png16", "16-bit depth in mm"},
+                                {"depth-exr", "the depth alone as channel Y, for OpenCV and "
+                                              "other image readers"}}) +
+                       "; or none")
       ->check([](const std::string& text) {
         try {
           hs::OutputOptions scratch;
@@ -364,8 +387,8 @@ int main(int argc, char** argv) {
         }
       });
   generate->add_option("--camera", gen.view.cameras,
-                       "Camera preset (back, palm, thumb, little, tips), 'all', a comma list, or "
-                       "a camera JSON file");
+                       "Camera preset (" + choices(hs::cameraPresetNames(), ", ") +
+                           "), 'all', a comma list, or a camera JSON file");
   generate->add_option("--size", size, "Map size WxH (default 256x256)")
       ->check([](const std::string& text) {
         try {
@@ -375,8 +398,9 @@ int main(int argc, char** argv) {
           return std::string(e.what());
         }
       });
-  generate->add_option("--exr-compression", codec, "EXR codec: none, rle, zips, zip, piz")
-      ->check(oneOf({"none", "rle", "zips", "zip", "piz"}));
+  generate
+      ->add_option("--exr-compression", codec, "EXR codec: " + choices(hs::exrCodecNames(), ", "))
+      ->check(oneOf(hs::exrCodecNames()));
   generate
       ->add_option("--exr-zip-level", gen.outputs.exr_zip_level,
                    "zlib level of the zip and zips codecs, 1 (fastest) .. 9 (smallest); default 3")
@@ -400,8 +424,8 @@ int main(int argc, char** argv) {
                      "Also write controlnets/<index>.json");
   generate
       ->add_option("--backend", backend,
-                   "auto (OpenCL if usable, else oneTBB), opencl, tbb, serial")
-      ->check(oneOf({"auto", "opencl", "tbb", "serial"}));
+                   choices(hs::backendNames(), ", ", {{"auto", "OpenCL if usable, else oneTBB"}}))
+      ->check(oneOf(hs::backendNames()));
   generate
       ->add_option("--cl-device", gen.cl_device,
                    "OpenCL device index (see 'handsynth devices'; default "
@@ -415,9 +439,9 @@ int main(int argc, char** argv) {
                            "and lock; 'slurm': I and N from SLURM_ARRAY_TASK_ID/COUNT");
   generate
       ->add_option("--format", gen.rows.format,
-                   "Pose file format: csv or npy (default: from the extension; needed for "
-                   "--poses -, standard input)")
-      ->check(oneOf({"csv", "npy"}));
+                   "Pose file format: " + choices(hs::poseFormatNames(), " or ") +
+                       " (default: from the extension; needed for --poses -, standard input)")
+      ->check(oneOf(hs::poseFormatNames()));
   bool fsync_all = false;
   generate->add_flag("--fsync", fsync_all,
                      "fsync every file before its rename and its directory after (power-cut "
@@ -438,7 +462,8 @@ int main(int argc, char** argv) {
   CLI::Option* setup_opt =
       generate
           ->add_option("--camera-setup", gen.view.setup,
-                       "With --views: sphere (default), egocentric, desk, third-person")
+                       "With --views: " +
+                           choices(hs::SampledCameras::setupNames(), ", ", {{"sphere", "default"}}))
           ->check(oneOf(hs::SampledCameras::setupNames()));
   CLI::Option* fit_opt =
       generate
@@ -458,23 +483,30 @@ int main(int argc, char** argv) {
   for (CLI::Option* o : {setup_opt, fit_opt, camseed_opt, minpx_opt}) o->needs(views_opt);
   generate
       ->add_option("--joint-order", gen.joint_order,
-                   "Order of the written keypoints: mediapipe21 (default), ho3d21 (MANO 16 + "
-                   "tips), interhand21, rhd21")
+                   "Order of the written keypoints: " +
+                       choices(hs::jointOrderNames(), ", ",
+                               {{"mediapipe21", "default"}, {"ho3d21", "MANO 16 + tips"}}))
       ->check(oneOf(hs::jointOrderNames()));
   std::string hand = "right";
   generate
       ->add_option("--hand", hand,
-                   "right (default), left (the right hand mirrored in x), or both (per pose)")
+                   choices(hs::handSideNames(), ", or ",
+                           {{"right", "default"},
+                            {"left", "the right hand mirrored in x"},
+                            {"both", "per pose"}}))
       ->check(oneOf(hs::handSideNames()));
 
   hs::SampleJobOptions samp;
-  std::string samp_mode = "prior";
+  std::string samp_mode = hs::sampleModeName(hs::SampleMode::kPrior);
   SamplerFlags samp_flags;
-  CLI::App* sample = app.add_subcommand("sample", "Draw poses (uniform, prior, gestures, "
-                                                  "sequence) into a .csv or .npy pose file");
+  CLI::App* sample =
+      app.add_subcommand("sample", "Draw poses (" + choices(hs::sampleModeNames(), ", ") +
+                                       ") into a .csv or .npy pose file");
   sample->add_option("--out", samp.out, "Pose file to write (.csv or .npy)")->required();
-  sample->add_option("--mode", samp_mode, "uniform, prior (default), gestures or sequence")
-      ->check(oneOf({"uniform", "prior", "gestures", "sequence"}));
+  sample
+      ->add_option("--mode", samp_mode,
+                   choices(hs::sampleModeNames(), " or ", {{"prior", "default"}}))
+      ->check(oneOf(hs::sampleModeNames()));
   sample->add_option("--profile", samp.profile, "Hand profile name or .json path");
   sample->add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")
       ->transform(wholeNumber(0, 1024));

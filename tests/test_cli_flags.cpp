@@ -2,7 +2,18 @@
 // and info takes decimal digits in its range only (no sign, blank, base prefix, fraction, or a
 // value past its type: CLI11 alone wraps "-1" to 2^64 - 1 and clamps overflow), naming the
 // flag and the value; malformed --weights lists and --shard values; a sequence with fewer than
-// two gestures of positive weight. Each writes nothing.
+// two gestures of positive weight; an unknown value of a flag with a fixed list of names is
+// refused listing exactly the library's names. Each writes nothing.
+#include "host/eval/evaluator_factory.h"
+#include "host/io/exr_io.h"
+#include "host/model/hand_side.h"
+#include "host/poses/pose_source.h"
+#include "host/poses/sampler.h"
+#include "host/render/camera.h"
+#include "host/render/keypoints.h"
+#include "host/render/sampled_cameras.h"
+#include "host/sinks/sinks.h"
+#include "host/util/names.h"
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>
@@ -150,6 +161,102 @@ TEST(CliFlags, MalformedShardsAreRefused) {
                   {"--shard: '", "is not a non-negative integer"});
   expectRefused(dir, generate + " --shard ''", {"--shard: '': expected I/N"});
   expectRefused(dir, generate + " --shard 3/3", {"--shard: shard 3 of 3"});
+}
+
+// Every flag that takes one of a fixed list of names: an unknown value is refused with a
+// message listing the library's names (in its order), and the help of the flag lists each.
+TEST(CliFlags, UnknownNamesAreRefusedListingTheLibrarysNames) {
+  TempDir dir;
+  const std::string generate =
+      "generate --poses " + hs_test::dataFile("gestures.csv") + " --out " + dir / "g";
+  const std::string sample = "sample --out " + dir / "s.csv";
+  const struct {
+    std::string command, flag;
+    const std::vector<std::string>& names;
+  } lists[] = {
+      {sample, "--mode", hs::sampleModeNames()},
+      {sample, "--shapes", hs::shapeModeNames()},
+      {"generate --out " + dir / "g", "--sample", hs::sampleModeNames()},
+      {generate, "--mesh", hs::meshFormatNames()},
+      {generate, "--exr-compression", hs::exrCodecNames()},
+      {generate, "--backend", hs::backendNames()},
+      {generate, "--format", hs::poseFormatNames()},
+      {generate, "--joint-order", hs::jointOrderNames()},
+      {generate, "--hand", hs::handSideNames()},
+      {generate + " --views 2", "--camera-setup", hs::SampledCameras::setupNames()},
+  };
+  for (const auto& l : lists) {
+    SCOPED_TRACE(l.flag);
+    ASSERT_FALSE(l.names.empty());
+    // CLI11's IsMember: "--flag: bogus not in {a,b,c}".
+    expectRefused(dir, l.command + " " + l.flag + " bogus",
+                  {l.flag + ": bogus not in {" + hs::joinNames(l.names, ",") + "}"});
+    const std::string help = hs_test::runCli(l.command + " --help").output;
+    const size_t at = help.find("  " + l.flag + " ");
+    ASSERT_NE(at, std::string::npos) << help;
+    std::string entry = help.substr(at, help.find("\n  -", at + 1) - at);
+    entry = entry.substr(entry.find('}') + 1); // the description, after CLI11's {a,b,c}
+    for (const std::string& name : l.names)
+      EXPECT_NE(entry.find(name), std::string::npos) << name << " not in: " << entry;
+  }
+  // --maps is a comma list, checked by the library's parser; its message lists its names.
+  expectRefused(dir, generate + " --maps exr,bogus",
+                {"--maps: unknown map format 'bogus' in 'exr,bogus' (a comma list of " +
+                 hs::joinNames(hs::mapFormatNames()) + "; or none)"});
+  // --camera takes presets, 'all', a list or a file: an unknown preset lists the presets.
+  expectRefused(dir, generate + " --camera bogus",
+                {"unknown camera preset \"bogus\" (presets: " +
+                 hs::joinNames(hs::cameraPresetNames()) + ", or"});
+  const std::string help = hs_test::runCli("generate --help").output;
+  for (const char* flag : {"--maps", "--camera"}) {
+    const size_t at = help.find(std::string("  ") + flag + " ");
+    ASSERT_NE(at, std::string::npos) << help;
+    const std::string entry = help.substr(at, help.find("\n  -", at + 1) - at);
+    const std::vector<std::string>& names =
+        flag == std::string("--maps") ? hs::mapFormatNames() : hs::cameraPresetNames();
+    for (const std::string& name : names)
+      EXPECT_NE(entry.find(name), std::string::npos) << name << " not in: " << entry;
+  }
+}
+
+// The library's parsers refuse an unknown name listing the same names.
+TEST(CliFlags, ParsersListTheirNamesForAnUnknownValue) {
+  auto message = [](auto parse) {
+    try {
+      parse();
+    } catch (const hs::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string bogus = "bogus";
+  const struct {
+    std::string message;
+    const std::vector<std::string>& names;
+  } cases[] = {
+      {message([&] { hs::parseSampleMode(bogus); }), hs::sampleModeNames()},
+      {message([&] { hs::parseShapeMode(bogus); }), hs::shapeModeNames()},
+      {message([&] { hs::parseMeshFormat(bogus); }), hs::meshFormatNames()},
+      {message([&] { hs::parseExrCodec(bogus); }), hs::exrCodecNames()},
+      {message([&] { hs::parseBackend(bogus); }), hs::backendNames()},
+      {message([&] { hs::parseHandSide(bogus); }), hs::handSideNames()},
+      {message([&] { hs::jointOrder(bogus); }), hs::jointOrderNames()},
+  };
+  for (const auto& c : cases) {
+    EXPECT_NE(c.message.find("'bogus'"), std::string::npos) << c.message;
+    EXPECT_NE(c.message.find(hs::joinNames(c.names)), std::string::npos) << c.message;
+  }
+  // Each name parses, to the enum value of its position.
+  for (size_t i = 0; i < hs::sampleModeNames().size(); ++i)
+    EXPECT_EQ(size_t(hs::parseSampleMode(hs::sampleModeNames()[i])), i);
+  for (size_t i = 0; i < hs::shapeModeNames().size(); ++i)
+    EXPECT_EQ(size_t(hs::parseShapeMode(hs::shapeModeNames()[i])), i);
+  for (size_t i = 0; i < hs::meshFormatNames().size(); ++i)
+    EXPECT_EQ(size_t(hs::parseMeshFormat(hs::meshFormatNames()[i])), i);
+  for (size_t i = 0; i < hs::exrCodecNames().size(); ++i)
+    EXPECT_EQ(size_t(hs::parseExrCodec(hs::exrCodecNames()[i])), i);
+  for (size_t i = 0; i < hs::backendNames().size(); ++i)
+    EXPECT_EQ(size_t(hs::parseBackend(hs::backendNames()[i])), i);
 }
 
 } // namespace

@@ -4,15 +4,19 @@
 #include "host/eval/cl_evaluator.h"
 #include "host/eval/cl_fork.h"
 #include "host/util/error.h"
+#include "host/util/names.h"
 
 namespace hs {
 
+const std::vector<std::string>& backendNames() {
+  static const std::vector<std::string> names = {"auto", "opencl", "tbb", "serial"};
+  return names;
+}
+
 Backend parseBackend(const std::string& name) {
-  if (name == "auto") return Backend::kAuto;
-  if (name == "opencl") return Backend::kOpenCl;
-  if (name == "tbb") return Backend::kTbb;
-  if (name == "serial") return Backend::kSerial;
-  throw Error("unknown back end '" + name + "' (auto, opencl, tbb, serial)");
+  for (size_t i = 0; i < backendNames().size(); ++i)
+    if (name == backendNames()[i]) return Backend(i);
+  throw Error("unknown back end '" + name + "' (" + joinNames(backendNames()) + ")");
 }
 
 bool openClBuiltIn() {

@@ -7,11 +7,14 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace hs {
 
 enum class Backend { kAuto, kOpenCl, kTbb, kSerial };
-// "auto" | "opencl" | "tbb" | "serial"; throws hs::Error naming the value otherwise.
+// "auto" | "opencl" | "tbb" | "serial" (backendNames(), in enum order); throws hs::Error naming
+// the value and listing them otherwise.
+const std::vector<std::string>& backendNames();
 Backend parseBackend(const std::string& name);
 // True when this build has the OpenCL evaluator (HANDSYNTH_WITH_OPENCL).
 bool openClBuiltIn();

@@ -2,6 +2,7 @@
 
 #include "host/util/error.h"
 #include "host/util/file_util.h"
+#include "host/util/names.h"
 #include "kernels/hand_model.h"
 
 #include <Iex.h>
@@ -47,8 +48,6 @@ constexpr CodecName kCodecs[] = {
     {"zips", ExrCodec::kZips, Imf::ZIPS_COMPRESSION}, {"zip", ExrCodec::kZip, Imf::ZIP_COMPRESSION},
     {"piz", ExrCodec::kPiz, Imf::PIZ_COMPRESSION},
 };
-
-constexpr const char* kValidCodecs = "none, rle, zips, zip, piz";
 
 Imf::Compression toCompression(ExrCodec codec) {
   for (const CodecName& c : kCodecs)
@@ -140,15 +139,24 @@ char* base(const void* p) {
 
 } // namespace
 
+const std::vector<std::string>& exrCodecNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const CodecName& c : kCodecs) out.push_back(c.name);
+    return out;
+  }();
+  return names;
+}
+
 ExrCodec parseExrCodec(const std::string& name) {
   for (const CodecName& c : kCodecs)
     if (name == c.name) return c.codec;
+  const std::string valid = joinNames(exrCodecNames());
   if (name == "pxr24")
-    throw Error("EXR codec pxr24 rounds FLOAT channels (Z) to 24 bits; lossless codecs: " +
-                std::string(kValidCodecs));
+    throw Error("EXR codec pxr24 rounds FLOAT channels (Z) to 24 bits; lossless codecs: " + valid);
   if (name == "b44" || name == "b44a" || name == "dwaa" || name == "dwab")
-    throw Error("EXR codec " + name + " is lossy; lossless codecs: " + std::string(kValidCodecs));
-  throw Error("unknown EXR codec '" + name + "'; lossless codecs: " + std::string(kValidCodecs));
+    throw Error("EXR codec " + name + " is lossy; lossless codecs: " + valid);
+  throw Error("unknown EXR codec '" + name + "'; lossless codecs: " + valid);
 }
 
 const char* exrCodecName(ExrCodec codec) {

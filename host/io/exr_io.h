@@ -15,6 +15,7 @@ namespace hs {
 // channels, and Z is FLOAT, to 24 bits), b44/b44a/dwaa/dwab are lossy and rejected. Throws
 // hs::Error listing the valid names.
 enum class ExrCodec { kNone, kRle, kZips, kZip, kPiz };
+const std::vector<std::string>& exrCodecNames(); // the lossless ones, in enum order
 ExrCodec parseExrCodec(const std::string& name);
 const char* exrCodecName(ExrCodec codec);
 // zip (zlib, 16-scanline blocks) is both faster and smaller than zips (one scanline per block)

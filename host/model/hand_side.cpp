@@ -1,6 +1,7 @@
 #include "host/model/hand_side.h"
 
 #include "host/util/error.h"
+#include "host/util/names.h"
 #include "host/util/random.h"
 
 namespace hs {
@@ -20,7 +21,7 @@ const std::vector<std::string>& handSideNames() {
 HandSide parseHandSide(const std::string& name) {
   for (size_t i = 0; i < handSideNames().size(); ++i)
     if (name == handSideNames()[i]) return kSides[i];
-  throw Error("hand: unknown value '" + name + "' (right, left, both)");
+  throw Error("hand: unknown value '" + name + "' (" + joinNames(handSideNames()) + ")");
 }
 
 const char* handSideName(HandSide side) {

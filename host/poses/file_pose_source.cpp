@@ -4,6 +4,7 @@
 
 #include "host/poses/pose_io.h"
 #include "host/util/error.h"
+#include "host/util/names.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -184,18 +185,29 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
   rows_read_ += out.count;
 }
 
+const std::vector<std::string>& poseFormatNames() {
+  static const std::vector<std::string> names = {"csv", "npy"};
+  return names;
+}
+
 std::unique_ptr<PoseSource> openPoseFile(const std::string& path, const HandProfile& profile,
                                          const PoseFileOptions& options) {
   std::unique_ptr<FilePoseSource> source;
   const std::string& format = options.format;
+  const std::vector<std::string>& names = poseFormatNames(); // csv, npy
   if (path == "-" && format.empty())
-    throw Error("--poses -: give the format of standard input with --format csv|npy");
-  if (format == "csv" || (format.empty() && endsWithIgnoreCase(path, ".csv")))
+    throw Error("--poses -: give the format of standard input with --format " +
+                joinNames(names, "|"));
+  auto is = [&](const std::string& name) {
+    return format == name || (format.empty() && endsWithIgnoreCase(path, "." + name));
+  };
+  if (is(names[0]))
     source = makeCsvPoseSource(path, profile, options);
-  else if (format == "npy" || (format.empty() && endsWithIgnoreCase(path, ".npy")))
+  else if (is(names[1]))
     source = makeNpyPoseSource(path, profile, options);
   else
-    throw Error(path + ": unknown pose file type (expected a .csv or .npy file)");
+    throw Error(path + ": unknown pose file type (expected a ." + joinNames(names, " or .") +
+                " file)");
   source->seekToFirst();
   return source;
 }

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace hs {
 
@@ -45,6 +46,9 @@ struct PoseFileOptions {
   bool allow_duplicate_ids = false; // two rows with one CSV id: else an error naming both rows
   std::string format; // "csv" or "npy"; empty: from the file name's extension ("-" needs one)
 };
+
+// The pose file formats of PoseFileOptions::format, "csv" and "npy" (also the extensions).
+const std::vector<std::string>& poseFormatNames();
 
 // Opens a pose file by extension, or by options.format: ".csv" (read line by line) or ".npy"
 // (chunked reads), memory bounded by the chunk, not the file. "-" is standard input (format

@@ -7,6 +7,7 @@
 #include "host/util/file_util.h"
 #include "host/util/hash.h"
 #include "host/util/json_text.h"
+#include "host/util/names.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -62,25 +63,35 @@ bool isArticulation(int dof) {
 
 } // namespace
 
+const std::vector<std::string>& sampleModeNames() {
+  static const std::vector<std::string> names = {"uniform", "prior", "gestures", "sequence"};
+  return names;
+}
+
 const char* sampleModeName(SampleMode mode) {
-  switch (mode) {
-  case SampleMode::kUniform:
-    return "uniform";
-  case SampleMode::kPrior:
-    return "prior";
-  case SampleMode::kGestures:
-    return "gestures";
-  case SampleMode::kSequence:
-    return "sequence";
-  }
-  return "?";
+  return sampleModeNames()[size_t(mode)].c_str();
 }
 
 SampleMode parseSampleMode(const std::string& name) {
-  for (SampleMode m :
-       {SampleMode::kUniform, SampleMode::kPrior, SampleMode::kGestures, SampleMode::kSequence})
-    if (name == sampleModeName(m)) return m;
-  throw Error("--mode: unknown sampling mode '" + name + "' (uniform, prior, gestures, sequence)");
+  for (size_t i = 0; i < sampleModeNames().size(); ++i)
+    if (name == sampleModeNames()[i]) return SampleMode(i);
+  throw Error("--mode: unknown sampling mode '" + name + "' (" + joinNames(sampleModeNames()) +
+              ")");
+}
+
+const std::vector<std::string>& shapeModeNames() {
+  static const std::vector<std::string> names = {"mean", "sample"};
+  return names;
+}
+
+const char* shapeModeName(ShapeMode mode) {
+  return shapeModeNames()[size_t(mode)].c_str();
+}
+
+ShapeMode parseShapeMode(const std::string& name) {
+  for (size_t i = 0; i < shapeModeNames().size(); ++i)
+    if (name == shapeModeNames()[i]) return ShapeMode(i);
+  throw Error("shapes: unknown value '" + name + "' (" + joinNames(shapeModeNames()) + ")");
 }
 
 PoseSampler::PoseSampler(const HandProfile& profile, SamplerOptions options, PenetrationCheck check)
@@ -426,7 +437,7 @@ std::string PoseSampler::settingsJson() const {
   if (o.shapes == ShapeMode::kSample) { // absent: the mean shape (records from before shapes)
     s += ',';
     appendKey(s, "shapes");
-    appendJsonString(s, "sample");
+    appendJsonString(s, shapeModeName(o.shapes));
   }
   s += ',';
   appendKey(s, "max_penetration_mm");

@@ -42,9 +42,15 @@ namespace hs {
 enum class SampleMode { kUniform, kPrior, kGestures, kSequence };
 enum class ShapeMode { kMean, kSample };
 
-// "uniform", "prior", "gestures", "sequence"; parseSampleMode throws hs::Error on other names.
+// "uniform", "prior", "gestures", "sequence" (sampleModeNames(), in enum order);
+// parseSampleMode throws hs::Error naming the value and listing them on other names.
+const std::vector<std::string>& sampleModeNames();
 const char* sampleModeName(SampleMode mode);
 SampleMode parseSampleMode(const std::string& name);
+// "mean", "sample" (shapeModeNames(), in enum order); parseShapeMode likewise.
+const std::vector<std::string>& shapeModeNames();
+const char* shapeModeName(ShapeMode mode);
+ShapeMode parseShapeMode(const std::string& name);
 
 struct SamplerOptions {
   SampleMode mode = SampleMode::kPrior;

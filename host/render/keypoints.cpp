@@ -1,6 +1,7 @@
 #include "host/render/keypoints.h"
 
 #include "host/util/error.h"
+#include "host/util/names.h"
 
 #include <algorithm>
 #include <array>
@@ -26,8 +27,7 @@ const JointOrder& jointOrder(const std::string& name) {
   if (name == "ho3d21") return ho3d;
   if (name == "interhand21") return interhand;
   if (name == "rhd21") return rhd;
-  throw Error("--joint-order: unknown order '" + name +
-              "' (mediapipe21, ho3d21, interhand21, rhd21)");
+  throw Error("--joint-order: unknown order '" + name + "' (" + joinNames(jointOrderNames()) + ")");
 }
 
 const std::array<const char*, HS_NUM_JOINTS>& keypointNames() {

@@ -4,6 +4,7 @@
 #include "host/model/layout.h"
 #include "host/render/keypoints.h"
 #include "host/util/error.h"
+#include "host/util/names.h"
 #include "host/util/random.h"
 
 #include <algorithm>
@@ -84,8 +85,8 @@ SampledCameras::SampledCameras(CameraSampling options) : options_(std::move(opti
   else if (o.setup == "third-person") // a camera across the room
     sector_ = {0, 360, -20, 45, 600, 1200, 1.2, 2.0, 10};
   else
-    throw Error("--camera-setup: unknown setup '" + o.setup +
-                "' (sphere, egocentric, desk, third-person)");
+    throw Error("--camera-setup: unknown setup '" + o.setup + "' (" + joinNames(setupNames()) +
+                ")");
 }
 
 void SampledCameras::camerasFor(size_t index, const float* pose_file_units, const HsRig& rig,

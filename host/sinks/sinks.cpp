@@ -2,31 +2,41 @@
 
 #include "host/util/error.h"
 #include "host/util/file_util.h"
+#include "host/util/names.h"
 
 #include <cstdio>
 
 namespace hs {
 
+const std::vector<std::string>& meshFormatNames() {
+  static const std::vector<std::string> names = {"ply", "obj", "npy", "none"};
+  return names;
+}
+
 MeshFormat parseMeshFormat(const std::string& name) {
-  if (name == "ply") return MeshFormat::kPly;
-  if (name == "obj") return MeshFormat::kObj;
-  if (name == "npy") return MeshFormat::kNpy;
-  if (name == "none") return MeshFormat::kNone;
-  throw Error("unknown mesh format '" + name + "' (ply, obj, npy, none)");
+  for (size_t i = 0; i < meshFormatNames().size(); ++i)
+    if (name == meshFormatNames()[i]) return MeshFormat(i);
+  throw Error("unknown mesh format '" + name + "' (" + joinNames(meshFormatNames()) + ")");
+}
+
+const std::vector<std::string>& mapFormatNames() {
+  static const std::vector<std::string> names = {"exr", "png16", "depth-exr"};
+  return names;
 }
 
 void parseMapFormats(const std::string& list, OutputOptions& o) {
   o.maps = o.depth_png16 = o.depth_exr = false;
   if (list == "none") return;
-  const std::string valid = " (a comma list of exr, png16, depth-exr; or none)";
+  const std::string valid = " (a comma list of " + joinNames(mapFormatNames()) + "; or none)";
+  bool* const flags[] = {&o.maps, &o.depth_png16, &o.depth_exr}; // in mapFormatNames() order
+  static_assert(sizeof flags / sizeof flags[0] == 3);
   size_t start = 0;
   while (true) {
     const size_t comma = list.find(',', start);
     const std::string item = list.substr(start, comma == std::string::npos ? comma : comma - start);
-    bool* flag = item == "exr"         ? &o.maps
-                 : item == "png16"     ? &o.depth_png16
-                 : item == "depth-exr" ? &o.depth_exr
-                                       : nullptr;
+    bool* flag = nullptr;
+    for (size_t i = 0; i < mapFormatNames().size(); ++i)
+      if (item == mapFormatNames()[i]) flag = flags[i];
     if (!flag) throw Error("unknown map format '" + item + "' in '" + list + "'" + valid);
     if (*flag) throw Error("map format '" + item + "' twice in '" + list + "'" + valid);
     *flag = true;

@@ -13,7 +13,9 @@
 namespace hs {
 
 enum class MeshFormat { kPly, kObj, kNpy, kNone };
-// "ply" | "obj" | "npy" | "none"; throws hs::Error naming the value otherwise.
+// "ply" | "obj" | "npy" | "none" (meshFormatNames(), in enum order); throws hs::Error naming the
+// value and listing them otherwise.
+const std::vector<std::string>& meshFormatNames();
 MeshFormat parseMeshFormat(const std::string& name);
 
 // Which outputs a run writes (docs/conventions.md "Outputs").
@@ -32,8 +34,9 @@ struct OutputOptions {
   bool controlnets = false;
 };
 
-// `--maps`: "none", or a comma list of "exr", "png16", "depth-exr" (each at most once) ->
-// maps, depth_png16, depth_exr. Throws hs::Error naming the value otherwise.
+// `--maps`: "none", or a comma list of "exr", "png16", "depth-exr" (mapFormatNames(); each at
+// most once) -> maps, depth_png16, depth_exr. Throws hs::Error naming the value otherwise.
+const std::vector<std::string>& mapFormatNames();
 void parseMapFormats(const std::string& list, OutputOptions& options);
 
 // The sinks `options` asks for, in the order they run; the manifest is always last (it lists

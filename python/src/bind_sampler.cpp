@@ -20,10 +20,6 @@ namespace hs::python {
 
 namespace {
 
-const char* shapeModeName(ShapeMode mode) {
-  return mode == ShapeMode::kSample ? "sample" : "mean";
-}
-
 py::dict sample(uint64_t count, const std::string& mode, uint64_t seed, uint64_t first,
                 const std::string& profile, const std::string& shapes, double rotation_deg,
                 double translation_mm, double max_penetration_mm, int max_attempts,
@@ -58,9 +54,7 @@ py::dict sample(uint64_t count, const std::string& mode, uint64_t seed, uint64_t
   o.dip_pip_ratio = dip_pip_ratio;
   o.dip_noise_deg = dip_noise_deg;
   o.mcp_correlation = mcp_correlation;
-  if (shapes != "mean" && shapes != "sample")
-    throw Error("shapes: unknown value '" + shapes + "' (mean, sample)");
-  o.shapes = shapes == "sample" ? ShapeMode::kSample : ShapeMode::kMean;
+  o.shapes = parseShapeMode(shapes);
   const auto N = py::ssize_t(count);
   auto poses = newArray<float>({N, kNumDofs});
   auto shape_array = newArray<float>({N, kShapeDims});

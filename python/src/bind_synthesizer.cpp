@@ -24,11 +24,9 @@ namespace hs::python {
 
 namespace {
 
-// The name parseBackend takes for `backend` (the parser is the one source of the names).
+// The name parseBackend takes for `backend` (backendNames(), in enum order).
 const char* backendName(Backend backend) {
-  for (const char* name : {"auto", "opencl", "tbb", "serial"})
-    if (parseBackend(name) == backend) return name;
-  return "?";
+  return backendNames()[size_t(backend)].c_str();
 }
 
 // Poses as the library takes them: (N, 26) or (26,) float32, or (N, 38) / (38,) with the 12
