@@ -48,8 +48,7 @@ std::string controlNetJson(const Topology& topo, const HsRig& rig, const float* 
       for (int j = 0; j < 4; ++j) {
         if (j) out += ',';
         appendFloats(out,
-                     ctrl + size_t(info.slot) * kCtrlFloatsPerPatch +
-                         (size_t(i) * 4 + size_t(j)) * HS_FLOATS_PER_CTRL_POINT,
+                     ctrl + size_t(info.slot) * kCtrlFloatsPerPatch + size_t(hs_point_floats(i, j)),
                      HS_FLOATS_PER_CTRL_POINT);
       }
       out += ']';

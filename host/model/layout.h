@@ -10,7 +10,7 @@
 namespace hs {
 
 // Control points: patch p, point [i][j] (i across the bone, u; j along it, v) at
-//   ((p * HS_CTRL_PER_PATCH) + i * 4 + j) * HS_FLOATS_PER_CTRL_POINT: x y z w.
+//   hs_patch_floats(p) + hs_point_floats(i, j) (kernels/hs_layout.h): x y z w.
 constexpr size_t kCtrlFloatsPerPatch = size_t(HS_CTRL_PER_PATCH) * HS_FLOATS_PER_CTRL_POINT;
 constexpr size_t kCtrlFloatsPerPose = size_t(HS_NUM_PATCHES) * kCtrlFloatsPerPatch;
 // Joints: 21 x (x, y, z) mm, MediaPipe order.

@@ -1,5 +1,7 @@
 #include "host/model/palm.h"
 
+#include "host/model/layout.h"
+
 #include <cmath>
 #include <vector>
 
@@ -166,15 +168,17 @@ void buildPalmSheet(HsRig& rig, const PalmParams& pp) {
   {
     float dofs[HS_NUM_DOFS] = {0};
     HsSkeleton sk;
-    std::vector<float> net(size_t(HS_NUM_PATCHES) * HS_CTRL_PER_PATCH * 4);
+    std::vector<float> net(kCtrlFloatsPerPose);
     hs_skeleton(&rig, dofs, &sk);
     hs_control_net(&rig, &sk, net.data());
-    const size_t stride = HS_CTRL_PER_PATCH * 4;
+    // Chain k's bone 1 (its first movable bone): upper and bottom patch.
+    auto bone1 = [&](int chain, int side) {
+      const int upper = hs_chain_slot(chain, hs_upper_patch(1));
+      return hs_patch(net.data(), side ? hs_bottom_of(upper) : upper);
+    };
     for (int k = 1; k <= 3; ++k) {
-      const float* left = net.data() + (size_t(k) * HS_PATCHES_PER_CHAIN + 2) * stride;
-      const float* right = net.data() + (size_t(k + 1) * HS_PATCHES_PER_CHAIN + 2) * stride;
-      HsVec3 a = hs_palm_row2(left, left + stride, 2, rig.palm_handle_ratio, 0);
-      HsVec3 b = hs_palm_row2(right, right + stride, 1, rig.palm_handle_ratio, 0);
+      HsVec3 a = hs_palm_row2(bone1(k, 0), bone1(k, 1), 2, rig.palm_handle_ratio, 0);
+      HsVec3 b = hs_palm_row2(bone1(k + 1, 0), bone1(k + 1, 1), 1, rig.palm_handle_ratio, 0);
       V3 mean = {0.5 * (double(a.x) + b.x), 0.5 * (double(a.y) + b.y), 0.5 * (double(a.z) + b.z)};
       store(rig.palm_web_handle[0][k], mean - web[k]);
     }
@@ -196,8 +200,11 @@ void buildPalmSheet(HsRig& rig, const PalmParams& pp) {
     }
   }
 
-  // Forearm (8 patches continuing the wrist row backward, +z) and the end dome.
-  float forearm[8][HS_CTRL_PER_PATCH * 4];
+  // Forearm (8 patches continuing the wrist row backward, +z) and the end dome: rig.rigid[m]
+  // is slot HS_PALM_PROX_BACK + m.
+  constexpr int kRigidForearm = HS_FOREARM - HS_PALM_PROX_BACK;
+  constexpr int kRigidDome = HS_PALM_DOME - HS_PALM_PROX_BACK;
+  float forearm[8][HS_FLOATS_PER_PATCH];
   const V3 centre_w = {0.5 * (x_lo + x_hi), pp.wrist.centre_y, pp.wrist.z};
   const double len = pp.forearm_length;
   const V3 centre_e = centre_w + V3{0, 0, len};
@@ -211,22 +218,24 @@ void buildPalmSheet(HsRig& rig, const PalmParams& pp) {
       V3 rows[4] = {e, e - V3{0, 0, len / 3.0}, w + V3{0, 0, len / 3.0}, w};
       for (int j = 0; j < 4; ++j) {
         int jj = palmar ? 3 - j : j; // palmar: v reversed, as every bottom patch
-        float* q = forearm[m] + (i * 4 + jj) * 4;
+        float* q = forearm[m] + hs_point_floats(i, jj);
         q[0] = float(rows[j].x), q[1] = float(rows[j].y), q[2] = float(rows[j].z), q[3] = 1.0f;
       }
     }
     for (int i = 0; i < HS_CTRL_PER_PATCH; ++i)
-      for (int x = 0; x < 3; ++x) rig.rigid[8 + m][i][x] = forearm[m][i * 4 + x];
+      for (int x = 0; x < 3; ++x)
+        rig.rigid[kRigidForearm + m][i][x] = forearm[m][i * HS_FLOATS_PER_CTRL_POINT + x];
   }
   const float ones[4] = {1, 1, 1, 1};
   for (int m = 0; m < 8; ++m) {
-    float cap[HS_CTRL_PER_PATCH * 4];
+    float cap[HS_FLOATS_PER_PATCH];
     const bool palmar = m >= 4;
     HsVec3 centre = hs_v3(float(centre_e.x), float(centre_e.y), float(centre_e.z));
     hs_cap_upper(cap, forearm[m], palmar ? 3 : 0, palmar ? 0 : 1, centre, hs_v3(0, 0, 1),
                  float(pp.end_dome), ones);
     for (int i = 0; i < HS_CTRL_PER_PATCH; ++i)
-      for (int x = 0; x < 3; ++x) rig.rigid[16 + m][i][x] = cap[i * 4 + x];
+      for (int x = 0; x < 3; ++x)
+        rig.rigid[kRigidDome + m][i][x] = cap[i * HS_FLOATS_PER_CTRL_POINT + x];
   }
 }
 

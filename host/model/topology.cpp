@@ -46,24 +46,31 @@ void add(std::vector<PatchInfo>& table, std::string bone, const char* side, int 
                    hs_patch_collapse(slot), -1, body});
 }
 
-// Slots of chain c: bone b's upper patch at c * 12 + 2 b (bottom + 1), tip cap 8, wrist cap 10.
+// The upper patch's slot, or (side 1) its bottom patch's (kernels/hs_layout.h).
+int sideSlot(int upper, int side) {
+  return side ? hs_bottom_of(upper) : upper;
+}
+
+// Chain c's patches: per bone its upper and bottom patch, the tip cap's and the wrist cap's, at
+// the kernel's slots (hs_chain_slot, hs_upper_patch, HS_PATCH_TIP_CAP, HS_PATCH_WRIST_CAP).
 // first_bone: 0 (tubes: the fixed bone too) or the first bone that is not palm.
 void addChain(std::vector<PatchInfo>& table, int c, int first_bone, bool wrist_cap) {
   const std::string chain = chainNames()[c];
-  const int root = hs_chain_root_joint(c), base = c * HS_PATCHES_PER_CHAIN;
+  const int root = hs_chain_root_joint(c);
   for (int b = first_bone; b < HS_BONES_PER_CHAIN; ++b) {
     int from = b == 0 ? 0 : root + b - 1, to = b == 0 ? root : root + b;
     for (int s = 0; s < 2; ++s)
       add(table, chain + boneSuffix(c, b), s ? "bottom" : "upper", c, c * HS_BONES_PER_CHAIN + b,
-          from, to, bonePart(c, b), base + 2 * b + s, b == 0 ? kPalmBody : c);
+          from, to, bonePart(c, b), hs_chain_slot(c, sideSlot(hs_upper_patch(b), s)),
+          b == 0 ? kPalmBody : c);
   }
   for (int s = 0; s < 2; ++s)
     add(table, chain + "_tip", s ? "bottom" : "upper", c, c * HS_BONES_PER_CHAIN + 3, root + 3,
-        root + 3, bonePart(c, 3), base + HS_PATCH_TIP_CAP + s, c);
+        root + 3, bonePart(c, 3), hs_chain_slot(c, sideSlot(HS_PATCH_TIP_CAP, s)), c);
   if (wrist_cap)
     for (int s = 0; s < 2; ++s)
       add(table, chain + "_wrist", s ? "bottom" : "upper", c, c * HS_BONES_PER_CHAIN, 0, 0, 1,
-          base + HS_PATCH_WRIST_CAP + s, kPalmBody);
+          hs_chain_slot(c, sideSlot(HS_PATCH_WRIST_CAP, s)), kPalmBody);
 }
 
 std::vector<PatchInfo> patchTable(const HsRig& rig) {
@@ -77,7 +84,8 @@ std::vector<PatchInfo> patchTable(const HsRig& rig) {
       if (table[p].chain == 0) {
         PatchInfo half = table[p];
         half.bone += "_half2";
-        half.slot = HS_THUMB_HALVES + (table[p].slot - 4); // hs_first_half_slot inverts it
+        // The m-th cut patch's second half (hs_first_half_slot inverts it).
+        half.slot = hs_thumb_half(table[p].slot - hs_thumb_cut(0));
         half.collapse = hs_patch_collapse(half.slot);
         table.push_back(half);
       }
@@ -95,8 +103,9 @@ std::vector<PatchInfo> patchTable(const HsRig& rig) {
         }
     for (int h = 0; h < 2; ++h) {
       const char* name = h == 0 ? "thumb_collar_proximal" : "thumb_collar_distal";
-      add(table, name, "upper", 0, 1, 0, 2, 2, HS_COLLAR + 2 * h, kPalmBody);
-      add(table, name, "bottom", 0, 1, 0, 2, kPartThenar, HS_COLLAR + 2 * h + 1, kPalmBody);
+      add(table, name, "upper", 0, 1, 0, 2, 2, hs_collar_upper(h), kPalmBody);
+      add(table, name, "bottom", 0, 1, 0, 2, kPartThenar, hs_bottom_of(hs_collar_upper(h)),
+          kPalmBody);
     }
     const bool forearm = rig.forearm_length > 0.0f;
     const int end_part = forearm ? kPartForearm : 1;
