@@ -4,6 +4,7 @@
 // and merge refusing missing or duplicated shards. Every comparison is of whole output trees:
 // each file's bytes (the lock files are empty after a run).
 #include "host/job/run_dir.h"
+#include "host/job/run_spec.h"
 #include "tests/test_support.h"
 
 #include <gtest/gtest.h>
@@ -698,6 +699,112 @@ TEST(Runs, EveryOutputIsMergedFromOwnDirectoriesAndOverwritten) {
                 .status,
             0);
   EXPECT_EQ(treeDifference(dir / "fresh", out), "");
+}
+
+// dataset.json's "conventions" for several option sets, against text written by hand from the
+// documented conventions (docs/conventions.md "Outputs", dataset.json): the keys in order, the
+// joints in each documented order, the part names, the PNG depth scale written as an integer
+// (1, or 0 without PNG depth).
+TEST(Runs, ConventionsAreTheDocumentedTextForEveryOptionSet) {
+  auto list = [](const std::vector<std::string>& names) {
+    std::string out = "[";
+    for (size_t i = 0; i < names.size(); ++i) out += (i ? ",\"" : "\"") + names[i] + "\"";
+    return out + "]";
+  };
+  auto finger = [](const std::string& f, bool tip_first) {
+    const std::vector<std::string> base_first = {f + "_mcp", f + "_pip", f + "_dip", f + "_tip"};
+    return tip_first ? std::vector<std::string>(base_first.rbegin(), base_first.rend())
+                     : base_first;
+  };
+  const std::vector<std::string> thumb = {"thumb_cmc", "thumb_mcp", "thumb_ip", "thumb_tip"};
+  const std::vector<std::string> thumb_tip_first(thumb.rbegin(), thumb.rend());
+  auto cat = [](std::vector<std::vector<std::string>> parts) {
+    std::vector<std::string> out;
+    for (const auto& p : parts) out.insert(out.end(), p.begin(), p.end());
+    return out;
+  };
+  auto base3 = [](const std::string& f) {
+    return std::vector<std::string>{f + "_mcp", f + "_pip", f + "_dip"};
+  };
+  const std::vector<std::string> mediapipe = cat({{"wrist"},
+                                                  thumb,
+                                                  finger("index", false),
+                                                  finger("middle", false),
+                                                  finger("ring", false),
+                                                  finger("little", false)});
+  // MANO's 16 (wrist; index, middle, pinky, ring, thumb from the base), then the tips.
+  const std::vector<std::string> ho3d =
+      cat({{"wrist"},
+           base3("index"),
+           base3("middle"),
+           base3("little"),
+           base3("ring"),
+           {"thumb_cmc", "thumb_mcp", "thumb_ip"},
+           {"thumb_tip", "index_tip", "middle_tip", "ring_tip", "little_tip"}});
+  // Each finger tip to base, thumb first, then the wrist.
+  const std::vector<std::string> interhand = cat({thumb_tip_first,
+                                                  finger("index", true),
+                                                  finger("middle", true),
+                                                  finger("ring", true),
+                                                  finger("little", true),
+                                                  {"wrist"}});
+  // The wrist, then each finger tip to base, thumb first.
+  const std::vector<std::string> rhd = cat({{"wrist"},
+                                            thumb_tip_first,
+                                            finger("index", true),
+                                            finger("middle", true),
+                                            finger("ring", true),
+                                            finger("little", true)});
+  std::vector<std::string> parts = {"background", "palm", "thumb_metacarpal", "thumb_proximal",
+                                    "thumb_distal"};
+  for (const char* f : {"index", "middle", "ring", "little"})
+    for (const char* b : {"_proximal", "_middle", "_distal"}) parts.push_back(f + std::string(b));
+  for (const char* region : {"forearm", "thenar", "hypothenar"}) parts.push_back(region);
+
+  const std::string mirrored =
+      "the right hand mirrored in x (hand space), triangles wound the other way, cameras mirrored";
+  auto expected = [&](const std::string& hand, bool depth_exr, const char* png_scale,
+                      const std::string& order, const std::vector<std::string>& joints) {
+    return std::string("\"conventions\":{") +
+           "\"units\":\"millimetres; angles in degrees (dofs)\"," + "\"hand\":\"" + hand + "\"," +
+           "\"hand_frame\":\"wrist point 0 at the origin, fingers toward -z, the back of the "
+           "hand toward +y, the thumb on the -x side\"," +
+           "\"camera\":\"OpenCV: x right, y down, z forward along the optical axis; pixel (i, "
+           "j) covers [i, i+1) x [j, j+1), (0, 0) the top-left corner; u = fx x / z + cx\"," +
+           "\"camera_from_hand\":\"row-major 4x4 rigid transform taking hand-space points "
+           "(mm) to camera space: p_camera = camera_from_hand * p_hand\"," +
+           "\"depth\":\"z-depth along the optical axis in mm (not the distance to the camera "
+           "centre)\"," +
+           "\"depth_background\":\"EXR Z: +infinity; 16-bit PNG: 0\"," +
+           (depth_exr ? "\"depth_exr\":\"maps/<index>_<camera>_depth.exr (the view's "
+                        "depth_exr): one FLOAT channel Y equal to the map file's Z (mm, "
+                        "+infinity background), for image readers that take only R, G, B, A "
+                        "or Y (OpenCV)\","
+                      : "") +
+           "\"depth_png16_scale_mm\":" + png_scale + "," +
+           "\"normals\":\"unit, camera space (EXR N.X N.Y N.Z); background 0, 0, 0\"," +
+           "\"joint_order\":\"" + order + "\"," + "\"joints\":" + list(joints) + "," +
+           "\"keypoints\":\"joint centres; the five tips on the skin (the tip caps' apexes); "
+           "2-D keypoints in pixels, visible = not occluded in the view's depth map\"," +
+           "\"part_ids\":" + list(parts) + "}";
+  };
+  hs::OutputOptions plain; // maps only
+  hs::OutputOptions all = plain;
+  all.depth_png16 = all.depth_exr = true;
+  hs::OutputOptions png = plain;
+  png.depth_png16 = true;
+  EXPECT_EQ(hs::conventionsJson(plain, hs::HandSide::kRight, "mediapipe21"),
+            expected("right", false, "0", "mediapipe21", mediapipe));
+  EXPECT_EQ(hs::conventionsJson(all, hs::HandSide::kLeft, "ho3d21"),
+            expected("left: " + mirrored, true, "1", "ho3d21", ho3d));
+  EXPECT_EQ(hs::conventionsJson(png, hs::HandSide::kBoth, "interhand21"),
+            expected("both: per pose (the record's side); a left hand is " +
+                         mirrored.substr(0, mirrored.find(" (hand space)")) +
+                         ", triangles wound the other way, cameras mirrored",
+                     false, "1", "interhand21", interhand));
+  EXPECT_EQ(hs::conventionsJson(plain, hs::HandSide::kRight, "rhd21"),
+            expected("right", false, "0", "rhd21", rhd));
+  EXPECT_THROW(hs::conventionsJson(plain, hs::HandSide::kRight, "bogus"), hs::Error);
 }
 
 } // namespace

@@ -4,7 +4,6 @@
 #include "host/render/keypoints.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
-#include "host/util/json_text.h"
 
 #include <nlohmann/json.hpp>
 
@@ -101,53 +100,40 @@ std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
 
 std::string conventionsJson(const OutputOptions& outputs, HandSide hand,
                             const std::string& joint_order) {
-  std::string s = "\"conventions\":{";
-  auto text = [&](const char* key, const char* value) {
-    appendKey(s, key);
-    appendJsonString(s, value);
-    s += ',';
-  };
-  text("units", "millimetres; angles in degrees (dofs)");
-  text("hand", hand == HandSide::kRight  ? "right"
-               : hand == HandSide::kLeft ? "left: the right hand mirrored in x (hand space), "
-                                           "triangles wound the other way, cameras mirrored"
-                                         : "both: per pose (the record's side); a left hand is "
-                                           "the right hand mirrored in x, triangles wound the "
-                                           "other way, cameras mirrored");
-  text("hand_frame", "wrist point 0 at the origin, fingers toward -z, the back of the hand "
-                     "toward +y, the thumb on the -x side");
-  text("camera", "OpenCV: x right, y down, z forward along the optical axis; pixel (i, j) "
-                 "covers [i, i+1) x [j, j+1), (0, 0) the top-left corner; u = fx x / z + cx");
-  text("camera_from_hand", "row-major 4x4 rigid transform taking hand-space points (mm) to "
-                           "camera space: p_camera = camera_from_hand * p_hand");
-  text("depth", "z-depth along the optical axis in mm (not the distance to the camera centre)");
-  text("depth_background", "EXR Z: +infinity; 16-bit PNG: 0");
+  nlohmann::ordered_json c;
+  c["units"] = "millimetres; angles in degrees (dofs)";
+  c["hand"] = hand == HandSide::kRight  ? "right"
+              : hand == HandSide::kLeft ? "left: the right hand mirrored in x (hand space), "
+                                          "triangles wound the other way, cameras mirrored"
+                                        : "both: per pose (the record's side); a left hand is "
+                                          "the right hand mirrored in x, triangles wound the "
+                                          "other way, cameras mirrored";
+  c["hand_frame"] = "wrist point 0 at the origin, fingers toward -z, the back of the hand "
+                    "toward +y, the thumb on the -x side";
+  c["camera"] = "OpenCV: x right, y down, z forward along the optical axis; pixel (i, j) "
+                "covers [i, i+1) x [j, j+1), (0, 0) the top-left corner; u = fx x / z + cx";
+  c["camera_from_hand"] = "row-major 4x4 rigid transform taking hand-space points (mm) to "
+                          "camera space: p_camera = camera_from_hand * p_hand";
+  c["depth"] = "z-depth along the optical axis in mm (not the distance to the camera centre)";
+  c["depth_background"] = "EXR Z: +infinity; 16-bit PNG: 0";
   if (outputs.depth_exr)
-    text("depth_exr", "maps/<index>_<camera>_depth.exr (the view's depth_exr): one FLOAT channel "
-                      "Y equal to the map file's Z (mm, +infinity background), for image "
-                      "readers that take only R, G, B, A or Y (OpenCV)");
-  appendKey(s, "depth_png16_scale_mm");
-  appendDouble(s, outputs.depth_png16 ? kPng16DepthScaleMm : 0.0);
-  s += ',';
-  text("normals", "unit, camera space (EXR N.X N.Y N.Z); background 0, 0, 0");
-  text("joint_order", joint_order.c_str());
-  appendKey(s, "joints");
-  s += '[';
-  for (size_t j = 0; j < keypointNames().size(); ++j) {
-    if (j) s += ',';
-    appendJsonString(s, keypointNames()[size_t(jointOrder(joint_order)[j])]);
-  }
-  s += "],";
-  text("keypoints", "joint centres; the five tips on the skin (the tip caps' apexes); 2-D "
-                    "keypoints in pixels, visible = not occluded in the view's depth map");
-  appendKey(s, "part_ids");
-  s += '[';
-  for (size_t p = 0; p < partNames().size(); ++p) {
-    if (p) s += ',';
-    appendJsonString(s, partNames()[p]);
-  }
-  s += "]}";
-  return s;
+    c["depth_exr"] = "maps/<index>_<camera>_depth.exr (the view's depth_exr): one FLOAT channel "
+                     "Y equal to the map file's Z (mm, +infinity background), for image "
+                     "readers that take only R, G, B, A or Y (OpenCV)";
+  // An integer: written as 1 (0 without PNG depth), as the shortest text of the double always
+  // was (nlohmann would write a double 1 as 1.0).
+  static_assert(kPng16DepthScaleMm == double(int(kPng16DepthScaleMm)),
+                "depth_png16_scale_mm is written as an integer");
+  c["depth_png16_scale_mm"] = outputs.depth_png16 ? int(kPng16DepthScaleMm) : 0;
+  c["normals"] = "unit, camera space (EXR N.X N.Y N.Z); background 0, 0, 0";
+  c["joint_order"] = joint_order;
+  nlohmann::ordered_json& joints = c["joints"] = nlohmann::ordered_json::array();
+  for (size_t j = 0; j < keypointNames().size(); ++j)
+    joints.push_back(keypointNames()[size_t(jointOrder(joint_order)[j])]);
+  c["keypoints"] = "joint centres; the five tips on the skin (the tip caps' apexes); 2-D "
+                   "keypoints in pixels, visible = not occluded in the view's depth map";
+  c["part_ids"] = partNames();
+  return "\"conventions\":" + c.dump();
 }
 
 OutputOptions outputOptionsOfRecord(const nlohmann::json& record, const std::string& path) {
