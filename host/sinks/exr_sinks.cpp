@@ -5,17 +5,14 @@
 #include "host/sinks/sinks.h"
 #include "host/util/file_util.h"
 
+#include <string>
+#include <utility>
+
 namespace hs {
 
 namespace {
 
-// The file of one view of a pose, and of a pose's geometry image ({pose} patterns: the stem).
-std::string mapFile(const std::string& stem, const std::string& view) {
-  return "maps/" + stem + "_" + view + ".exr";
-}
-std::string depthFile(const std::string& stem, const std::string& view) {
-  return "maps/" + stem + "_" + view + "_depth.exr";
-}
+// The file of a pose's geometry image ({pose} patterns: the stem).
 std::string geometryFile(const std::string& stem) {
   return "geometry/" + stem + ".exr";
 }
@@ -24,15 +21,17 @@ ExrPoseInfo poseInfo(const PoseResult& pose, const RunContext& run) {
   return ExrPoseInfo{pose.index, pose.id, run.profile->name, ""};
 }
 
-class ExrMapsSink final : public OutputSink {
+// One EXR file per rasterized view of a pose, maps/<index>_<camera><suffix>.exr, listed under
+// the view's `key` ("file": the view's map file, which the manifest names first).
+class ViewExrSink : public OutputSink {
 public:
-  ExrMapsSink(ExrCodec codec, bool float_normals, int zip_level)
-      : codec_(codec), float_normals_(float_normals), zip_level_(zip_level) {}
+  ViewExrSink(std::string suffix, std::string key)
+      : suffix_(std::move(suffix)), key_(std::move(key)) {}
 
   ViewNeed views() const override { return ViewNeed::kAll; }
   void listFiles(const RunContext& run, RunFileList& out) const override {
-    for (const std::string& view : run.view_names) out.per_pose.push_back(mapFile("{pose}", view));
-    out.view_keys.push_back("file"); // the manifest sink's key of a view's map file
+    for (const std::string& view : run.view_names) out.per_pose.push_back(file("{pose}", view));
+    out.view_keys.push_back(key_); // the manifest sink's key of a view's file
   }
   void begin(const RunContext& run) override {
     run_ = run;
@@ -42,50 +41,59 @@ public:
     ExrPoseInfo info = poseInfo(pose, run_);
     for (size_t v = 0; v < pose.views.size(); ++v) {
       const Camera& cam = *pose.views[v].camera;
-      const std::string rel = mapFile(pose.name, cam.name);
+      const std::string rel = file(pose.name, cam.name);
       info.view = cam.name;
-      writeMapsExr(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info, codec_, float_normals_,
-                   zip_level_);
-      files.addViewFile(v, rel);
+      writeView(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info);
+      if (key_ == "file")
+        files.addViewFile(v, rel);
+      else
+        files.addViewFile(v, key_, rel);
     }
   }
 
+protected:
+  virtual void writeView(const std::string& path, const RasterMaps& maps, const Camera& camera,
+                         const ExrPoseInfo& info) = 0;
+
 private:
-  ExrCodec codec_;
-  bool float_normals_;
-  int zip_level_;
+  std::string file(const std::string& stem, const std::string& view) const {
+    return "maps/" + stem + "_" + view + suffix_ + ".exr";
+  }
+
+  std::string suffix_, key_;
   RunContext run_;
 };
 
-class DepthExrSink final : public OutputSink {
+class ExrMapsSink final : public ViewExrSink {
 public:
-  DepthExrSink(ExrCodec codec, int zip_level) : codec_(codec), zip_level_(zip_level) {}
-
-  ViewNeed views() const override { return ViewNeed::kAll; }
-  void listFiles(const RunContext& run, RunFileList& out) const override {
-    for (const std::string& view : run.view_names)
-      out.per_pose.push_back(depthFile("{pose}", view));
-    out.view_keys.push_back("depth_exr");
-  }
-  void begin(const RunContext& run) override {
-    run_ = run;
-    makeDirectories(run.out_dir + "/maps");
-  }
-  void writePose(const PoseResult& pose, PoseFiles& files) override {
-    ExrPoseInfo info = poseInfo(pose, run_);
-    for (size_t v = 0; v < pose.views.size(); ++v) {
-      const Camera& cam = *pose.views[v].camera;
-      const std::string rel = depthFile(pose.name, cam.name);
-      info.view = cam.name;
-      writeDepthExr(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info, codec_, zip_level_);
-      files.addViewFile(v, "depth_exr", rel);
-    }
-  }
+  ExrMapsSink(ExrCodec codec, bool float_normals, int zip_level)
+      : ViewExrSink("", "file"), codec_(codec), float_normals_(float_normals),
+        zip_level_(zip_level) {}
 
 private:
+  void writeView(const std::string& path, const RasterMaps& maps, const Camera& camera,
+                 const ExrPoseInfo& info) override {
+    writeMapsExr(path, maps, camera, info, codec_, float_normals_, zip_level_);
+  }
+
+  ExrCodec codec_;
+  bool float_normals_;
+  int zip_level_;
+};
+
+class DepthExrSink final : public ViewExrSink {
+public:
+  DepthExrSink(ExrCodec codec, int zip_level)
+      : ViewExrSink("_depth", "depth_exr"), codec_(codec), zip_level_(zip_level) {}
+
+private:
+  void writeView(const std::string& path, const RasterMaps& maps, const Camera& camera,
+                 const ExrPoseInfo& info) override {
+    writeDepthExr(path, maps, camera, info, codec_, zip_level_);
+  }
+
   ExrCodec codec_;
   int zip_level_;
-  RunContext run_;
 };
 
 class GeometryImageSink final : public OutputSink {
