@@ -14,8 +14,7 @@ const std::vector<std::string>& backendNames() {
 }
 
 Backend parseBackend(const std::string& name) {
-  for (size_t i = 0; i < backendNames().size(); ++i)
-    if (name == backendNames()[i]) return Backend(i);
+  if (const int i = findName(backendNames(), name); i >= 0) return Backend(i);
   throw Error("unknown back end '" + name + "' (" + joinNames(backendNames()) + ")");
 }
 

@@ -19,8 +19,7 @@ const std::vector<std::string>& handSideNames() {
 }
 
 HandSide parseHandSide(const std::string& name) {
-  for (size_t i = 0; i < handSideNames().size(); ++i)
-    if (name == handSideNames()[i]) return kSides[i];
+  if (const int i = findName(handSideNames(), name); i >= 0) return kSides[i];
   throw Error("hand: unknown value '" + name + "' (" + joinNames(handSideNames()) + ")");
 }
 

@@ -73,8 +73,7 @@ const char* sampleModeName(SampleMode mode) {
 }
 
 SampleMode parseSampleMode(const std::string& name) {
-  for (size_t i = 0; i < sampleModeNames().size(); ++i)
-    if (name == sampleModeNames()[i]) return SampleMode(i);
+  if (const int i = findName(sampleModeNames(), name); i >= 0) return SampleMode(i);
   throw Error("--mode: unknown sampling mode '" + name + "' (" + joinNames(sampleModeNames()) +
               ")");
 }
@@ -89,8 +88,7 @@ const char* shapeModeName(ShapeMode mode) {
 }
 
 ShapeMode parseShapeMode(const std::string& name) {
-  for (size_t i = 0; i < shapeModeNames().size(); ++i)
-    if (name == shapeModeNames()[i]) return ShapeMode(i);
+  if (const int i = findName(shapeModeNames(), name); i >= 0) return ShapeMode(i);
   throw Error("shapes: unknown value '" + name + "' (" + joinNames(shapeModeNames()) + ")");
 }
 

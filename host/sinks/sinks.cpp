@@ -14,8 +14,7 @@ const std::vector<std::string>& meshFormatNames() {
 }
 
 MeshFormat parseMeshFormat(const std::string& name) {
-  for (size_t i = 0; i < meshFormatNames().size(); ++i)
-    if (name == meshFormatNames()[i]) return MeshFormat(i);
+  if (const int i = findName(meshFormatNames(), name); i >= 0) return MeshFormat(i);
   throw Error("unknown mesh format '" + name + "' (" + joinNames(meshFormatNames()) + ")");
 }
 
@@ -34,9 +33,8 @@ void parseMapFormats(const std::string& list, OutputOptions& o) {
   while (true) {
     const size_t comma = list.find(',', start);
     const std::string item = list.substr(start, comma == std::string::npos ? comma : comma - start);
-    bool* flag = nullptr;
-    for (size_t i = 0; i < mapFormatNames().size(); ++i)
-      if (item == mapFormatNames()[i]) flag = flags[i];
+    const int i = findName(mapFormatNames(), item);
+    bool* flag = i >= 0 ? flags[i] : nullptr;
     if (!flag) throw Error("unknown map format '" + item + "' in '" + list + "'" + valid);
     if (*flag) throw Error("map format '" + item + "' twice in '" + list + "'" + valid);
     *flag = true;
