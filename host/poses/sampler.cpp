@@ -7,6 +7,7 @@
 #include "host/util/file_util.h"
 #include "host/util/hash.h"
 #include "host/util/json_text.h"
+#include "host/util/names.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -52,11 +53,6 @@ double normalCdf(double z) {
   return 0.5 * std::erfc(-z / std::sqrt(2.0));
 }
 
-double lerpLimit(const DofLimit& lim, double t) {
-  return std::clamp(double(lim.lo) + (double(lim.hi) - double(lim.lo)) * t, double(lim.lo),
-                    double(lim.hi));
-}
-
 double clampLimit(const DofLimit& lim, double v) {
   return std::clamp(v, double(lim.lo), double(lim.hi));
 }
@@ -67,25 +63,33 @@ bool isArticulation(int dof) {
 
 } // namespace
 
+const std::vector<std::string>& sampleModeNames() {
+  static const std::vector<std::string> names = {"uniform", "prior", "gestures", "sequence"};
+  return names;
+}
+
 const char* sampleModeName(SampleMode mode) {
-  switch (mode) {
-  case SampleMode::kUniform:
-    return "uniform";
-  case SampleMode::kPrior:
-    return "prior";
-  case SampleMode::kGestures:
-    return "gestures";
-  case SampleMode::kSequence:
-    return "sequence";
-  }
-  return "?";
+  return sampleModeNames()[size_t(mode)].c_str();
 }
 
 SampleMode parseSampleMode(const std::string& name) {
-  for (SampleMode m :
-       {SampleMode::kUniform, SampleMode::kPrior, SampleMode::kGestures, SampleMode::kSequence})
-    if (name == sampleModeName(m)) return m;
-  throw Error("--mode: unknown sampling mode '" + name + "' (uniform, prior, gestures, sequence)");
+  if (const int i = findName(sampleModeNames(), name); i >= 0) return SampleMode(i);
+  throw Error("--mode: unknown sampling mode '" + name + "' (" + joinNames(sampleModeNames()) +
+              ")");
+}
+
+const std::vector<std::string>& shapeModeNames() {
+  static const std::vector<std::string> names = {"mean", "sample"};
+  return names;
+}
+
+const char* shapeModeName(ShapeMode mode) {
+  return shapeModeNames()[size_t(mode)].c_str();
+}
+
+ShapeMode parseShapeMode(const std::string& name) {
+  if (const int i = findName(shapeModeNames(), name); i >= 0) return ShapeMode(i);
+  throw Error("shapes: unknown value '" + name + "' (" + joinNames(shapeModeNames()) + ")");
 }
 
 PoseSampler::PoseSampler(const HandProfile& profile, SamplerOptions options, PenetrationCheck check)
@@ -179,11 +183,17 @@ void PoseSampler::globalMotion(uint64_t index, uint64_t attempt, float* pose) co
   for (int axis = 0; axis < 6; ++axis) {
     const int dof = HS_DOF_ROT_X + axis;
     const double bound = axis < 3 ? options_.rotation_deg : options_.translation_mm;
-    const DofLimit& lim = profile_.limits[size_t(dof)];
-    const double lo = std::max(double(lim.lo), -bound), hi = std::min(double(lim.hi), bound);
+    const UniformRange range = uniformRange(profile_.limits[size_t(dof)], bound);
     const double u = uniform01(options_.seed, index, stream(attempt, kGlobal + uint64_t(axis)));
-    pose[dof] = float(lo <= hi ? std::clamp(lo + (hi - lo) * u, lo, hi) : 0.0);
+    pose[dof] = float(range.empty() ? 0.0 : range.at(u));
   }
+}
+
+void PoseSampler::uniformArticulation(uint64_t index, uint64_t attempt, float* pose) const {
+  for (int d = 0; d < HS_DOF_ROT_X; ++d)
+    pose[d] =
+        float(uniformRange(profile_.limits[size_t(d)])
+                  .at(uniform01(options_.seed, index, stream(attempt, kUniformDof + uint64_t(d)))));
 }
 
 // A gesture (chosen by weight) plus uniform noise on every articulation DOF. salt tells a
@@ -231,18 +241,14 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
   char id[64];
   switch (o.mode) {
   case SampleMode::kUniform:
-    for (int d = 0; d < HS_DOF_ROT_X; ++d)
-      pose[d] = float(lerpLimit(profile_.limits[size_t(d)],
-                                uniform01(seed, k, stream(attempt, kUniformDof + uint64_t(d)))));
+    uniformArticulation(k, attempt, pose);
     globalMotion(k, attempt, pose);
     std::snprintf(id, sizeof id, "s%06zu", k);
     info.id = id;
     break;
   case SampleMode::kPrior: {
     // Thumb and abductions uniform.
-    for (int d = 0; d < HS_DOF_ROT_X; ++d)
-      pose[d] = float(lerpLimit(profile_.limits[size_t(d)],
-                                uniform01(seed, k, stream(attempt, kUniformDof + uint64_t(d)))));
+    uniformArticulation(k, attempt, pose);
     // MCP flexions: z_f = rho z_{f-1} + sqrt(1 - rho^2) e_f, each z_f standard normal, mapped
     // to its limits by the normal CDF (uniform marginals).
     const double rho = o.mcp_correlation;
@@ -253,7 +259,7 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
                  uniform01(seed, k, stream(attempt, kMcpNormal + 2 * uint64_t(f) + 1)));
       z = f == 0 ? e : rho * z + std::sqrt(1 - rho * rho) * e;
       const int mcp = finger_dof_[f][0];
-      pose[mcp] = float(lerpLimit(profile_.limits[size_t(mcp)], normalCdf(z)));
+      pose[mcp] = float(uniformRange(profile_.limits[size_t(mcp)]).at(normalCdf(z)));
       // DIP follows PIP.
       const int pip = finger_dof_[f][1], dip = finger_dof_[f][2];
       const double n = uniform01(seed, k, stream(attempt, kDipNoise + uint64_t(f)));
@@ -429,7 +435,7 @@ std::string PoseSampler::settingsJson() const {
   if (o.shapes == ShapeMode::kSample) { // absent: the mean shape (records from before shapes)
     s += ',';
     appendKey(s, "shapes");
-    appendJsonString(s, "sample");
+    appendJsonString(s, shapeModeName(o.shapes));
   }
   s += ',';
   appendKey(s, "max_penetration_mm");
