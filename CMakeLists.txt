@@ -129,6 +129,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/io/exr_io.cpp
   host/io/png.cpp
   host/io/controlnet_json.cpp
+  host/sinks/output_records.cpp
   host/sinks/sinks.cpp
   host/sinks/mesh_file_sinks.cpp
   host/sinks/npy_batch_sink.cpp

@@ -1,7 +1,7 @@
 // handsynth: the description of a `generate` run: where its poses come from, the hand, the views,
 // the outputs and the run directory. validate() checks what the library can check of the
 // description alone (the CLI checks its flags first); runRecordJson is its run record
-// (run.json), conventionsJson the annotation contract of dataset.json.
+// (run.json; its outputs and dataset.json's conventions come from host/sinks/output_records.h).
 #pragma once
 
 #include "host/eval/evaluator_factory.h"
@@ -10,6 +10,7 @@
 #include "host/poses/pose_source.h"
 #include "host/poses/sampler.h"
 #include "host/render/camera_provider.h"
+#include "host/sinks/output_records.h"
 #include "host/sinks/sinks.h"
 
 #include <cstddef>
@@ -57,15 +58,5 @@ std::string runRecordJson(const RunSpec& spec, const HandProfile& profile,
                           const PoseSampler* sampler, const std::string& backend,
                           const std::string& profile_hash, const RunFileList& files, size_t first,
                           size_t n, size_t lo, size_t hi);
-
-// The outputs a run record names (its "outputs", as runRecordJson writes them), so that a
-// merge makes the same sinks as the run. Throws hs::Error naming `path` when they are not
-// there or not of this program's kinds.
-OutputOptions outputOptionsOfRecord(const nlohmann::json& record, const std::string& path);
-
-// The annotation contract (docs: conventions), stated in every run's dataset.json:
-// "\"conventions\":{...}".
-std::string conventionsJson(const OutputOptions& outputs, HandSide hand,
-                            const std::string& joint_order);
 
 } // namespace hs
