@@ -120,6 +120,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/eval/posed_mesh.cpp
   host/render/camera.cpp
   host/render/keypoints.cpp
+  host/render/mesh_audit.cpp
   host/render/penetration.cpp
   host/render/raster.cpp
   host/render/section.cpp
