@@ -206,6 +206,47 @@ TEST(MeshAudit, StripFoldedThroughItself) {
   EXPECT_EQ(hs::selfIntersections(m.view(), 2).count, 3u);
 }
 
+TEST(MeshAudit, GridFindsWhatEveryPairFinds) {
+  // A soup of 400 random triangles (edges up to ~3) in a 20 mm box, some sharing vertices: the
+  // grid's candidates miss no pair that testing all pairs finds, and report none twice.
+  Mesh m;
+  uint32_t seed = 12345;
+  auto next = [&] {
+    seed = seed * 1664525u + 1013904223u;
+    return double(seed >> 8) / double(1u << 24);
+  };
+  for (int t = 0; t < 400; ++t) {
+    const double cx = 20 * next(), cy = 20 * next(), cz = 20 * next();
+    const uint32_t a = (t % 5 == 4) ? m.indices[size_t(t - 1) * 3]
+                                    : m.add(cx + 3 * next(), cy + 3 * next(), cz + 3 * next());
+    const uint32_t b = m.add(cx + 3 * next(), cy + 3 * next(), cz + 3 * next());
+    const uint32_t c = m.add(cx + 3 * next(), cy + 3 * next(), cz + 3 * next());
+    m.tri(a, b, c);
+  }
+  std::set<std::pair<uint32_t, uint32_t>> expected;
+  const size_t F = m.indices.size() / 3;
+  for (uint32_t a = 0; a < F; ++a)
+    for (uint32_t b = a + 1; b < F; ++b) {
+      std::set<uint32_t> va(&m.indices[a * 3], &m.indices[a * 3] + 3);
+      bool shared = false;
+      for (int k = 0; k < 3; ++k) shared = shared || va.count(m.indices[b * 3 + k]);
+      if (shared) continue;
+      double p[3][3], q[3][3];
+      for (size_t i = 0; i < 3; ++i)
+        for (size_t k = 0; k < 3; ++k) {
+          p[i][k] = m.positions[m.indices[a * 3 + i] * 3 + k];
+          q[i][k] = m.positions[m.indices[b * 3 + i] * 3 + k];
+        }
+      if (hs::trianglesIntersect(p, q)) expected.insert({a, b});
+    }
+  const hs::SelfIntersections s = hs::selfIntersections(m.view(), 100000);
+  std::set<std::pair<uint32_t, uint32_t>> found;
+  for (const auto& p : s.pairs) found.insert({p.a, p.b});
+  EXPECT_GT(expected.size(), 10u); // the soup is dense enough to matter
+  EXPECT_EQ(found, expected);
+  EXPECT_EQ(s.count, expected.size());
+}
+
 // UV sphere of radius r: poles and nlat - 1 rings of nlon vertices.
 Mesh uvSphere(double r, int nlat, int nlon) {
   Mesh m;
