@@ -1,6 +1,7 @@
 #include "host/model/palm.h"
 
 #include "host/model/layout.h"
+#include "host/util/vec3d.h"
 
 #include <cmath>
 #include <vector>
@@ -9,21 +10,7 @@ namespace hs {
 
 namespace {
 
-struct V3 {
-  double x, y, z;
-};
-V3 operator+(V3 a, V3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-V3 operator-(V3 a, V3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-V3 operator*(V3 a, double s) {
-  return {a.x * s, a.y * s, a.z * s};
-}
-double norm(V3 a) {
-  return std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z);
-}
+using V3 = Vec3d;
 V3 load(const float* p) {
   return {p[0], p[1], p[2]};
 }

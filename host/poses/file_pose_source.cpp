@@ -38,16 +38,20 @@ std::string floatText(float v) {
   return std::string(buf, res.ptr);
 }
 
+// A bad value's error: OutOfRangeError for a finite value outside its range (clamping would
+// take it), else Error.
+[[noreturn]] void raiseLimitError(const std::string& message, bool out_of_range) {
+  if (out_of_range) throw OutOfRangeError(message);
+  throw Error(message);
+}
+
 struct LimitCheck {
   size_t clamped = 0;
   size_t bad_row = kNoRow; // batch row of the first bad value, kNoRow if none
   std::string message;
   bool out_of_range = false; // finite and outside its range: clamping would have taken it
 
-  [[noreturn]] void raise() const {
-    if (out_of_range) throw OutOfRangeError(message);
-    throw Error(message);
-  }
+  [[noreturn]] void raise() const { raiseLimitError(message, out_of_range); }
 };
 
 // applyLimits' logic with the batch's first row at absolute 0-based row `first_row`; stops at
@@ -157,11 +161,7 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
   out.ids.clear();
   out.shapes.clear();
   out.times.clear();
-  auto raise = [&]() {
-    if (error_out_of_range_) throw OutOfRangeError(*error_);
-    throw Error(*error_);
-  };
-  if (error_) raise();
+  if (error_) raiseLimitError(*error_, error_out_of_range_);
   // All or nothing per chunk: a chunk with a bad row throws and returns none of its rows, so a
   // consumer never sees part of the chunk the error is in (generate writes nothing for it).
   const size_t rows = std::min(max_poses, options_.count - std::min(options_.count, rows_read_));
@@ -179,7 +179,7 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
   }
   if (error_) {
     truncateBatch(out, 0);
-    raise();
+    raiseLimitError(*error_, error_out_of_range_);
   }
   clamped_ += check.clamped;
   rows_read_ += out.count;

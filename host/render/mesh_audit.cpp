@@ -1,5 +1,7 @@
 #include "host/render/mesh_audit.h"
 
+#include "host/util/vec3d.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -242,15 +244,12 @@ SelfIntersections selfIntersections(const AuditMesh& m, size_t max_pairs) {
 }
 
 double windingNumber(const AuditMesh& m, const double point[3]) {
-  const V3 p = {point[0], point[1], point[2]};
+  const Vec3d p = {point[0], point[1], point[2]};
+  auto vec = [](const V3& v) { return Vec3d{v[0], v[1], v[2]}; };
   double sum = 0;
   for (size_t t = 0; t < m.triangle_count; ++t) {
     const std::array<V3, 3> tri = triangle(m, t);
-    const V3 a = sub(tri[0], p), b = sub(tri[1], p), c = sub(tri[2], p);
-    const double la = norm(a), lb = norm(b), lc = norm(c);
-    const double num = dot(a, cross(b, c));
-    const double den = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
-    sum += 2 * std::atan2(num, den);
+    sum += solidAngle(p, vec(tri[0]), vec(tri[1]), vec(tri[2]));
   }
   return sum / (4 * 3.14159265358979323846);
 }

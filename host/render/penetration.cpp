@@ -1,5 +1,7 @@
 #include "host/render/penetration.h"
 
+#include "host/util/vec3d.h"
+
 #include "host/model/profile.h"
 
 #include <algorithm>
@@ -18,27 +20,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr uint32_t kLeafTriangles = 4;
 
-struct V3 {
-  double x, y, z;
-};
-V3 operator-(V3 a, V3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-V3 operator+(V3 a, V3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-V3 operator*(double s, V3 a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-double dot(V3 a, V3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-V3 cross(V3 a, V3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double norm(V3 a) {
-  return std::sqrt(dot(a, a));
-}
+using V3 = Vec3d;
 V3 load(const float* positions, uint32_t v) {
   const float* p = positions + size_t(v) * 3;
   return {p[0], p[1], p[2]};
@@ -232,15 +214,6 @@ void buildHierarchy(PenetrationBody& body, const float* positions) {
 }
 
 // ---- Per-pose geometry ---------------------------------------------------------------------
-
-// Solid angle of triangle abc seen from p (Van Oosterom and Strackee), signed by winding.
-double solidAngle(V3 p, V3 a, V3 b, V3 c) {
-  const V3 x = a - p, y = b - p, z = c - p;
-  const double lx = norm(x), ly = norm(y), lz = norm(z);
-  const double num = dot(x, cross(y, z));
-  const double den = lx * ly * lz + dot(x, y) * lz + dot(y, z) * lx + dot(z, x) * ly;
-  return 2.0 * std::atan2(num, den);
-}
 
 // Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
 double triangleDistance2(V3 p, V3 a, V3 b, V3 c) {
