@@ -192,27 +192,27 @@ HS_FN void hs_palm_sheet(HS_RIG const HsRig* rig, const HS_PRIVATE HsSkeleton* s
       HS_GLOBAL const float* front0 = hs_patch(out, h ? HS_PALM_FRONT : HS_PALM_PROX_FRONT);
       for (i = 0; i < 4; ++i) {
         int col = 3 * h + i;
-        /* Row 1: a third of the way from the lens to row 2, pushed out by the profile's bulge
-         * (the same at the corners both halves share). */
         HsVec3 lens = hs_fetch_point(back0, 0, i);
         HsVec3 lens_b = hs_fetch_point(front0, 0, 3 - i);
-        HsVec3 chord = hs_sub(row27[col], lens), chord_b = hs_sub(row27_b[col], lens_b);
-        HsVec3 bulge = hs_hand_vector(sk, rig->collar_handle[0][col]);
-        HsVec3 bulge_b = hs_hand_vector(sk, rig->collar_handle[1][col]);
-        /* The bulge's backward part along the chord, mirrored forward (see above): the same at
-         * the corners both halves or both sheets share (same inputs). */
-        float back = hs_dot(bulge, chord) / hs_dot(chord, chord);
-        float back_b = hs_dot(bulge_b, chord_b) / hs_dot(chord_b, chord_b);
-        if (back < 0.0f) bulge = hs_sub(bulge, hs_scale(chord, 2.0f * back));
-        if (back_b < 0.0f) bulge_b = hs_sub(bulge_b, hs_scale(chord_b, 2.0f * back_b));
-        HsVec3 row1 = hs_add(hs_add(lens, hs_scale(chord, 1.0f / 3.0f)), bulge);
-        HsVec3 row1_b = hs_add(hs_add(lens_b, hs_scale(chord_b, 1.0f / 3.0f)), bulge_b);
-        if (i == 1 || i == 2) {
-          /* Lean out of the sheet across the lens (toward G1 with it), so that the collar never
-           * leaves the lens into the palm, wherever the thumb is. */
-          row1 = hs_add(row1, hs_scale(hs_sub(lens, hs_fetch_point(back0, 1, i)), HS_COLLAR_LEAN));
-          row1_b = hs_add(
-              row1_b, hs_scale(hs_sub(lens_b, hs_fetch_point(front0, 1, 3 - i)), HS_COLLAR_LEAN));
+        HsVec3 row1, row1_b;
+        if (rig->collar_rigid != 0.0f) {
+          /* Row 1: rigid, the rest pose's (see above). */
+          row1 = hs_hand_point(sk, rig->collar_row1[0][col]);
+          row1_b = hs_hand_point(sk, rig->collar_row1[1][col]);
+        } else {
+          /* The rest pose's rule: a third of the way from the lens to row 2, pushed out by the
+           * profile's bulge (the same at the corners both halves share) and, inside the lens,
+           * leaning out of the sheet across it. */
+          row1 = hs_add(hs_add(lens, hs_scale(hs_sub(row27[col], lens), 1.0f / 3.0f)),
+                        hs_hand_vector(sk, rig->collar_handle[0][col]));
+          row1_b = hs_add(hs_add(lens_b, hs_scale(hs_sub(row27_b[col], lens_b), 1.0f / 3.0f)),
+                          hs_hand_vector(sk, rig->collar_handle[1][col]));
+          if (i == 1 || i == 2) {
+            row1 =
+                hs_add(row1, hs_scale(hs_sub(lens, hs_fetch_point(back0, 1, i)), HS_COLLAR_LEAN));
+            row1_b = hs_add(
+                row1_b, hs_scale(hs_sub(lens_b, hs_fetch_point(front0, 1, 3 - i)), HS_COLLAR_LEAN));
+          }
         }
         hs_store_point(cu, i, 0, lens, 1.0f);
         hs_store_point(cu, i, 1, row1, 1.0f);

@@ -38,7 +38,12 @@ typedef struct HsRig {
                                      dorsal [0..3] and palmar [4..7] columns, [i][j] as on an
                                      upper patch */
   float collar_handle[2][7][3];   /* bulge of the collar's row 1 at its 7 columns (two halves):
-                                     [0] dorsal, [1] palmar */
+                                     [0] dorsal, [1] palmar; used once, in the rest pose */
+  float collar_row1[2][7][3];     /* the collar's row 1, rigid ([0] dorsal, [1] palmar sheet;
+                                     7 columns over the two halves): the thenar's flesh on the
+                                     palm, which the thumb does not carry */
+  float collar_rigid;             /* 1: row 1 is collar_row1; 0: the rest-pose rule (the host
+                                     builds collar_row1 with it) */
   float palm_handle_ratio;        /* palm handle at a knuckle ring / the finger's handle */
   float forearm_length;           /* mm; 0: no forearm, the dome closes the wrist row */
   float rigid[HS_NUM_RIGID][HS_CTRL_PER_PATCH][3]; /* proximal palm, forearm, dome nets

@@ -187,6 +187,29 @@ void buildPalmSheet(HsRig& rig, const PalmParams& pp) {
     }
   }
 
+  // The collar's rigid row 1: the rest pose's rule (kernel, collar_rigid = 0), evaluated once.
+  // The two sheets share the corner columns (0, 6) and the halves column 3: equal inputs give
+  // equal floats there, which the patches need bit for bit.
+  {
+    rig.collar_rigid = 0.0f;
+    float dofs[HS_NUM_DOFS] = {0};
+    HsSkeleton sk;
+    std::vector<float> net(kCtrlFloatsPerPose);
+    hs_skeleton(&rig, dofs, &sk);
+    hs_control_net(&rig, &sk, net.data());
+    for (int h = 0; h < 2; ++h)
+      for (int i = 0; i < 4; ++i) {
+        const HsVec3 d = hs_fetch_point(hs_patch(net.data(), hs_collar_upper(h)), i, 1);
+        const HsVec3 b =
+            hs_fetch_point(hs_patch(net.data(), hs_bottom_of(hs_collar_upper(h))), i, 2);
+        float* dorsal = rig.collar_row1[0][3 * h + i];
+        float* palmar = rig.collar_row1[1][3 * h + i];
+        dorsal[0] = d.x, dorsal[1] = d.y, dorsal[2] = d.z;
+        palmar[0] = b.x, palmar[1] = b.y, palmar[2] = b.z;
+      }
+    rig.collar_rigid = 1.0f;
+  }
+
   // Forearm (8 patches continuing the wrist row backward, +z) and the end dome: rig.rigid[m]
   // is slot HS_PALM_PROX_BACK + m.
   constexpr int kRigidForearm = HS_FOREARM - HS_PALM_PROX_BACK;
