@@ -86,11 +86,20 @@ void mirrorMaps(RasterMaps& m) {
 
 } // namespace
 
-std::shared_ptr<const PenetrationModel> handPenetrationModel(const HandProfile& profile,
-                                                             const Topology& topo) {
-  const PosedBatch rest = posedMesh(profile, topo, profile.rest.data());
-  return std::make_shared<const PenetrationModel>(
-      makePenetrationModel(topo, rest.positions.data()));
+std::shared_ptr<const HandPenetrationModel> handPenetrationModel(const HandProfile& profile) {
+  auto out = std::make_shared<HandPenetrationModel>();
+  out->topo = buildSharedTopology(kPenetrationTess, profile.rig);
+  const PosedBatch rest = posedMesh(profile, *out->topo, profile.rest.data());
+  out->model = makePenetrationModel(*out->topo, rest.positions.data());
+  return out;
+}
+
+Penetration measureHandPenetration(const HandPenetrationModel& model, const HsRig& rig,
+                                   const float* pose_file_units, const Topology& run_topo,
+                                   const float* right_positions) {
+  if (run_topo.tess == model.topo->tess) return measurePenetration(model.model, right_positions);
+  const PosedBatch again = posedMesh(rig, *model.topo, pose_file_units);
+  return measurePenetration(model.model, again.positions.data());
 }
 
 PipelineStats runPipeline(PipelineInput& in) {
@@ -102,10 +111,10 @@ PipelineStats runPipeline(PipelineInput& in) {
   if (need != ViewNeed::kNone && !in.cameras)
     throw std::logic_error("pipeline: a sink needs views but there is no camera provider");
   // Penetration, when a sink wants it: every pose measured once for all sinks.
-  std::shared_ptr<const PenetrationModel> penetration;
+  std::shared_ptr<const HandPenetrationModel> penetration;
   for (OutputSink* sink : in.sinks)
     if (sink->wantsPenetration() && !penetration)
-      penetration = in.penetration ? in.penetration : handPenetrationModel(*in.profile, topo);
+      penetration = in.penetration ? in.penetration : handPenetrationModel(*in.profile);
 
   std::vector<std::unique_ptr<Chunk>> pool;
   tbb::concurrent_bounded_queue<Chunk*> free_chunks;
@@ -152,7 +161,8 @@ PipelineStats runPipeline(PipelineInput& in) {
     }
     Penetration depth;
     if (penetration) {
-      depth = measurePenetration(*penetration, right_positions);
+      depth =
+          measureHandPenetration(*penetration, *pose.rig, pose.dofs_file, topo, right_positions);
       pose.penetration = &depth;
     }
     if (need != ViewNeed::kNone) {

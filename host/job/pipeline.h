@@ -20,6 +20,27 @@
 
 namespace hs {
 
+// The tessellation of every penetration measure (host/render/penetration.h), whatever the
+// run's own: the measure is of one mesh, so a run at T = 16 and one at T = 8 give the same
+// depths (the finer mesh's: the coarse one's vertices lie up to ~0.5 mm off it).
+constexpr int kPenetrationTess = 16;
+
+// The penetration model of `profile`'s hand at kPenetrationTess: its own topology (the
+// profile's palm rule and forearm) and the parts' closing loops, found once from the rest pose.
+struct HandPenetrationModel {
+  SharedTopology topo;
+  PenetrationModel model;
+};
+std::shared_ptr<const HandPenetrationModel> handPenetrationModel(const HandProfile& profile);
+
+// The penetration of one right hand: its mesh on `run_topo` (`right_positions`) is measured
+// when the run's tessellation is kPenetrationTess, else the pose (file units) is evaluated
+// again on the model's topology with `rig` (the serial evaluator: the same bits for every
+// back end).
+Penetration measureHandPenetration(const HandPenetrationModel& model, const HsRig& rig,
+                                   const float* pose_file_units, const Topology& run_topo,
+                                   const float* right_positions);
+
 struct PipelineInput {
   HandSide hand = HandSide::kRight;
   uint64_t side_seed = 0; // the sampler's seed, else 0
@@ -35,13 +56,8 @@ struct PipelineInput {
   bool stop_on_signal = true; // stop reading when interruptSignal() (host/job/interrupt.h)
   // The hand's penetration model when a sink wantsPenetration(); made from `profile` when null
   // (a caller running many calls keeps one: handPenetrationModel).
-  std::shared_ptr<const PenetrationModel> penetration;
+  std::shared_ptr<const HandPenetrationModel> penetration;
 };
-
-// The penetration model of `profile`'s hand on `topo` (host/render/penetration.h): the bodies'
-// closing loops are topological, found once from the rest pose.
-std::shared_ptr<const PenetrationModel> handPenetrationModel(const HandProfile& profile,
-                                                             const Topology& topo);
 
 struct PipelineStats {
   size_t poses = 0, files = 0;

@@ -48,20 +48,19 @@ void checkWritable(const std::string& path) {
 
 } // namespace
 
-PenetrationCheck makePenetrationCheck(const HandProfile& profile, int tess) {
+PenetrationCheck makePenetrationCheck(const HandProfile& profile) {
   struct Shared {
     HandProfile prof;
-    SharedTopology topo;
-    std::shared_ptr<const PenetrationModel> model;
+    std::shared_ptr<const HandPenetrationModel> model;
   };
   auto shared = std::make_shared<Shared>();
   shared->prof = profile;
-  shared->topo = buildSharedTopology(tess, profile.rig);
-  shared->model = handPenetrationModel(profile, *shared->topo);
+  shared->model = handPenetrationModel(profile);
   return [shared](const float* pose, const float* shape) {
-    const PosedBatch hand = shape ? posedMesh(shapedRig(shared->prof, shape), *shared->topo, pose)
-                                  : posedMesh(shared->prof, *shared->topo, pose);
-    return measurePenetration(*shared->model, hand.positions.data()).depth_mm;
+    const Topology& topo = *shared->model->topo;
+    const PosedBatch hand = shape ? posedMesh(shapedRig(shared->prof, shape), topo, pose)
+                                  : posedMesh(shared->prof, topo, pose);
+    return measurePenetration(shared->model->model, hand.positions.data()).depth_mm;
   };
 }
 

@@ -11,9 +11,9 @@
 
 namespace hs {
 
-// Penetration (mm, hs::measurePenetration) of a pose's mesh at tessellation `tess`; safe to
-// call from several threads.
-PenetrationCheck makePenetrationCheck(const HandProfile& profile, int tess = 8);
+// Penetration (mm, hs::measurePenetration) of a pose's mesh at kPenetrationTess
+// (host/job/pipeline.h), the runs' measure; safe to call from several threads.
+PenetrationCheck makePenetrationCheck(const HandProfile& profile);
 
 // The fields every run record starts with (no braces): program, version, the profile's name and
 // the FNV-1a 64 hash of its file's bytes (no paths: a record is the same on any machine).

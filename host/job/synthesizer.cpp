@@ -78,7 +78,7 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
                     poses.side_seed, *source, std::move(first_chunk), kChunk);
   input.stop_on_signal = false; // the caller's signals are its own (Python's KeyboardInterrupt)
   if (sink->wantsPenetration()) {
-    if (!penetration_) penetration_ = handPenetrationModel(*profile_, *topo_);
+    if (!penetration_) penetration_ = handPenetrationModel(*profile_);
     input.penetration = penetration_;
   }
   runPipeline(input);

@@ -20,6 +20,8 @@
 
 namespace hs {
 
+struct HandPenetrationModel; // host/job/pipeline.h
+
 struct SynthesizerOptions {
   std::string profile = "default"; // bundled name or .json path
   int tess = kDefaultTess;
@@ -68,7 +70,7 @@ private:
   SynthesizerOptions options_;
   std::shared_ptr<const HandProfile> profile_;
   SharedTopology topo_; // shared with the evaluator and each call's run context
-  std::shared_ptr<const PenetrationModel> penetration_; // made at the first call that asks
+  std::shared_ptr<const HandPenetrationModel> penetration_; // made at the first call that asks
   std::unique_ptr<Evaluator> evaluator_;
   std::string notice_;
   bool opencl_ = false; // evaluator_ is the OpenCL one

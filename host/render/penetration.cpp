@@ -66,6 +66,13 @@ struct Box {
   }
 };
 
+int partIndex(const char* name) {
+  const std::vector<std::string>& names = partNames();
+  const auto it = std::find(names.begin(), names.end(), name);
+  assert(it != names.end());
+  return int(it - names.begin());
+}
+
 // ---- Welding and boundary loops (once per run) -----------------------------------------------
 
 // Weld ids: vertices with bit-equal positions (as values: -0 == +0) share one id.
@@ -87,11 +94,6 @@ std::vector<uint32_t> weldByPosition(const float* positions, size_t vertex_count
     weld[order[i]] = id;
   }
   return weld;
-}
-
-uint32_t findRoot(std::vector<uint32_t>& parent, uint32_t x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
 }
 
 struct DirectedEdge {
@@ -117,10 +119,12 @@ std::vector<DirectedEdge> weldedEdges(const std::vector<uint32_t>& tris,
   return edges;
 }
 
-// Boundary loops of one body: edges that no other triangle of the body shares, grouped by
-// connected component. Also decides whether triangles + fans form a closed surface.
-void findLoops(PenetrationBody& body, const std::vector<uint32_t>& weld, uint32_t weld_count) {
-  const std::vector<DirectedEdge> edges = weldedEdges(body.triangles, weld);
+// Boundary loops of one part: the edges that no other triangle of the part shares, split into
+// simple closed loops (a walk along the edges that cuts off a loop whenever it comes back to a
+// welded vertex already on its path). Also decides whether triangles + fans form a closed
+// surface.
+void findLoops(PenetrationPart& part, const std::vector<uint32_t>& weld, uint32_t weld_count) {
+  const std::vector<DirectedEdge> edges = weldedEdges(part.triangles, weld);
   std::vector<DirectedEdge> boundary;
   bool balanced = true; // every shared edge used as often in each direction
   for (size_t i = 0; i < edges.size();) {
@@ -135,45 +139,74 @@ void findLoops(PenetrationBody& body, const std::vector<uint32_t>& weld, uint32_
     i = j;
   }
 
-  std::vector<uint32_t> parent(weld_count);
-  std::iota(parent.begin(), parent.end(), 0u);
-  for (const DirectedEdge& e : boundary) parent[findRoot(parent, e.lo)] = findRoot(parent, e.hi);
-  // Loops in order of their first boundary edge (deterministic).
-  std::vector<uint32_t> roots;
-  for (const DirectedEdge& e : boundary) {
-    const uint32_t r = findRoot(parent, e.lo);
-    if (std::find(roots.begin(), roots.end(), r) == roots.end()) roots.push_back(r);
-  }
-  body.loop_edge_begin = {0};
-  body.loop_vertex_begin = {0};
-  for (uint32_t r : roots) {
-    std::vector<std::pair<uint32_t, uint32_t>> loop_vertices; // (weld id, vertex), distinct ids
-    std::vector<int> degree;                                  // out - in, per loop vertex
-    auto vertexSlot = [&](uint32_t w, uint32_t v) {
-      for (size_t k = 0; k < loop_vertices.size(); ++k)
-        if (loop_vertices[k].first == w) return k;
-      loop_vertices.push_back({w, v});
-      degree.push_back(0);
-      return loop_vertices.size() - 1;
-    };
-    for (const DirectedEdge& e : boundary) {
-      if (findRoot(parent, e.lo) != r) continue;
-      body.loop_edges.insert(body.loop_edges.end(), {e.from, e.to});
-      degree[vertexSlot(weld[e.from], e.from)] += 1;
-      degree[vertexSlot(weld[e.to], e.to)] -= 1;
+  // The boundary edges leaving each welded vertex, in the order of `boundary`.
+  std::vector<uint32_t> by_start(boundary.size());
+  std::iota(by_start.begin(), by_start.end(), 0u);
+  auto start = [&](uint32_t e) { return weld[boundary[e].from]; };
+  std::stable_sort(by_start.begin(), by_start.end(),
+                   [&](uint32_t a, uint32_t b) { return start(a) < start(b); });
+  std::vector<char> used(boundary.size(), 0);
+  auto nextEdge = [&](uint32_t w) -> int64_t {
+    auto it = std::lower_bound(by_start.begin(), by_start.end(), w,
+                               [&](uint32_t e, uint32_t id) { return start(e) < id; });
+    for (; it != by_start.end() && start(*it) == w; ++it)
+      if (!used[*it]) return *it;
+    return -1;
+  };
+
+  part.loop_edge_begin = {0};
+  part.loop_vertex_begin = {0};
+  // One loop from path edges [k, end): its edges and the start vertex of each (distinct in a
+  // simple loop); an open chain (the walk stuck: not a closed surface) adds its last vertex.
+  auto emit = [&](const std::vector<uint32_t>& path, size_t k, bool open) {
+    for (size_t i = k; i < path.size(); ++i) {
+      const DirectedEdge& e = boundary[path[i]];
+      part.loop_edges.insert(part.loop_edges.end(), {e.from, e.to});
+      part.loop_vertices.push_back(e.from);
     }
-    // The fan's spokes cancel only where the boundary enters each vertex as often as it leaves.
-    for (int d : degree) balanced = balanced && d == 0;
-    for (const auto& wv : loop_vertices) body.loop_vertices.push_back(wv.second);
-    body.loop_edge_begin.push_back(uint32_t(body.loop_edges.size() / 2));
-    body.loop_vertex_begin.push_back(uint32_t(body.loop_vertices.size()));
+    if (open) part.loop_vertices.push_back(boundary[path.back()].to);
+    part.loop_edge_begin.push_back(uint32_t(part.loop_edges.size() / 2));
+    part.loop_vertex_begin.push_back(uint32_t(part.loop_vertices.size()));
+  };
+  constexpr uint32_t kOff = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> on_path(weld_count, kOff); // welded vertex -> its index in `vertices`
+  std::vector<uint32_t> path, vertices;            // edges; their start vertices + the current
+  for (uint32_t s = 0; s < boundary.size(); ++s) {
+    if (used[s]) continue;
+    vertices = {start(s)};
+    on_path[start(s)] = 0;
+    int64_t e = s;
+    while (true) {
+      used[size_t(e)] = 1;
+      path.push_back(uint32_t(e));
+      const uint32_t w = weld[boundary[size_t(e)].to];
+      if (on_path[w] != kOff) { // back at a vertex of the path: cut off the loop from there
+        const size_t k = on_path[w];
+        emit(path, k, false);
+        path.resize(k);
+        for (size_t i = k + 1; i < vertices.size(); ++i) on_path[vertices[i]] = kOff;
+        vertices.resize(k + 1);
+        if (path.empty()) break;
+      } else {
+        on_path[w] = uint32_t(vertices.size());
+        vertices.push_back(w);
+      }
+      e = nextEdge(w);
+      if (e < 0) { // the boundary leaves w less often than it enters: not closed
+        emit(path, 0, true);
+        balanced = false;
+        path.clear();
+        break;
+      }
+    }
+    for (uint32_t w : vertices) on_path[w] = kOff;
   }
-  body.closed = balanced;
+  part.closed = balanced;
 }
 
 // ---- Bounding-volume hierarchy (grouping once per run, boxes per pose) ----------------------
 
-void buildHierarchy(PenetrationBody& body, const float* positions) {
+void buildHierarchy(PenetrationPart& body, const float* positions) {
   const uint32_t count = uint32_t(body.triangles.size() / 3);
   if (count == 0) return;
   std::vector<V3> centre(count);
@@ -274,7 +307,7 @@ int rayCrossingX(V3 q, V3 a, V3 b, V3 c, double& t) {
   return t > 0 ? sa : 0;
 }
 
-// One body in one pose: boxes of the hierarchy's nodes, the fans' centroids and boxes.
+// One part in one pose: boxes of the hierarchy's nodes, the fans' centroids and boxes.
 struct PosedBody {
   std::vector<Box> node_box;
   std::vector<V3> centroid;
@@ -282,10 +315,10 @@ struct PosedBody {
   Box box; // everything: triangles and fans
 };
 
-void poseBody(PosedBody& out, const PenetrationBody& body, const float* positions) {
+void poseBody(PosedBody& out, const PenetrationPart& body, const float* positions) {
   out.node_box.assign(body.nodes.size(), Box());
   for (size_t n = body.nodes.size(); n-- > 0;) {
-    const PenetrationBody::Node& node = body.nodes[n];
+    const PenetrationPart::Node& node = body.nodes[n];
     Box& box = out.node_box[n];
     if (node.count == 0) {
       box.add(out.node_box[node.first]);
@@ -315,7 +348,7 @@ void poseBody(PosedBody& out, const PenetrationBody& body, const float* position
 
 // Generalized winding number of the body's closed surface (triangles + fans) about p, summed
 // over every triangle: the brute-force definition.
-double windingBySolidAngles(const PenetrationBody& body, const PosedBody& posed,
+double windingBySolidAngles(const PenetrationPart& body, const PosedBody& posed,
                             const float* positions, V3 p) {
   double omega = 0;
   for (size_t i = 0; i < body.triangles.size(); i += 3)
@@ -332,7 +365,7 @@ double windingBySolidAngles(const PenetrationBody& body, const PosedBody& posed,
 // Whether p is inside the body's closed surface. When it is and the answer came from a ray,
 // `bound2` is the squared distance to the ray's nearest crossing of one of the body's own
 // triangles (a point of its surface: the depth is at most that), else infinity.
-bool insideBody(const PenetrationBody& body, const PosedBody& posed, const float* positions, V3 p,
+bool insideBody(const PenetrationPart& body, const PosedBody& posed, const float* positions, V3 p,
                 std::vector<uint32_t>& stack, double& bound2) {
   bound2 = std::numeric_limits<double>::infinity();
   if (!posed.box.contains(p)) return false; // the closed surface lies inside its box
@@ -369,7 +402,7 @@ bool insideBody(const PenetrationBody& body, const PosedBody& posed, const float
     const uint32_t n = stack.back();
     stack.pop_back();
     if (!posed.node_box[n].meetsRay(p, ray.axis, ray.sign)) continue;
-    const PenetrationBody::Node& node = body.nodes[n];
+    const PenetrationPart::Node& node = body.nodes[n];
     if (node.count == 0) {
       stack.push_back(node.first);
       stack.push_back(node.first + 1);
@@ -392,7 +425,7 @@ bool insideBody(const PenetrationBody& body, const PosedBody& posed, const float
 
 // Squared distance from p to the body's triangles when it exceeds `floor2`; otherwise some
 // value <= floor2 (the search stops at the first triangle that close).
-double distance2Above(const PenetrationBody& body, const PosedBody& posed, const float* positions,
+double distance2Above(const PenetrationPart& body, const PosedBody& posed, const float* positions,
                       V3 p, double floor2, std::vector<uint32_t>& stack) {
   double best = std::numeric_limits<double>::infinity();
   stack.clear();
@@ -401,7 +434,7 @@ double distance2Above(const PenetrationBody& body, const PosedBody& posed, const
     const uint32_t n = stack.back();
     stack.pop_back();
     if (posed.node_box[n].distance2(p) >= best) continue;
-    const PenetrationBody::Node& node = body.nodes[n];
+    const PenetrationPart::Node& node = body.nodes[n];
     if (node.count == 0) {
       // Nearer child last: searched first.
       const uint32_t c0 = node.first, c1 = node.first + 1;
@@ -424,80 +457,107 @@ double distance2Above(const PenetrationBody& body, const PosedBody& posed, const
 
 PenetrationModel makePenetrationModel(const float* positions, size_t vertex_count,
                                       const uint32_t* indices, size_t triangle_count,
-                                      const uint8_t* vertex_body, int body_count) {
+                                      const uint8_t* vertex_part, int part_count,
+                                      const int* part_body) {
   PenetrationModel model;
   model.vertex_count = vertex_count;
-  model.bodies.resize(size_t(body_count));
+  model.parts.resize(size_t(part_count));
+  for (int q = 0; q < part_count; ++q) model.parts[size_t(q)].body = part_body ? part_body[q] : q;
   for (size_t t = 0; t < triangle_count; ++t) {
     const uint32_t* v = indices + t * 3;
-    const int b = vertex_body[v[0]];
-    assert(b < body_count && vertex_body[v[1]] == b && vertex_body[v[2]] == b);
-    model.bodies[size_t(b)].triangles.insert(model.bodies[size_t(b)].triangles.end(), v, v + 3);
+    const int q = vertex_part[v[0]];
+    assert(q < part_count && vertex_part[v[1]] == q && vertex_part[v[2]] == q);
+    model.parts[size_t(q)].triangles.insert(model.parts[size_t(q)].triangles.end(), v, v + 3);
   }
 
   const std::vector<uint32_t> weld = weldByPosition(positions, vertex_count);
   const uint32_t weld_count =
       vertex_count == 0 ? 0 : *std::max_element(weld.begin(), weld.end()) + 1;
-  // Per body: which weld ids its surface has (the smallest vertex index for each).
+  // Per part: which weld ids its surface has (the smallest vertex index for each).
   constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
-  std::vector<std::vector<uint32_t>> on_body(static_cast<size_t>(body_count));
-  for (int b = 0; b < body_count; ++b) {
-    PenetrationBody& body = model.bodies[size_t(b)];
-    std::vector<uint32_t>& first = on_body[size_t(b)];
+  std::vector<std::vector<uint32_t>> on_part(static_cast<size_t>(part_count));
+  for (int q = 0; q < part_count; ++q) {
+    PenetrationPart& part = model.parts[size_t(q)];
+    std::vector<uint32_t>& first = on_part[size_t(q)];
     first.assign(weld_count, kNone);
-    for (uint32_t v : body.triangles) first[weld[v]] = std::min(first[weld[v]], v);
+    for (uint32_t v : part.triangles) first[weld[v]] = std::min(first[weld[v]], v);
     for (uint32_t v : first)
-      if (v != kNone) body.vertices.push_back(v);
-    std::sort(body.vertices.begin(), body.vertices.end());
-    findLoops(body, weld, weld_count);
-    buildHierarchy(body, positions);
+      if (v != kNone) part.vertices.push_back(v);
+    std::sort(part.vertices.begin(), part.vertices.end());
+    findLoops(part, weld, weld_count);
+    buildHierarchy(part, positions);
   }
 
-  model.candidates.resize(size_t(body_count) * size_t(body_count));
-  for (int a = 0; a < body_count; ++a)
-    for (int b = 0; b < body_count; ++b) {
+  model.candidates.resize(size_t(part_count) * size_t(part_count));
+  for (int a = 0; a < part_count; ++a)
+    for (int b = 0; b < part_count; ++b) {
       if (a == b) continue;
-      std::vector<uint32_t>& list = model.candidates[size_t(a) * size_t(body_count) + size_t(b)];
-      for (uint32_t v : model.bodies[size_t(a)].vertices)
-        if (on_body[size_t(b)][weld[v]] == kNone) list.push_back(v);
+      std::vector<uint32_t>& list = model.candidates[size_t(a) * size_t(part_count) + size_t(b)];
+      for (uint32_t v : model.parts[size_t(a)].vertices)
+        if (on_part[size_t(b)][weld[v]] == kNone) list.push_back(v);
     }
   return model;
+}
+
+int penetrationPart(const PatchInfo& patch) {
+  static const int forearm = partIndex("forearm"), hypothenar = partIndex("hypothenar"),
+                   thenar = partIndex("thenar"), palm = partIndex("palm"),
+                   collar = partIndex("thumb_metacarpal");
+  if (patch.part == forearm || patch.part == hypothenar) return palm;
+  if (patch.part == thenar) return collar;
+  return patch.part;
 }
 
 PenetrationModel makePenetrationModel(const Topology& topo, const float* positions) {
   const size_t per_patch = size_t(topo.grid) * size_t(topo.grid);
   assert(topo.vertex_count == topo.patches.size() * per_patch);
-  std::vector<uint8_t> vertex_body(topo.vertex_count);
-  for (size_t v = 0; v < topo.vertex_count; ++v)
-    vertex_body[v] = uint8_t(topo.patches[v / per_patch].body);
+  const int part_count = int(partNames().size());
+  std::vector<uint8_t> vertex_part(topo.vertex_count);
+  std::vector<int> part_body(size_t(part_count), -1);
+  for (size_t v = 0; v < topo.vertex_count; ++v) {
+    const PatchInfo& patch = topo.patches[v / per_patch];
+    const int q = penetrationPart(patch);
+    vertex_part[v] = uint8_t(q);
+    assert(part_body[size_t(q)] < 0 || part_body[size_t(q)] == patch.body);
+    part_body[size_t(q)] = patch.body;
+  }
   return makePenetrationModel(positions, topo.vertex_count, topo.indices.data(),
-                              topo.triangle_count, vertex_body.data(), kNumBodies);
+                              topo.triangle_count, vertex_part.data(), part_count,
+                              part_body.data());
 }
 
 Penetration measurePenetration(const PenetrationModel& model, const float* positions) {
-  const size_t n = model.bodies.size();
+  const size_t n = model.parts.size();
   std::vector<PosedBody> posed(n);
-  for (size_t b = 0; b < n; ++b) poseBody(posed[b], model.bodies[b], positions);
+  for (size_t q = 0; q < n; ++q) poseBody(posed[q], model.parts[q], positions);
 
   Penetration result;
   double best2 = 0; // squared depth of the deepest vertex so far
   std::vector<uint32_t> stack;
   for (size_t a = 0; a < n; ++a)
     for (size_t b = 0; b < n; ++b) {
-      if (a == b || model.bodies[b].nodes.empty() || !posed[a].box.overlaps(posed[b].box)) continue;
+      if (a == b || model.parts[a].vertices.empty() || model.parts[b].nodes.empty() ||
+          !posed[a].box.overlaps(posed[b].box))
+        continue;
       for (uint32_t v : model.candidates[a * n + b]) {
         const V3 p = load(positions, v);
         double bound2 = 0;
-        if (!insideBody(model.bodies[b], posed[b], positions, p, stack, bound2)) continue;
+        if (!insideBody(model.parts[b], posed[b], positions, p, stack, bound2)) continue;
         if (bound2 <= best2) continue; // the ray met B's surface closer than the deepest so far
-        const double d2 = distance2Above(model.bodies[b], posed[b], positions, p, best2, stack);
+        const double d2 = distance2Above(model.parts[b], posed[b], positions, p, best2, stack);
         if (d2 > best2) {
           best2 = d2;
-          result = {std::sqrt(d2), int(a), int(b), int64_t(v)};
+          result = {std::sqrt(d2), model.parts[a].body, model.parts[b].body, int(a),
+                    int(b),        int64_t(v)};
         }
       }
     }
   return result;
+}
+
+std::string penetrationPartName(int part) {
+  if (part >= 0 && size_t(part) < partNames().size()) return partNames()[size_t(part)];
+  return "part" + std::to_string(part);
 }
 
 std::string penetrationBodyName(int body) {

@@ -99,7 +99,8 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
   out += "]}";
 }
 
-// "penetration_mm": depth rounded to 0.01 mm, "penetration_bodies": [inner, outer] or [].
+// "penetration_mm": depth rounded to 0.01 mm, "penetration_bodies": [inner, outer] or [] and
+// "penetration_parts" the same for their parts.
 void appendPenetration(std::string& out, const Penetration& p) {
   char depth[32];
   std::snprintf(depth, sizeof depth, "%.2f", p.depth_mm);
@@ -110,6 +111,12 @@ void appendPenetration(std::string& out, const Penetration& p) {
     appendJsonString(out, penetrationBodyName(p.inner));
     out += ',';
     appendJsonString(out, penetrationBodyName(p.outer));
+  }
+  out += "],\"penetration_parts\":[";
+  if (p.inner_part >= 0) {
+    appendJsonString(out, penetrationPartName(p.inner_part));
+    out += ',';
+    appendJsonString(out, penetrationPartName(p.outer_part));
   }
   out += ']';
 }

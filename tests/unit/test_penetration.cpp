@@ -4,6 +4,7 @@
 // of `default` and the tube palm of `tubes`): with the sheet nothing is inside anything at rest,
 // and a fingertip pushed into the palm is as deep as the palm's surface says.
 #include "host/eval/posed_mesh.h"
+#include "host/job/pipeline.h"
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
@@ -21,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <set>
 #include <string>
@@ -41,24 +43,26 @@ D3 at(const std::vector<float>& pos, uint32_t v) {
   return {pos[size_t(v) * 3], pos[size_t(v) * 3 + 1], pos[size_t(v) * 3 + 2]};
 }
 
-// A triangle soup whose vertices each belong to one body.
+// A triangle soup whose vertices each belong to one part.
 struct Soup {
   std::vector<float> positions; // 3 per vertex
   std::vector<uint32_t> indices;
-  std::vector<uint8_t> vertex_body;
-  int bodies = 0;
+  std::vector<uint8_t> vertex_part;
+  int parts = 0;
+  std::vector<int> part_body; // empty: each part its own body
+  int bodyOf(int part) const { return part_body.empty() ? part : part_body[size_t(part)]; }
 };
 
-// One body's closed surface for the reference: its triangles and its fans (centroid, v, u).
-struct RefBody {
+// One part's closed surface for the reference: its triangles and its fans (centroid, v, u).
+struct RefPart {
   std::vector<std::array<D3, 3>> own, fans;
-  std::set<int> welded; // weld ids of the body's vertices
+  std::set<int> welded; // weld ids of the part's vertices
 };
 
 struct RefModel {
   std::vector<int> weld;                                           // per vertex
-  std::vector<std::vector<uint32_t>> triangles;                    // per body, 3 per triangle
-  std::vector<std::vector<std::vector<std::array<int, 2>>>> loops; // per body: loops of edges
+  std::vector<std::vector<uint32_t>> triangles;                    // per part, 3 per triangle
+  std::vector<std::vector<std::vector<std::array<int, 2>>>> loops; // per part: loops of edges
 };
 
 int findRoot(std::map<int, int>& parent, int x) {
@@ -66,22 +70,66 @@ int findRoot(std::map<int, int>& parent, int x) {
   return x;
 }
 
+// How boundary edges are grouped into loops: the definition's simple loops, or (to show what
+// the definition changes) one loop per connected set of boundary edges.
+enum class Loops { kSimple, kConnected };
+
+// The simple closed loops of a set of directed boundary edges (weld ids at `weld`): walk from
+// an edge along unused edges until the walk returns to a vertex it has visited; the loop from
+// there on is one loop (removed), the walk's edges before it go back. Closed surfaces only.
+std::vector<std::vector<std::array<int, 2>>> simpleLoops(std::vector<std::array<int, 2>> edges,
+                                                         const std::vector<int>& weld) {
+  std::vector<std::vector<std::array<int, 2>>> loops;
+  while (!edges.empty()) {
+    std::vector<size_t> walk = {edges.size() - 1};
+    std::vector<int> visited = {weld[size_t(edges.back()[0])]};
+    while (true) {
+      const int w = weld[size_t(edges[walk.back()][1])];
+      const auto seen = std::find(visited.begin(), visited.end(), w);
+      if (seen != visited.end()) {
+        std::vector<size_t> cycle(walk.begin() + (seen - visited.begin()), walk.end());
+        std::vector<std::array<int, 2>> loop;
+        for (size_t e : cycle) loop.push_back(edges[e]);
+        std::sort(cycle.rbegin(), cycle.rend());
+        for (size_t e : cycle) edges.erase(edges.begin() + std::ptrdiff_t(e));
+        loops.push_back(loop);
+        break;
+      }
+      visited.push_back(w);
+      size_t next = edges.size();
+      for (size_t e = edges.size(); e-- > 0;)
+        if (weld[size_t(edges[e][0])] == w &&
+            std::find(walk.begin(), walk.end(), e) == walk.end()) {
+          next = e;
+          break;
+        }
+      if (next == edges.size()) { // not closed: the rest as one loop
+        loops.push_back(edges);
+        edges.clear();
+        break;
+      }
+      walk.push_back(next);
+    }
+  }
+  return loops;
+}
+
 // Welding, boundary edges and their loops, from one pose (the reference's own code).
-RefModel refModel(const Soup& soup) {
+RefModel refModel(const Soup& soup, Loops grouping = Loops::kSimple) {
   RefModel m;
   std::map<std::array<float, 3>, int> ids;
-  const size_t n = soup.vertex_body.size();
+  const size_t n = soup.vertex_part.size();
   for (size_t v = 0; v < n; ++v) {
     std::array<float, 3> key = {soup.positions[v * 3], soup.positions[v * 3 + 1],
                                 soup.positions[v * 3 + 2]};
     m.weld.push_back(ids.emplace(key, int(ids.size())).first->second);
   }
-  m.triangles.resize(size_t(soup.bodies));
+  m.triangles.resize(size_t(soup.parts));
   for (size_t t = 0; t < soup.indices.size(); t += 3)
     for (int k = 0; k < 3; ++k)
-      m.triangles[soup.vertex_body[soup.indices[t]]].push_back(soup.indices[t + size_t(k)]);
-  m.loops.resize(size_t(soup.bodies));
-  for (int b = 0; b < soup.bodies; ++b) {
+      m.triangles[soup.vertex_part[soup.indices[t]]].push_back(soup.indices[t + size_t(k)]);
+  m.loops.resize(size_t(soup.parts));
+  for (int b = 0; b < soup.parts; ++b) {
     std::map<std::pair<int, int>, std::vector<std::array<int, 2>>> edges; // undirected -> (u, v)
     const auto& tris = m.triangles[size_t(b)];
     for (size_t t = 0; t < tris.size(); t += 3)
@@ -101,17 +149,23 @@ RefModel refModel(const Soup& soup) {
       }
     std::map<int, std::vector<std::array<int, 2>>> by_root;
     for (const auto& e : boundary) by_root[findRoot(parent, m.weld[size_t(e[0])])].push_back(e);
-    for (const auto& [root, loop] : by_root) m.loops[size_t(b)].push_back(loop);
+    for (const auto& [root, connected] : by_root) {
+      if (grouping == Loops::kConnected) {
+        m.loops[size_t(b)].push_back(connected);
+        continue;
+      }
+      for (const auto& loop : simpleLoops(connected, m.weld)) m.loops[size_t(b)].push_back(loop);
+    }
   }
   return m;
 }
 
-RefBody refBody(const RefModel& m, int b, const std::vector<float>& pos) {
-  RefBody body;
+RefPart refPart(const RefModel& m, int b, const std::vector<float>& pos) {
+  RefPart part;
   const auto& tris = m.triangles[size_t(b)];
   for (size_t t = 0; t < tris.size(); t += 3) {
-    body.own.push_back({at(pos, tris[t]), at(pos, tris[t + 1]), at(pos, tris[t + 2])});
-    for (int k = 0; k < 3; ++k) body.welded.insert(m.weld[tris[t + size_t(k)]]);
+    part.own.push_back({at(pos, tris[t]), at(pos, tris[t + 1]), at(pos, tris[t + 2])});
+    for (int k = 0; k < 3; ++k) part.welded.insert(m.weld[tris[t + size_t(k)]]);
   }
   for (const auto& loop : m.loops[size_t(b)]) {
     std::map<int, D3> distinct; // weld id -> position
@@ -121,20 +175,20 @@ RefBody refBody(const RefModel& m, int b, const std::vector<float>& pos) {
     for (const auto& [id, p] : distinct) centroid = centroid + p;
     centroid = (1.0 / double(distinct.size())) * centroid;
     for (const auto& e : loop)
-      body.fans.push_back({centroid, at(pos, uint32_t(e[1])), at(pos, uint32_t(e[0]))});
+      part.fans.push_back({centroid, at(pos, uint32_t(e[1])), at(pos, uint32_t(e[0]))});
   }
-  return body;
+  return part;
 }
 
 hs::Penetration referencePenetration(const Soup& soup, const RefModel& m,
                                      const std::vector<float>& pos) {
-  std::vector<RefBody> bodies;
-  for (int b = 0; b < soup.bodies; ++b) bodies.push_back(refBody(m, b, pos));
+  std::vector<RefPart> parts;
+  for (int b = 0; b < soup.parts; ++b) parts.push_back(refPart(m, b, pos));
   hs::Penetration best;
-  for (int a = 0; a < soup.bodies; ++a)
-    for (int b = 0; b < soup.bodies; ++b) {
-      if (a == b) continue;
-      const RefBody& outer = bodies[size_t(b)];
+  for (int a = 0; a < soup.parts; ++a)
+    for (int b = 0; b < soup.parts; ++b) {
+      if (a == b || parts[size_t(b)].own.empty()) continue;
+      const RefPart& outer = parts[size_t(b)];
       std::set<uint32_t> vertices(m.triangles[size_t(a)].begin(), m.triangles[size_t(a)].end());
       for (uint32_t v : vertices) {
         if (outer.welded.count(m.weld[v])) continue; // on B's surface
@@ -146,20 +200,25 @@ hs::Penetration referencePenetration(const Soup& soup, const RefModel& m,
         double depth = 1e300;
         for (const auto& t : outer.own)
           depth = std::min(depth, pointTriangleDistance(p, t[0], t[1], t[2]));
-        if (depth > best.depth_mm) best = {depth, a, b, int64_t(v)};
+        if (depth > best.depth_mm) best = {depth, soup.bodyOf(a), soup.bodyOf(b), a, b, int64_t(v)};
       }
     }
   return best;
 }
 
+// The hand's parts: hs::penetrationPart of each patch (the definition's grouping).
 Soup handSoup(const hs::Topology& topo, const std::vector<float>& rest_positions) {
   Soup s;
   s.positions = rest_positions;
   s.indices = topo.indices;
   const size_t per_patch = size_t(topo.grid) * size_t(topo.grid);
-  for (size_t v = 0; v < topo.vertex_count; ++v)
-    s.vertex_body.push_back(uint8_t(topo.patches[v / per_patch].body));
-  s.bodies = hs::kNumBodies;
+  s.parts = int(hs::partNames().size());
+  s.part_body.assign(size_t(s.parts), -1);
+  for (size_t v = 0; v < topo.vertex_count; ++v) {
+    const hs::PatchInfo& patch = topo.patches[v / per_patch];
+    s.vertex_part.push_back(uint8_t(hs::penetrationPart(patch)));
+    s.part_body[size_t(hs::penetrationPart(patch))] = patch.body;
+  }
   return s;
 }
 
@@ -169,10 +228,12 @@ std::vector<float> positionsOf(const hs::HandProfile& prof, const hs::Topology& 
 }
 
 std::string describe(const hs::Penetration& p) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "%.4f mm (%s in %s)", p.depth_mm,
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%.4f mm (%s in %s; %s in %s)", p.depth_mm,
                 p.inner < 0 ? "-" : hs::penetrationBodyName(p.inner).c_str(),
-                p.outer < 0 ? "-" : hs::penetrationBodyName(p.outer).c_str());
+                p.outer < 0 ? "-" : hs::penetrationBodyName(p.outer).c_str(),
+                p.inner_part < 0 ? "-" : hs::penetrationPartName(p.inner_part).c_str(),
+                p.outer_part < 0 ? "-" : hs::penetrationPartName(p.outer_part).c_str());
   return buf;
 }
 
@@ -184,12 +245,12 @@ std::string describe(const hs::Penetration& p) {
 // `flip` one to turn inside out.
 void addBox(Soup& s, std::array<float, 3> lo, std::array<float, 3> hi, int n, int body,
             int skip = -1, int flip = -1) {
-  s.bodies = std::max(s.bodies, body + 1);
+  s.parts = std::max(s.parts, body + 1);
   for (int face = 0; face < 6; ++face) {
     if (face == skip) continue;
     const int axis = face / 2, u_axis = (axis + 1) % 3, v_axis = (axis + 2) % 3;
     const bool positive = face % 2 == 1;
-    const uint32_t base = uint32_t(s.vertex_body.size());
+    const uint32_t base = uint32_t(s.vertex_part.size());
     for (int i = 0; i <= n; ++i)
       for (int j = 0; j <= n; ++j) {
         std::array<float, 3> p;
@@ -200,7 +261,7 @@ void addBox(Soup& s, std::array<float, 3> lo, std::array<float, 3> hi, int n, in
         p[size_t(v_axis)] =
             lo[size_t(v_axis)] + (hi[size_t(v_axis)] - lo[size_t(v_axis)]) * float(j) / float(n);
         s.positions.insert(s.positions.end(), p.begin(), p.end());
-        s.vertex_body.push_back(uint8_t(body));
+        s.vertex_part.push_back(uint8_t(body));
       }
     auto vid = [&](int i, int j) { return base + uint32_t(i * (n + 1) + j); };
     // u x v = +axis: counter-clockwise about +axis for (i, j) increasing u then v.
@@ -218,8 +279,8 @@ void addBox(Soup& s, std::array<float, 3> lo, std::array<float, 3> hi, int n, in
 
 hs::Penetration fastOf(const Soup& s) {
   const hs::PenetrationModel model =
-      hs::makePenetrationModel(s.positions.data(), s.vertex_body.size(), s.indices.data(),
-                               s.indices.size() / 3, s.vertex_body.data(), s.bodies);
+      hs::makePenetrationModel(s.positions.data(), s.vertex_part.size(), s.indices.data(),
+                               s.indices.size() / 3, s.vertex_part.data(), s.parts);
   return hs::measurePenetration(model, s.positions.data());
 }
 
@@ -265,11 +326,11 @@ TEST(Penetration, OpenBodyIsClosedByAFanButDepthIsToItsOwnTriangles) {
   addBox(s, {0, 0, 0}, {10, 10, 10}, 5, 1, /*skip=*/5);
   addBox(s, {4, 4, 7}, {6, 6, 12}, 2, 0);
   const hs::PenetrationModel model =
-      hs::makePenetrationModel(s.positions.data(), s.vertex_body.size(), s.indices.data(),
-                               s.indices.size() / 3, s.vertex_body.data(), s.bodies);
-  ASSERT_EQ(model.bodies[1].loop_edge_begin.size(), 2u); // one loop
-  EXPECT_EQ(model.bodies[1].loop_edge_begin[1], 20u);    // the rim: 4 sides x 5 edges
-  EXPECT_TRUE(model.bodies[1].closed);
+      hs::makePenetrationModel(s.positions.data(), s.vertex_part.size(), s.indices.data(),
+                               s.indices.size() / 3, s.vertex_part.data(), s.parts);
+  ASSERT_EQ(model.parts[1].loop_edge_begin.size(), 2u); // one loop
+  EXPECT_EQ(model.parts[1].loop_edge_begin[1], 20u);    // the rim: 4 sides x 5 edges
+  EXPECT_TRUE(model.parts[1].closed);
   const hs::Penetration p = hs::measurePenetration(model, s.positions.data());
   EXPECT_NEAR(p.depth_mm, 5.0, 1e-6);
   EXPECT_EQ(p.inner, 0);
@@ -308,9 +369,9 @@ TEST(Penetration, GrazingRaysAndNonClosedBodiesMatchTheReference) {
   addBox(flipped, {0, 0, 0}, {10, 10, 10}, 3, 1, -1, /*flip=*/3);
   addBox(flipped, {6, 3, 3}, {14, 6, 6}, 2, 0);
   const hs::PenetrationModel model = hs::makePenetrationModel(
-      flipped.positions.data(), flipped.vertex_body.size(), flipped.indices.data(),
-      flipped.indices.size() / 3, flipped.vertex_body.data(), flipped.bodies);
-  EXPECT_FALSE(model.bodies[1].closed);
+      flipped.positions.data(), flipped.vertex_part.size(), flipped.indices.data(),
+      flipped.indices.size() / 3, flipped.vertex_part.data(), flipped.parts);
+  EXPECT_FALSE(model.parts[1].closed);
   const hs::Penetration f = hs::measurePenetration(model, flipped.positions.data());
   const hs::Penetration f_ref = referenceOf(flipped);
   EXPECT_NEAR(f.depth_mm, f_ref.depth_mm, 1e-9);
@@ -367,23 +428,64 @@ void expectSame(const hs::Penetration& fast, const hs::Penetration& ref, const s
   if (ref.depth_mm > 1e-4) {
     EXPECT_EQ(fast.inner, ref.inner) << what << ": " << describe(fast) << " vs " << describe(ref);
     EXPECT_EQ(fast.outer, ref.outer) << what << ": " << describe(fast) << " vs " << describe(ref);
+    EXPECT_EQ(fast.inner_part, ref.inner_part) << what << ": " << describe(fast);
+    EXPECT_EQ(fast.outer_part, ref.outer_part) << what << ": " << describe(fast);
   }
 }
 
 // The profiles of the hand tests: the palm sheet (`default`) and the tube palm (`tubes`).
 const char* const kHandProfiles[] = {"default", "tubes"};
 
-TEST(Penetration, HandBodiesAreClosedByTheirLoops) {
+int partId(const std::string& name) {
+  const auto& names = hs::partNames();
+  return int(std::find(names.begin(), names.end(), name) - names.begin());
+}
+int palmPart() {
+  return partId("palm");
+}
+
+// Each part is closed by its loops, each loop simple (no welded vertex twice): a movable bone
+// is open at its two joint rings (the distal bone at one), the palm sheet at its four knuckle
+// rings (which share their web points) and the lens where the collar meets it, the collar at
+// the lens and the thumb's MCP ring; the tube palm at its five tubes' ends.
+TEST(Penetration, HandPartsAreClosedBySimpleLoops) {
   for (const char* profile : kHandProfiles) {
     const HandCase hand(hs::kDefaultTess, profile);
-    for (int b = 0; b < hs::kNumBodies; ++b) {
-      const hs::PenetrationBody& body = hand.model.bodies[size_t(b)];
-      const std::string what = std::string(profile) + " " + hs::penetrationBodyName(b);
-      EXPECT_TRUE(body.closed) << what;
-      EXPECT_FALSE(body.nodes.empty()) << what;
-      // Each chain's movable part is open only where it meets the palm: one loop.
-      if (b != hs::kPalmBody) {
-        EXPECT_EQ(body.loop_edge_begin.size(), 2u) << what;
+    const bool sheet = std::string(profile) == "default";
+    std::vector<int> weld(hand.topo.vertex_count);
+    {
+      std::map<std::array<float, 3>, int> ids;
+      for (size_t v = 0; v < weld.size(); ++v)
+        weld[v] = ids.emplace(std::array<float, 3>{hand.rest[v * 3], hand.rest[v * 3 + 1],
+                                                   hand.rest[v * 3 + 2]},
+                              int(ids.size()))
+                      .first->second;
+    }
+    for (size_t q = 0; q < hand.model.parts.size(); ++q) {
+      const hs::PenetrationPart& part = hand.model.parts[q];
+      const std::string name = hs::partNames()[q];
+      const std::string what = std::string(profile) + " " + name;
+      if (part.triangles.empty()) {
+        // Unused ids: background, the regions merged into palm and collar; the tube palm's
+        // thumb metacarpal is the thumb's bone.
+        EXPECT_TRUE(name == "background" || name == "forearm" || name == "thenar" ||
+                    name == "hypothenar")
+            << what;
+        continue;
+      }
+      EXPECT_TRUE(part.closed) << what;
+      const size_t loops = part.loop_edge_begin.size() - 1;
+      size_t expected = 2;
+      if (name.find("_distal") != std::string::npos) expected = 1;
+      if (name == "palm") expected = sheet ? 5 : 5; // knuckle rings + lens; tubes: 5 tube ends
+      EXPECT_EQ(loops, expected) << what;
+      for (size_t l = 0; l < loops; ++l) {
+        std::set<int> seen;
+        for (uint32_t e = part.loop_edge_begin[l]; e < part.loop_edge_begin[l + 1]; ++e) {
+          const uint32_t from = part.loop_edges[size_t(e) * 2];
+          EXPECT_TRUE(seen.insert(weld[from]).second) << what << " loop " << l;
+        }
+        EXPECT_EQ(seen.size(), part.loop_vertex_begin[l + 1] - part.loop_vertex_begin[l]) << what;
       }
     }
   }
@@ -470,7 +572,7 @@ TEST(Penetration, ThumbTipPushedIntoThePalmIsAsDeepAsThePalmSurfaceSays) {
   const int kThumbTip = 4;
   const D3 tip = {keypoints[kThumbTip * 3], keypoints[kThumbTip * 3 + 1],
                   keypoints[kThumbTip * 3 + 2]};
-  const RefBody palm = refBody(hand.ref, hs::kPalmBody, posed.positions);
+  const RefPart palm = refPart(hand.ref, palmPart(), posed.positions);
   double omega = 0, tip_depth = 1e300;
   for (const auto& t : palm.own) {
     omega += solidAngle(tip, t[0], t[1], t[2]);
@@ -510,6 +612,74 @@ TEST(Penetration, BundledGesturesStayUnderOneMillimetre) {
     const hs::Penetration fast = hand.fast(g.pose(i)), ref = hand.reference(g.pose(i));
     EXPECT_LT(fast.depth_mm, 1.0) << g.ids[i] << ": " << describe(fast);
     expectSame(fast, ref, g.ids[i]);
+  }
+}
+
+} // namespace
+
+namespace {
+
+// The rest pose with some DOFs (file units: degrees) set.
+std::vector<float> restWith(const hs::HandProfile& prof,
+                            const std::vector<std::pair<const char*, float>>& dofs) {
+  std::vector<float> pose(prof.rest.begin(), prof.rest.end());
+  for (const auto& [name, value] : dofs) pose[size_t(hs::findDof(name))] = value;
+  return pose;
+}
+
+// Probe poses (the palm sheet, `default`), each measured by the fast measure and the brute force
+// at T = 8 and by the runs' measure (T = 16).
+struct Probe {
+  const char* what;
+  std::vector<std::pair<const char*, float>> dofs;
+};
+const std::vector<Probe>& probes() {
+  static const std::vector<Probe> p = {
+      {"rest", {}},
+      {"little folded",
+       {{"little_mcp_flex", 0}, {"little_pip_flex", 110}, {"little_dip_flex", 90}}},
+      {"thumb collar through the palm", {{"thumb_cmc_flex", 40}, {"thumb_cmc_abd", 25}}},
+  };
+  return p;
+}
+
+hs::Penetration runsMeasure(const hs::HandProfile& prof, const float* pose) {
+  static std::map<const hs::HandProfile*, std::shared_ptr<const hs::HandPenetrationModel>> models;
+  auto& m = models[&prof];
+  if (!m) m = hs::handPenetrationModel(prof);
+  const hs::PosedBatch posed = hs::posedMesh(prof, *m->topo, pose);
+  return hs::measurePenetration(m->model, posed.positions.data());
+}
+
+// A fold within one body is measured as any other pair of parts: the little finger folded onto
+// itself (its distal bone into its proximal one) and the thumb collar through the palm sheet
+// reach inside, the rest hand does not (0 exactly).
+TEST(Penetration, FoldsWithinOneBodyAreMeasured) {
+  const HandCase hand(hs::kDefaultTess, "default");
+  for (const Probe& probe : probes()) {
+    const std::vector<float> pose = restWith(hand.prof, probe.dofs);
+    const hs::Penetration fast = hand.fast(pose.data()), ref = hand.reference(pose.data());
+    const hs::Penetration fine = runsMeasure(hand.prof, pose.data());
+    std::printf("  %-30s T = 8: %s; T = 16: %s\n", probe.what, describe(fast).c_str(),
+                describe(fine).c_str());
+    expectSame(fast, ref, probe.what);
+    const std::string what = probe.what;
+    if (what == "rest") {
+      EXPECT_EQ(fast.depth_mm, 0.0) << describe(fast);
+      EXPECT_EQ(fine.depth_mm, 0.0) << describe(fine);
+      continue;
+    }
+    for (const hs::Penetration& p : {fast, fine}) {
+      EXPECT_GT(p.depth_mm, 1.0) << what << ": " << describe(p);
+      EXPECT_EQ(p.inner, p.outer) << what << ": " << describe(p);
+    }
+    if (what == "little folded") {
+      EXPECT_EQ(fine.inner, 4) << describe(fine);
+    } else {
+      EXPECT_EQ(fine.inner, hs::kPalmBody) << describe(fine);
+      const std::set<int> pair = {fine.inner_part, fine.outer_part};
+      EXPECT_EQ(pair, (std::set<int>{palmPart(), partId("thumb_metacarpal")})) << describe(fine);
+    }
   }
 }
 
