@@ -206,21 +206,21 @@ void findLoops(PenetrationPart& part, const std::vector<uint32_t>& weld, uint32_
 
 // ---- Bounding-volume hierarchy (grouping once per run, boxes per pose) ----------------------
 
-void buildHierarchy(PenetrationPart& body, const float* positions) {
-  const uint32_t count = uint32_t(body.triangles.size() / 3);
+void buildHierarchy(PenetrationPart& part, const float* positions) {
+  const uint32_t count = uint32_t(part.triangles.size() / 3);
   if (count == 0) return;
   std::vector<V3> centre(count);
   for (uint32_t t = 0; t < count; ++t) {
-    const uint32_t* v = &body.triangles[size_t(t) * 3];
+    const uint32_t* v = &part.triangles[size_t(t) * 3];
     centre[t] =
         (1.0 / 3.0) * (load(positions, v[0]) + load(positions, v[1]) + load(positions, v[2]));
   }
   std::vector<uint32_t> order(count);
   std::iota(order.begin(), order.end(), 0u);
-  body.nodes.assign(1, {0, count});
+  part.nodes.assign(1, {0, count});
   // Split each node at the median of its triangles' centres along the widest axis.
-  for (size_t n = 0; n < body.nodes.size(); ++n) {
-    const uint32_t first = body.nodes[n].first, size = body.nodes[n].count;
+  for (size_t n = 0; n < part.nodes.size(); ++n) {
+    const uint32_t first = part.nodes[n].first, size = part.nodes[n].count;
     if (size <= kLeafTriangles) continue;
     Box box;
     for (uint32_t i = first; i < first + size; ++i) box.add(centre[order[i]]);
@@ -234,16 +234,16 @@ void buildHierarchy(PenetrationPart& body, const float* positions) {
     std::nth_element(
         order.begin() + first, order.begin() + first + half, order.begin() + first + size,
         [&](uint32_t a, uint32_t b) { return coord(a) != coord(b) ? coord(a) < coord(b) : a < b; });
-    const uint32_t child = uint32_t(body.nodes.size());
-    body.nodes[n] = {child, 0};
-    body.nodes.push_back({first, half});
-    body.nodes.push_back({first + half, size - half});
+    const uint32_t child = uint32_t(part.nodes.size());
+    part.nodes[n] = {child, 0};
+    part.nodes.push_back({first, half});
+    part.nodes.push_back({first + half, size - half});
   }
-  std::vector<uint32_t> sorted(body.triangles.size());
+  std::vector<uint32_t> sorted(part.triangles.size());
   for (uint32_t i = 0; i < count; ++i)
     for (int k = 0; k < 3; ++k)
-      sorted[size_t(i) * 3 + k] = body.triangles[size_t(order[i]) * 3 + k];
-  body.triangles = std::move(sorted);
+      sorted[size_t(i) * 3 + k] = part.triangles[size_t(order[i]) * 3 + k];
+  part.triangles = std::move(sorted);
 }
 
 // ---- Per-pose geometry ---------------------------------------------------------------------
@@ -307,18 +307,47 @@ int rayCrossingX(V3 q, V3 a, V3 b, V3 c, double& t) {
   return t > 0 ? sa : 0;
 }
 
-// One part in one pose: boxes of the hierarchy's nodes, the fans' centroids and boxes.
-struct PosedBody {
+// Slab directions beyond the box's axes (with them a 26-DOP): the part's extent along each.
+// Everything inside the part's closed surface lies inside the convex hull of its vertices
+// (outside it, the winding number of any surface spanned by them is at most 1/2), so inside
+// every slab: a cull as exact as the box's, much tighter for a bone not along an axis.
+constexpr int kSlabs = 10;
+constexpr double kSlab[kSlabs][3] = {{1, 1, 0},  {1, -1, 0}, {1, 0, 1},  {1, 0, -1}, {0, 1, 1},
+                                     {0, 1, -1}, {1, 1, 1},  {1, 1, -1}, {1, -1, 1}, {-1, 1, 1}};
+// Slack for the rounding of the dot products (mm; a cull only needs to be conservative).
+constexpr double kSlabSlack = 1e-6;
+
+double slabCoord(V3 p, int k) {
+  return kSlab[k][0] * p.x + kSlab[k][1] * p.y + kSlab[k][2] * p.z;
+}
+
+// One part in one pose: boxes of the hierarchy's nodes, the fans' centroids and boxes, and its
+// extent along the slab directions.
+struct PosedPart {
   std::vector<Box> node_box;
   std::vector<V3> centroid;
   std::vector<Box> loop_box;
   Box box; // everything: triangles and fans
+  double slab_lo[kSlabs], slab_hi[kSlabs];
+  bool inSlabs(V3 p) const {
+    for (int k = 0; k < kSlabs; ++k) {
+      const double c = slabCoord(p, k);
+      if (c < slab_lo[k] - kSlabSlack || c > slab_hi[k] + kSlabSlack) return false;
+    }
+    return true;
+  }
+  bool slabsOverlap(const PosedPart& o) const {
+    for (int k = 0; k < kSlabs; ++k)
+      if (o.slab_hi[k] < slab_lo[k] - kSlabSlack || o.slab_lo[k] > slab_hi[k] + kSlabSlack)
+        return false;
+    return true;
+  }
 };
 
-void poseBody(PosedBody& out, const PenetrationPart& body, const float* positions) {
-  out.node_box.assign(body.nodes.size(), Box());
-  for (size_t n = body.nodes.size(); n-- > 0;) {
-    const PenetrationPart::Node& node = body.nodes[n];
+void posePart(PosedPart& out, const PenetrationPart& part, const float* positions) {
+  out.node_box.assign(part.nodes.size(), Box());
+  for (size_t n = part.nodes.size(); n-- > 0;) {
+    const PenetrationPart::Node& node = part.nodes[n];
     Box& box = out.node_box[n];
     if (node.count == 0) {
       box.add(out.node_box[node.first]);
@@ -326,52 +355,64 @@ void poseBody(PosedBody& out, const PenetrationPart& body, const float* position
       continue;
     }
     for (size_t i = size_t(node.first) * 3; i < size_t(node.first + node.count) * 3; ++i)
-      box.add(load(positions, body.triangles[i]));
+      box.add(load(positions, part.triangles[i]));
   }
-  out.box = body.nodes.empty() ? Box() : out.node_box[0];
-  const size_t loops = body.loop_vertex_begin.size() - 1;
+  out.box = part.nodes.empty() ? Box() : out.node_box[0];
+  const size_t loops = part.loop_vertex_begin.size() - 1;
   out.centroid.assign(loops, {0, 0, 0});
   out.loop_box.assign(loops, Box());
   for (size_t l = 0; l < loops; ++l) {
     V3 sum{0, 0, 0};
-    for (uint32_t i = body.loop_vertex_begin[l]; i < body.loop_vertex_begin[l + 1]; ++i) {
-      const V3 p = load(positions, body.loop_vertices[i]);
+    for (uint32_t i = part.loop_vertex_begin[l]; i < part.loop_vertex_begin[l + 1]; ++i) {
+      const V3 p = load(positions, part.loop_vertices[i]);
       sum = sum + p;
       out.loop_box[l].add(p);
     }
     out.centroid[l] =
-        (1.0 / double(body.loop_vertex_begin[l + 1] - body.loop_vertex_begin[l])) * sum;
+        (1.0 / double(part.loop_vertex_begin[l + 1] - part.loop_vertex_begin[l])) * sum;
     out.loop_box[l].add(out.centroid[l]);
     out.box.add(out.loop_box[l]);
   }
+  for (int k = 0; k < kSlabs; ++k) {
+    out.slab_lo[k] = std::numeric_limits<double>::infinity();
+    out.slab_hi[k] = -std::numeric_limits<double>::infinity();
+  }
+  for (uint32_t v : part.vertices) {
+    const V3 p = load(positions, v);
+    for (int k = 0; k < kSlabs; ++k) {
+      const double c = slabCoord(p, k);
+      out.slab_lo[k] = std::min(out.slab_lo[k], c);
+      out.slab_hi[k] = std::max(out.slab_hi[k], c);
+    }
+  }
 }
 
-// Generalized winding number of the body's closed surface (triangles + fans) about p, summed
+// Generalized winding number of the part's closed surface (triangles + fans) about p, summed
 // over every triangle: the brute-force definition.
-double windingBySolidAngles(const PenetrationPart& body, const PosedBody& posed,
+double windingBySolidAngles(const PenetrationPart& part, const PosedPart& posed,
                             const float* positions, V3 p) {
   double omega = 0;
-  for (size_t i = 0; i < body.triangles.size(); i += 3)
+  for (size_t i = 0; i < part.triangles.size(); i += 3)
     omega +=
-        solidAngle(p, load(positions, body.triangles[i]), load(positions, body.triangles[i + 1]),
-                   load(positions, body.triangles[i + 2]));
-  for (size_t l = 0; l + 1 < body.loop_edge_begin.size(); ++l)
-    for (uint32_t e = body.loop_edge_begin[l]; e < body.loop_edge_begin[l + 1]; ++e)
-      omega += solidAngle(p, posed.centroid[l], load(positions, body.loop_edges[size_t(e) * 2 + 1]),
-                          load(positions, body.loop_edges[size_t(e) * 2]));
+        solidAngle(p, load(positions, part.triangles[i]), load(positions, part.triangles[i + 1]),
+                   load(positions, part.triangles[i + 2]));
+  for (size_t l = 0; l + 1 < part.loop_edge_begin.size(); ++l)
+    for (uint32_t e = part.loop_edge_begin[l]; e < part.loop_edge_begin[l + 1]; ++e)
+      omega += solidAngle(p, posed.centroid[l], load(positions, part.loop_edges[size_t(e) * 2 + 1]),
+                          load(positions, part.loop_edges[size_t(e) * 2]));
   return omega / (4 * kPi);
 }
 
-// Whether p is inside the body's closed surface. When it is and the answer came from a ray,
-// `bound2` is the squared distance to the ray's nearest crossing of one of the body's own
+// Whether p is inside the part's closed surface. When it is and the answer came from a ray,
+// `bound2` is the squared distance to the ray's nearest crossing of one of the part's own
 // triangles (a point of its surface: the depth is at most that), else infinity.
-bool insideBody(const PenetrationPart& body, const PosedBody& posed, const float* positions, V3 p,
+bool insidePart(const PenetrationPart& part, const PosedPart& posed, const float* positions, V3 p,
                 std::vector<uint32_t>& stack, double& bound2) {
   bound2 = std::numeric_limits<double>::infinity();
-  if (!posed.box.contains(p)) return false; // the closed surface lies inside its box
-  if (!body.closed) return windingBySolidAngles(body, posed, positions, p) > 0.5;
+  if (!posed.box.contains(p) || !posed.inSlabs(p)) return false; // outside the convex hull
+  if (!part.closed) return windingBySolidAngles(part, posed, positions, p) > 0.5;
   // A closed surface's winding number is an integer off the surface: the signed count of a
-  // ray's crossings, exact unless a crossing is too close to call. The ray leaves the body's box
+  // ray's crossings, exact unless a crossing is too close to call. The ray leaves the part's box
   // by its nearest face (the fewest triangles on its way).
   Ray ray{p, 0, 1};
   double exit = std::numeric_limits<double>::infinity();
@@ -402,30 +443,30 @@ bool insideBody(const PenetrationPart& body, const PosedBody& posed, const float
     const uint32_t n = stack.back();
     stack.pop_back();
     if (!posed.node_box[n].meetsRay(p, ray.axis, ray.sign)) continue;
-    const PenetrationPart::Node& node = body.nodes[n];
+    const PenetrationPart::Node& node = part.nodes[n];
     if (node.count == 0) {
       stack.push_back(node.first);
       stack.push_back(node.first + 1);
       continue;
     }
     for (size_t i = size_t(node.first) * 3; i < size_t(node.first + node.count) * 3; i += 3)
-      count(load(positions, body.triangles[i]), load(positions, body.triangles[i + 1]),
-            load(positions, body.triangles[i + 2]), true);
+      count(load(positions, part.triangles[i]), load(positions, part.triangles[i + 1]),
+            load(positions, part.triangles[i + 2]), true);
   }
-  for (size_t l = 0; l + 1 < body.loop_edge_begin.size() && !too_close; ++l) {
+  for (size_t l = 0; l + 1 < part.loop_edge_begin.size() && !too_close; ++l) {
     if (!posed.loop_box[l].meetsRay(p, ray.axis, ray.sign)) continue;
-    for (uint32_t e = body.loop_edge_begin[l]; e < body.loop_edge_begin[l + 1]; ++e)
-      count(posed.centroid[l], load(positions, body.loop_edges[size_t(e) * 2 + 1]),
-            load(positions, body.loop_edges[size_t(e) * 2]), false);
+    for (uint32_t e = part.loop_edge_begin[l]; e < part.loop_edge_begin[l + 1]; ++e)
+      count(posed.centroid[l], load(positions, part.loop_edges[size_t(e) * 2 + 1]),
+            load(positions, part.loop_edges[size_t(e) * 2]), false);
   }
-  if (too_close) return windingBySolidAngles(body, posed, positions, p) > 0.5;
+  if (too_close) return windingBySolidAngles(part, posed, positions, p) > 0.5;
   bound2 = nearest * nearest;
   return winding > 0;
 }
 
-// Squared distance from p to the body's triangles when it exceeds `floor2`; otherwise some
+// Squared distance from p to the part's triangles when it exceeds `floor2`; otherwise some
 // value <= floor2 (the search stops at the first triangle that close).
-double distance2Above(const PenetrationPart& body, const PosedBody& posed, const float* positions,
+double distance2Above(const PenetrationPart& part, const PosedPart& posed, const float* positions,
                       V3 p, double floor2, std::vector<uint32_t>& stack) {
   double best = std::numeric_limits<double>::infinity();
   stack.clear();
@@ -434,7 +475,7 @@ double distance2Above(const PenetrationPart& body, const PosedBody& posed, const
     const uint32_t n = stack.back();
     stack.pop_back();
     if (posed.node_box[n].distance2(p) >= best) continue;
-    const PenetrationPart::Node& node = body.nodes[n];
+    const PenetrationPart::Node& node = part.nodes[n];
     if (node.count == 0) {
       // Nearer child last: searched first.
       const uint32_t c0 = node.first, c1 = node.first + 1;
@@ -444,9 +485,9 @@ double distance2Above(const PenetrationPart& body, const PosedBody& posed, const
       continue;
     }
     for (size_t i = size_t(node.first) * 3; i < size_t(node.first + node.count) * 3; i += 3) {
-      best = std::min(best, triangleDistance2(p, load(positions, body.triangles[i]),
-                                              load(positions, body.triangles[i + 1]),
-                                              load(positions, body.triangles[i + 2])));
+      best = std::min(best, triangleDistance2(p, load(positions, part.triangles[i]),
+                                              load(positions, part.triangles[i + 1]),
+                                              load(positions, part.triangles[i + 2])));
       if (best <= floor2) return best;
     }
   }
@@ -528,8 +569,8 @@ PenetrationModel makePenetrationModel(const Topology& topo, const float* positio
 
 Penetration measurePenetration(const PenetrationModel& model, const float* positions) {
   const size_t n = model.parts.size();
-  std::vector<PosedBody> posed(n);
-  for (size_t q = 0; q < n; ++q) poseBody(posed[q], model.parts[q], positions);
+  std::vector<PosedPart> posed(n);
+  for (size_t q = 0; q < n; ++q) posePart(posed[q], model.parts[q], positions);
 
   Penetration result;
   double best2 = 0; // squared depth of the deepest vertex so far
@@ -537,12 +578,12 @@ Penetration measurePenetration(const PenetrationModel& model, const float* posit
   for (size_t a = 0; a < n; ++a)
     for (size_t b = 0; b < n; ++b) {
       if (a == b || model.parts[a].vertices.empty() || model.parts[b].nodes.empty() ||
-          !posed[a].box.overlaps(posed[b].box))
+          !posed[a].box.overlaps(posed[b].box) || !posed[a].slabsOverlap(posed[b]))
         continue;
       for (uint32_t v : model.candidates[a * n + b]) {
         const V3 p = load(positions, v);
         double bound2 = 0;
-        if (!insideBody(model.parts[b], posed[b], positions, p, stack, bound2)) continue;
+        if (!insidePart(model.parts[b], posed[b], positions, p, stack, bound2)) continue;
         if (bound2 <= best2) continue; // the ray met B's surface closer than the deepest so far
         const double d2 = distance2Above(model.parts[b], posed[b], positions, p, best2, stack);
         if (d2 > best2) {

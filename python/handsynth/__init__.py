@@ -197,10 +197,10 @@ class Synthesizer(_handsynth.Synthesizer):
         poses: (N, 26) or (26,) DOFs in file units (degrees, mm), or (N, 38) with the shape
         factors after them; shapes: (N, 12) shape factors (None: the mean shape); ids: N pose
         ids; pose i has global index first_index + i (hand="both" takes its side from
-        side_seed and that index). penetration=True also measures how deep one body of the
+        side_seed and that index). penetration=True also measures how deep one part of the
         hand reaches into another: penetration_mm (N,) float64 (the manifest's, unrounded) and
-        penetration_bodies (N, 2) int8 (inner, outer: indices into body_names(); -1 when
-        none)."""
+        penetration_bodies (N, 2) int8 (the bodies of the inner and outer part: indices into
+        body_names(), the same twice for a fold within one body; -1 when none)."""
         poses = _poses_array(poses)
         _warn_if_radians(poses)
         return super().meshes(poses, shapes, ids, _integer("first_index", first_index),

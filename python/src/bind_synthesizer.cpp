@@ -316,13 +316,13 @@ const ArgDoc kFirstIndexDoc = {"first_index", "global index of pose 0 (pose i ha
                                               "hand=\"both\" depend on it)"};
 const ArgDoc kSideSeedDoc = {"side_seed", "hand=\"both\": the seed of the per-pose side "
                                           "(generate's sampler seed)"};
-const ArgDoc kPenetrationDoc = {"penetration", "also measure how deep one body of the hand "
+const ArgDoc kPenetrationDoc = {"penetration", "also measure how deep one part of the hand "
                                                "reaches into another (the manifest's "
                                                "penetration_mm)"};
 const char* const kPenetrationResult =
     "penetration_mm (N,) float64 (unrounded; the manifest rounds it to 0.01 mm) and "
-    "penetration_bodies (N, 2) int8 (inner, outer body: an index into body_names(); -1 -1 when "
-    "none)";
+    "penetration_bodies (N, 2) int8 (the bodies of the inner and outer part: an index into "
+    "body_names(), the same twice for a fold within one body; -1 -1 when none)";
 
 } // namespace
 

@@ -359,7 +359,7 @@ TEST(Sampler, BadOptionsAreErrorsNamingTheOption) {
       {"--mode prior --frames 5 --out " + dir.file("a.csv"), "--frames: not used by"},
       {"--mode sequence --frames 7 --count 20 --out " + dir.file("a.csv"), "multiple of --frames"},
       {"--mode gestures --weights fist:1e308,open:1e308 --out " + dir.file("a.csv"), "not finite"},
-      // The tube hand's rest pose already penetrates 9.9 mm: no draw could pass 1 mm.
+      // The tube hand's rest pose already penetrates 10.1 mm: no draw could pass 1 mm.
       {"--profile tubes --count 5 --out " + dir.file("a.csv"), "rest pose already measures"},
   };
   for (const auto& c : cases) {

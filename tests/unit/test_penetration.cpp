@@ -683,4 +683,51 @@ TEST(Penetration, FoldsWithinOneBodyAreMeasured) {
   }
 }
 
+// The palm's four knuckle rings share their web points: as one loop closed by one fan (from the
+// centroid of all four rings) the palm's closed surface would leave out part of the palm
+// under the knuckles. The middle finger pressed into the palm (its PIP flexed past its limit,
+// 110 deg): the measure finds the per-ring depth, 1.15 mm deeper than one fan would.
+TEST(Penetration, KnuckleRingsAreClosedEachByItsOwnFan) {
+  const HandCase hand(hs::kDefaultTess, "default");
+  const std::vector<float> pose = restWith(
+      hand.prof, {{"middle_mcp_flex", 95}, {"middle_pip_flex", 125}, {"middle_dip_flex", 80}});
+  const std::vector<float> pos = positionsOf(hand.prof, hand.topo, pose.data());
+  const hs::Penetration fast = hs::measurePenetration(hand.model, pos.data());
+  const hs::Penetration per_ring = referencePenetration(hand.soup, hand.ref, pos);
+  const hs::Penetration one_fan =
+      referencePenetration(hand.soup, refModel(hand.soup, Loops::kConnected), pos);
+  std::printf("  middle finger in the palm: %s; one fan over the four rings: %s\n",
+              describe(fast).c_str(), describe(one_fan).c_str());
+  expectSame(fast, per_ring, "per ring");
+  EXPECT_EQ(fast.inner_part, partId("middle_distal")) << describe(fast);
+  EXPECT_EQ(fast.outer_part, palmPart()) << describe(fast);
+  EXPECT_GT(per_ring.depth_mm, one_fan.depth_mm + 1.0);
+}
+
+// The runs measure at kPenetrationTess whatever their own tessellation: a pose evaluated again
+// at T = 16 when the run's differs, its own mesh when the run is at T = 16; the same answer.
+TEST(Penetration, RunsMeasureAtOneTessellation) {
+  const hs::HandProfile& prof = profileNamed("default");
+  const auto model = hs::handPenetrationModel(prof);
+  ASSERT_EQ(model->topo->tess, hs::kPenetrationTess);
+  std::vector<std::vector<float>> poses;
+  for (const Probe& probe : probes()) poses.push_back(restWith(prof, probe.dofs));
+  const std::vector<float> random = hs::randomPoses(prof, 5, 3);
+  for (size_t i = 0; i < 3; ++i)
+    poses.emplace_back(random.begin() + std::ptrdiff_t(i * hs::kNumDofs),
+                       random.begin() + std::ptrdiff_t((i + 1) * hs::kNumDofs));
+  for (int tess : {4, hs::kDefaultTess, hs::kPenetrationTess}) {
+    const hs::Topology topo = hs::buildTopology(tess, prof.rig);
+    for (size_t i = 0; i < poses.size(); ++i) {
+      const std::vector<float> run = positionsOf(prof, topo, poses[i].data());
+      const hs::Penetration p =
+          hs::measureHandPenetration(*model, prof.rig, poses[i].data(), topo, run.data());
+      const hs::Penetration truth = runsMeasure(prof, poses[i].data());
+      EXPECT_EQ(p.depth_mm, truth.depth_mm) << "T = " << tess << ", pose " << i;
+      EXPECT_EQ(p.inner_part, truth.inner_part) << "T = " << tess << ", pose " << i;
+      EXPECT_EQ(p.outer_part, truth.outer_part) << "T = " << tess << ", pose " << i;
+    }
+  }
+}
+
 } // namespace
