@@ -47,6 +47,16 @@ int printDofs(const std::string& profile_name) {
     std::printf("%-3d %-18s %-4s %9.3f %9.3f %9.3f\n", i, d.name, hs::unitName(d.unit),
                 prof.rest[i], prof.limits[i].lo, prof.limits[i].hi);
   }
+  if (!prof.coupled.empty()) {
+    std::printf("# coupled limits: a DOF's max by another DOF's value, points (value, max), "
+                "linear between, constant beyond; its own max still applies\n");
+    for (const hs::CoupledLimit& c : prof.coupled) {
+      std::printf("%-3s %-18s max by %s:", "#", hs::dofTable()[size_t(c.dof)].name,
+                  hs::dofTable()[size_t(c.by)].name);
+      for (const auto& [x, y] : c.points) std::printf(" (%g, %g)", double(x), double(y));
+      std::printf("\n");
+    }
+  }
   return 0;
 }
 
@@ -315,7 +325,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   std::string dofs_profile = "default";
-  CLI::App* dofs = app.add_subcommand("dofs", "List every DOF with unit, rest value and limits");
+  CLI::App* dofs = app.add_subcommand(
+      "dofs", "List every DOF with unit, rest value and limits, and the coupled limits");
   dofs->add_option("--profile", dofs_profile, "Hand profile name (default, paper) or .json path");
 
   int info_tess = hs::kDefaultTess;

@@ -4,7 +4,8 @@
 Each pose picks two different gestures from gestures.csv, interpolates
 between them by a random t in [0, 1], adds small Gaussian jitter to every
 finger and thumb DOF, clamps every value to the joint limits of
-profiles/default.json, and sets a random global rotation (rot_x, rot_y,
+profiles/default.json and each coupled DOF (the DIPs) to its coupled limit
+(a little below it, so that the 3-decimal values stay inside), and sets a random global rotation (rot_x, rot_y,
 rot_z each uniform in [-30, 30] degrees) with zero translation.
 
 Standard library only; the same --count/--seed always gives byte-identical
@@ -16,6 +17,7 @@ output.
 import argparse
 import csv
 import json
+import math
 import os
 import random
 import sys
@@ -45,7 +47,27 @@ def load_limits(path):
     return {d: (float(limits[d][0]), float(limits[d][1])) for d in DOFS}
 
 
-def load_gestures(path, limits):
+def load_coupled(path):
+    """The profile's coupled limits: (dof, by, [(by value, upper limit), ...]) each."""
+    with open(path, encoding="utf-8") as f:
+        coupled = json.load(f).get("coupled_limits", [])
+    return [(c["dof"], c["by"], [(float(x), float(y)) for x, y in c["upper"]]) for c in coupled]
+
+
+def coupled_upper(points, x):
+    """Piecewise linear in x through the points, constant beyond the ends
+    (hs::CoupledLimit::upperAt)."""
+    if x <= points[0][0]:
+        return points[0][1]
+    if x >= points[-1][0]:
+        return points[-1][1]
+    for (x0, y0), (x1, y1) in zip(points, points[1:]):
+        if x <= x1:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    return points[-1][1]
+
+
+def load_gestures(path, limits, coupled):
     gestures = []
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
@@ -61,6 +83,11 @@ def load_gestures(path, limits):
                 if not lo <= v <= hi:
                     sys.exit(f"{path}: row {row_no} ({row['id']}): {d}={v} outside [{lo}, {hi}]")
                 values[d] = v
+            for d, by, points in coupled:
+                up = min(limits[d][1], coupled_upper(points, values[by]))
+                if values[d] > up:
+                    sys.exit(f"{path}: row {row_no} ({row['id']}): {d}={values[d]} above its "
+                             f"coupled limit {up:.3f} at {by}={values[by]}")
             gestures.append((row["id"], values))
     if len(gestures) < 2:
         sys.exit(f"{path}: need at least two gestures")
@@ -76,7 +103,7 @@ def fmt(v):
     return "0.000" if s == "-0.000" else s
 
 
-def make_poses(gestures, limits, count, seed):
+def make_poses(gestures, limits, coupled, count, seed):
     rng = random.Random(seed)
     poses = []
     for i in range(count):
@@ -90,6 +117,12 @@ def make_poses(gestures, limits, count, seed):
             pose[d] = clamp(rng.uniform(-ROT_RANGE_DEG, ROT_RANGE_DEG), *limits[d])
         for d in TRANSLATION:
             pose[d] = clamp(0.0, *limits[d])
+        # A coupled DOF down to its coupled limit at the written (3-decimal) value of its
+        # `by` DOF, 0.001 below it so that rounding cannot take it over.
+        for d, by, points in coupled:
+            up = min(limits[d][1], coupled_upper(points, float(fmt(pose[by]))))
+            if pose[d] > up:
+                pose[d] = max(limits[d][0], math.floor(up * 1000 - 1) / 1000)
         poses.append((f"p{i:06d}-{name_a}-{name_b}", pose))
     return poses
 
@@ -109,8 +142,9 @@ def main(argv=None):
         ap.error("--count must be at least 1")
 
     limits = load_limits(args.profile)
-    gestures = load_gestures(args.gestures, limits)
-    poses = make_poses(gestures, limits, args.count, args.seed)
+    coupled = load_coupled(args.profile)
+    gestures = load_gestures(args.gestures, limits, coupled)
+    poses = make_poses(gestures, limits, coupled, args.count, args.seed)
 
     lines = [",".join(["id"] + DOFS)]
     for pid, pose in poses:

@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdlib>
 #include <sys/stat.h>
@@ -91,6 +93,61 @@ void restFrame(double yaw, double pitch, double roll, float* e, float* n, float*
 } // namespace
 
 namespace {
+
+// Optional "coupled_limits": [{"dof": D, "by": B, "upper": [[b0, d0], [b1, d1], ...]}, ...]:
+// the upper limit of D as a piecewise-linear function of B (b ascending; constant beyond the
+// ends). Every d at least D's lower limit (each B value leaves D a range), at most one coupling
+// per DOF, no B itself coupled (one pass settles a pose), the rest pose inside.
+void parseCoupledLimits(const json& doc, const Reader& rd, HandProfile& prof) {
+  if (!doc.contains("coupled_limits")) return;
+  const json& list = doc["coupled_limits"];
+  if (!list.is_array()) rd.fail("coupled_limits", "expected an array");
+  for (size_t k = 0; k < list.size(); ++k) {
+    const std::string path = "coupled_limits[" + std::to_string(k) + "]";
+    const json& item = list[k];
+    if (!item.is_object()) rd.fail(path, "expected an object");
+    for (auto it = item.begin(); it != item.end(); ++it)
+      if (it.key() != "dof" && it.key() != "by" && it.key() != "upper")
+        rd.fail(path + "." + it.key(), "unknown key (dof, by, upper)");
+    CoupledLimit c;
+    auto dofName = [&](const char* key) {
+      const json& v = rd.member(item, key, path + ".");
+      if (!v.is_string()) rd.fail(path + "." + key, "expected a DOF name");
+      const int d = findDof(v.get<std::string>());
+      if (d < 0) rd.fail(path + "." + key, "unknown DOF " + v.dump());
+      return d;
+    };
+    c.dof = dofName("dof");
+    c.by = dofName("by");
+    if (c.by == c.dof) rd.fail(path + ".by", "must differ from dof");
+    const json& upper = rd.member(item, "upper", path + ".");
+    if (!upper.is_array() || upper.empty())
+      rd.fail(path + ".upper", "expected an array of [by, upper] pairs");
+    const DofLimit& own = prof.limits[size_t(c.dof)];
+    for (size_t i = 0; i < upper.size(); ++i) {
+      const std::string p = path + ".upper[" + std::to_string(i) + "]";
+      double xy[2];
+      rd.array(upper[i], 2, p, xy, false);
+      if (i > 0 && !(float(xy[0]) > c.points.back().first))
+        rd.fail(p, "by values must ascend strictly");
+      if (float(xy[1]) < own.lo)
+        rd.fail(p, std::string("upper limit below the lower limit of ") + dofTable()[c.dof].name);
+      c.points.emplace_back(float(xy[0]), float(xy[1]));
+    }
+    if (coupledLimitOf(prof, c.dof))
+      rd.fail(path + ".dof", std::string(dofTable()[c.dof].name) + " is coupled twice");
+    prof.coupled.push_back(std::move(c));
+  }
+  for (size_t k = 0; k < prof.coupled.size(); ++k) {
+    const CoupledLimit& c = prof.coupled[k];
+    const std::string path = "coupled_limits[" + std::to_string(k) + "]";
+    if (coupledLimitOf(prof, c.by))
+      rd.fail(path + ".by", std::string(dofTable()[c.by].name) + " is itself coupled");
+    if (prof.rest[size_t(c.dof)] > limitInPose(prof, c.dof, prof.rest.data()).hi)
+      rd.fail(path, std::string("the rest value of ") + dofTable()[c.dof].name +
+                        " is above its coupled limit");
+  }
+}
 
 HandProfile parseProfileDocument(const json& doc, const std::string& origin) {
   Reader rd{origin};
@@ -261,10 +318,36 @@ HandProfile parseProfileDocument(const json& doc, const std::string& origin) {
     if (r < lim[0] || r > lim[1]) rd.fail(std::string("rest.") + name, "outside the limits");
     prof.rest[i] = float(r);
   }
+  parseCoupledLimits(doc, rd, prof);
   return prof;
 }
 
 } // namespace
+
+float CoupledLimit::upperAt(float x) const {
+  assert(!points.empty());
+  if (!(x > points.front().first)) return points.front().second; // NaN too
+  if (x >= points.back().first) return points.back().second;
+  size_t i = 1;
+  while (points[i].first < x) ++i;
+  const auto [x0, y0] = points[i - 1];
+  const auto [x1, y1] = points[i];
+  const double t = (double(x) - x0) / (double(x1) - x0);
+  return float(double(y0) + (double(y1) - y0) * t);
+}
+
+const CoupledLimit* coupledLimitOf(const HandProfile& profile, int dof) {
+  for (const CoupledLimit& c : profile.coupled)
+    if (c.dof == dof) return &c;
+  return nullptr;
+}
+
+DofLimit limitInPose(const HandProfile& profile, int dof, const float* pose) {
+  DofLimit lim = profile.limits[size_t(dof)];
+  if (const CoupledLimit* c = coupledLimitOf(profile, dof))
+    lim.hi = std::max(lim.lo, std::min(lim.hi, c->upperAt(pose[c->by])));
+  return lim;
+}
 
 HandProfile parseProfile(const std::string& json_text, const std::string& origin) {
   const json doc = parseJsonStrict(json_text, origin);

@@ -56,7 +56,8 @@ struct LimitCheck {
 
 // applyLimits' logic with the batch's first row at absolute 0-based row `first_row`; stops at
 // the first bad value instead of throwing, so a source can still hand out the rows before it.
-LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& limits, bool clamp,
+LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& limits,
+                       const std::vector<CoupledLimit>& coupled, bool clamp,
                        const std::string& path, size_t first_row) {
   const auto& table = dofTable();
   LimitCheck result;
@@ -103,6 +104,28 @@ LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& l
       v = std::clamp(v, lim.lo, lim.hi);
       ++result.clamped;
     }
+    // Coupled limits, after the single ones (the `by` value is inside its own limits, clamped
+    // when clamping is on): clamping lowers the coupled DOF to its limit at that `by` value.
+    for (const CoupledLimit& c : coupled) {
+      float& v = pose[c.dof];
+      const float by = pose[c.by];
+      const DofLimit& own = limits[size_t(c.dof)];
+      const float hi = std::max(own.lo, std::min(own.hi, c.upperAt(by)));
+      if (v <= hi) continue;
+      if (!clamp) {
+        const char* name = table[size_t(c.dof)].name;
+        const char* by_name = table[size_t(c.by)].name;
+        result.bad_row = r;
+        result.out_of_range = true;
+        result.message = path + ": row " + std::to_string(first_row + r + 1) + ", columns '" +
+                         name + "' and '" + by_name + "': " + name + " " + floatText(v) +
+                         " above its coupled limit " + floatText(hi) + " at " + by_name + " " +
+                         floatText(by) + " (clamping is off)";
+        return result;
+      }
+      v = hi;
+      ++result.clamped;
+    }
   }
   return result;
 }
@@ -132,7 +155,7 @@ void truncateBatch(PoseBatch& batch, size_t count) {
 FilePoseSource::FilePoseSource(const std::string& path, const HandProfile& profile,
                                const PoseFileOptions& options)
     : path_(path == "-" ? std::string("<stdin>") : path), rest_(profile.rest),
-      limits_(profile.limits), options_(options) {
+      limits_(profile.limits), coupled_(profile.coupled), options_(options) {
   // "-": standard input (a pipe, read once, like any non-regular input).
   if (path == "-") {
     const int fd = ::dup(0);
@@ -172,7 +195,7 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
       error_ = e.what(); // `out` still holds the good rows before it, for the limit check
     }
   }
-  LimitCheck check = checkLimits(out, limits_, options_.clamp, path_, nextIndex());
+  LimitCheck check = checkLimits(out, limits_, coupled_, options_.clamp, path_, nextIndex());
   if (check.bad_row != kNoRow) { // an earlier row
     error_ = std::move(check.message);
     error_out_of_range_ = check.out_of_range;
@@ -217,6 +240,7 @@ PoseBatch readPoses(const std::string& path, const HandProfile& profile) {
   HandProfile unlimited = profile;
   constexpr float kInf = std::numeric_limits<float>::infinity();
   for (DofLimit& limit : unlimited.limits) limit = {-kInf, kInf};
+  unlimited.coupled.clear();
   std::unique_ptr<PoseSource> source = openPoseFile(path, unlimited);
   PoseBatch batch;
   source->next(batch, SIZE_MAX); // the whole file as one chunk
@@ -225,7 +249,7 @@ PoseBatch readPoses(const std::string& path, const HandProfile& profile) {
 
 size_t applyLimits(PoseBatch& batch, const HandProfile& profile, bool clamp,
                    const std::string& path) {
-  LimitCheck check = checkLimits(batch, profile.limits, clamp, path, 0);
+  LimitCheck check = checkLimits(batch, profile.limits, profile.coupled, clamp, path, 0);
   if (check.bad_row != kNoRow) check.raise();
   return check.clamped;
 }

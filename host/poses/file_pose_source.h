@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace hs {
 
@@ -46,6 +47,7 @@ private:
   std::string path_;
   std::array<float, kNumDofs> rest_{};
   std::array<DofLimit, kNumDofs> limits_{};
+  std::vector<CoupledLimit> coupled_;
   PoseFileOptions options_;
   FilePtr file_;
   size_t rows_read_ = 0, clamped_ = 0, skipped_ = 0;

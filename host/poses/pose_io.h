@@ -13,9 +13,10 @@ namespace hs {
 // host/poses/pose_source.h) without checking the joint limits (applyLimits does that).
 PoseBatch readPoses(const std::string& path, const HandProfile& profile);
 
-// Check every value against the profile's limits. Out of range: with clamp == false throws
-// hs::Error naming `path`, the row (1-based) and the DOF; with clamp == true clamps in place.
-// Returns the number of values clamped.
+// Check every value against the profile's limits, then its coupled limits (HandProfile::coupled).
+// Out of range: with clamp == false throws hs::Error naming `path`, the row (1-based) and the
+// DOF (a coupled limit: both DOFs); with clamp == true clamps in place (a coupled DOF down to
+// its limit at the other DOF's value). Returns the number of values clamped.
 size_t applyLimits(PoseBatch& batch, const HandProfile& profile, bool clamp,
                    const std::string& path);
 

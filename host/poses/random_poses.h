@@ -1,6 +1,6 @@
-// handsynth: uniform random poses inside a profile's joint limits (tests, benchmarks, and the
-// simplest sampler). Counter-based: pose k depends only on (seed, k), never on how many poses
-// are drawn or in which order, so any range of indices can be drawn on its own.
+// handsynth: uniform random poses inside a profile's joint limits (coupled ones included) (tests,
+// benchmarks, and the simplest sampler). Counter-based: pose k depends only on (seed, k), never on
+// how many poses are drawn or in which order, so any range of indices can be drawn on its own.
 #pragma once
 
 #include "host/model/profile.h"
@@ -28,7 +28,9 @@ inline UniformRange uniformRange(const DofLimit& limit,
   return {std::max(double(limit.lo), -bound), std::min(double(limit.hi), bound)};
 }
 
-// Each DOF is uniform over the profile's limits intersected with these bounds.
+// Each DOF is uniform over the profile's limits intersected with these bounds; a coupled DOF
+// (HandProfile::coupled) over its coupled range at the pose's value of the DOF it depends on
+// (the same u: where the coupling does not bite, the value of the uncoupled draw).
 struct RandomPoseRange {
   double max_joint_deg = std::numeric_limits<double>::infinity();    // |finger/thumb angle|
   double max_rotation_deg = std::numeric_limits<double>::infinity(); // |rot_x|, |rot_y|, |rot_z|

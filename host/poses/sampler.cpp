@@ -190,10 +190,20 @@ void PoseSampler::globalMotion(uint64_t index, uint64_t attempt, float* pose) co
 }
 
 void PoseSampler::uniformArticulation(uint64_t index, uint64_t attempt, float* pose) const {
+  auto u = [&](int d) {
+    return uniform01(options_.seed, index, stream(attempt, kUniformDof + uint64_t(d)));
+  };
   for (int d = 0; d < HS_DOF_ROT_X; ++d)
-    pose[d] =
-        float(uniformRange(profile_.limits[size_t(d)])
-                  .at(uniform01(options_.seed, index, stream(attempt, kUniformDof + uint64_t(d)))));
+    pose[d] = float(uniformRange(profile_.limits[size_t(d)]).at(u(d)));
+  // A coupled DOF: the same u over its coupled range (as randomPoses draws it).
+  for (const CoupledLimit& c : profile_.coupled)
+    if (isArticulation(c.dof))
+      pose[c.dof] = float(uniformRange(limitInPose(profile_, c.dof, pose)).at(u(c.dof)));
+}
+
+void PoseSampler::applyCoupledLimits(float* pose) const {
+  for (const CoupledLimit& c : profile_.coupled)
+    pose[c.dof] = float(clampLimit(limitInPose(profile_, c.dof, pose), pose[c.dof]));
 }
 
 // A gesture (chosen by weight) plus uniform noise on every articulation DOF. salt tells a
@@ -233,6 +243,7 @@ void PoseSampler::keyPose(uint64_t index, uint64_t attempt, uint64_t salt, float
     }
     pose[d] = float(v);
   }
+  applyCoupledLimits(pose);
 }
 
 void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& info) const {
@@ -263,7 +274,7 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
       // DIP follows PIP.
       const int pip = finger_dof_[f][1], dip = finger_dof_[f][2];
       const double n = uniform01(seed, k, stream(attempt, kDipNoise + uint64_t(f)));
-      pose[dip] = float(clampLimit(profile_.limits[size_t(dip)],
+      pose[dip] = float(clampLimit(limitInPose(profile_, dip, pose),
                                    o.dip_pip_ratio * pose[pip] + o.dip_noise_deg * (2 * n - 1)));
     }
     globalMotion(k, attempt, pose);
@@ -296,6 +307,10 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
     break;
   }
   }
+  // Every mode ends inside the coupled limits: a no-op for uniform draws and gesture key poses,
+  // and for the prior unless a coupling depends on an MCP; a sequence frame between two key
+  // poses when the coupled range is not convex there.
+  applyCoupledLimits(pose);
 }
 
 // The first attempt whose value passes, else the least penetrating (ties: the first): a pure

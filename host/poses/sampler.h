@@ -3,7 +3,8 @@
 // uniform01(seed, k, stream) of host/poses/random_poses.h, so sample k is the same whatever the
 // count, the thread count, the chunking or the shard. Modes (docs/sampling-and-cameras.md
 // "Sampling"):
-//   uniform   every articulation DOF uniform within the profile's limits;
+//   uniform   every articulation DOF uniform within the profile's limits (a coupled DOF within
+//             its coupled range at the drawn value of the DOF it depends on);
 //   prior     anatomical coupling: DIP = ratio x PIP (+- dip_noise_deg), the four MCP flexions
 //             correlated along the hand (a Gaussian copula, AR(1) from index to little with
 //             correlation mcp_correlation: neighbours more alike than index and little), each
@@ -14,6 +15,7 @@
 //             k / frames.
 // Hand shapes (optional): the mean shape, or a shape per sample drawn from the population
 // spread of host/model/shape.h (one per sequence in sequence mode: the same hand throughout).
+// Every mode stays inside the profile's coupled limits (a draw beyond one is clamped to it).
 // Global rotation (+-rotation_deg per axis) and translation (+-translation_mm) are uniform,
 // intersected with the limits. Plausibility (optional, injected so that this layer needs no
 // meshes): a draw whose penetration exceeds max_penetration_mm is drawn again (attempt 1, 2,
@@ -117,8 +119,11 @@ private:
   void keyPose(uint64_t index, uint64_t attempt, uint64_t salt, float* pose,
                std::string& name) const;
   void globalMotion(uint64_t index, uint64_t attempt, float* pose) const;
-  // Every articulation DOF uniform within the limits (uniformRange, host/poses/random_poses.h).
+  // Every articulation DOF uniform within the limits (uniformRange, host/poses/random_poses.h),
+  // coupled ones within their coupled range.
   void uniformArticulation(uint64_t index, uint64_t attempt, float* pose) const;
+  // Each coupled DOF clamped to its coupled limit (HandProfile::coupled).
+  void applyCoupledLimits(float* pose) const;
 
   HandProfile profile_;
   SamplerOptions options_;

@@ -297,7 +297,8 @@ def profiles():
 
 def profile(name=_DEFAULTS["profile_info"]["name"]):
     """A profile's name, origin file, rest pose and joint limits (lower, upper; (26,) arrays
-    in file units)."""
+    in file units) and its coupled limits (coupled: a list of dicts dof, by, upper, where
+    upper lists (by value, dof's upper limit) points, linear between, constant beyond)."""
     return _handsynth.profile_info(name)
 
 

@@ -34,6 +34,15 @@ py::dict profileInfo(const std::string& name) {
   d["rest"] = rest;
   d["lower"] = lo;
   d["upper"] = hi;
+  py::list coupled; // the coupled limits (HandProfile::coupled), as in the profile file
+  for (const CoupledLimit& c : prof.coupled) {
+    py::dict item;
+    item["dof"] = dofTable()[size_t(c.dof)].name;
+    item["by"] = dofTable()[size_t(c.by)].name;
+    item["upper"] = c.points;
+    coupled.append(item);
+  }
+  d["coupled"] = coupled;
   return d;
 }
 
@@ -98,7 +107,8 @@ void registerModel(py::module_& m) {
         docstring("A hand profile's rest pose and joint limits.",
                   {{"name", "a bundled profile's name or a profile .json path"}},
                   "a dict: name, origin (the file read), rest, lower, upper ((26,) float32, "
-                  "file units: degrees, mm)")
+                  "file units: degrees, mm), coupled (a list of dicts dof, by, upper: dof's "
+                  "upper limit at by's values, [(by, upper), ...], linear between)")
             .c_str());
 }
 

@@ -287,6 +287,24 @@ TEST(Cli, DofsAndInfo) {
   RunResult r = run("dofs");
   ASSERT_EQ(r.status, 0);
   for (const auto& d : hs::dofTable()) EXPECT_NE(r.output.find(d.name), std::string::npos);
+  // The default profile's coupled limits, one line each with its points; none for the paper.
+  EXPECT_NE(r.output.find("# coupled limits"), std::string::npos) << r.output;
+  const hs::HandProfile prof = hs::loadProfile("default");
+  ASSERT_FALSE(prof.coupled.empty());
+  for (const hs::CoupledLimit& c : prof.coupled) {
+    std::string line = std::string(hs::dofTable()[size_t(c.dof)].name);
+    line.resize(18, ' ');
+    line = "#   " + line + " max by " + hs::dofTable()[size_t(c.by)].name + ":";
+    char point[64];
+    for (const auto& [x, y] : c.points) {
+      std::snprintf(point, sizeof point, " (%g, %g)", double(x), double(y));
+      line += point;
+    }
+    EXPECT_NE(r.output.find(line + "\n"), std::string::npos) << line << "\n" << r.output;
+  }
+  r = run("dofs --profile paper");
+  ASSERT_EQ(r.status, 0);
+  EXPECT_EQ(r.output.find("coupled"), std::string::npos) << r.output;
   r = run("info --tess 8");
   ASSERT_EQ(r.status, 0);
   hs::Topology topo = hs_test::defaultTopology(8);

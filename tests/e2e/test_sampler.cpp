@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -124,13 +125,20 @@ TEST(Sampler, EveryModeStaysInsideTheLimitsAndTheGlobalRanges) {
     const hs::PoseSampler s(prof(), o);
     float pose[hs::kNumDofs];
     double lo_seen = 1e9, hi_seen = -1e9;
+    size_t coupled_at_limit = 0;
     for (size_t k = 0; k < o.count; ++k) {
       s.draw(k, pose);
       for (int d = 0; d < hs::kNumDofs; ++d) {
         const hs::DofLimit& lim = prof().limits[size_t(d)];
         ASSERT_GE(pose[d], lim.lo) << sampleModeName(mode) << " sample " << k << " dof " << d;
         ASSERT_LE(pose[d], lim.hi) << sampleModeName(mode) << " sample " << k << " dof " << d;
+        // The coupled limits too (the default profile's DIP by PIP).
+        ASSERT_LE(pose[d], hs::limitInPose(prof(), d, pose).hi)
+            << sampleModeName(mode) << " sample " << k << " dof " << d;
       }
+      for (const hs::CoupledLimit& c : prof().coupled)
+        coupled_at_limit += pose[c.dof] == hs::limitInPose(prof(), c.dof, pose).hi &&
+                            pose[c.dof] < prof().limits[size_t(c.dof)].hi;
       for (int a = 0; a < 3; ++a) {
         EXPECT_LE(std::fabs(pose[HS_DOF_ROT_X + a]), 20.0f);
         EXPECT_LE(std::fabs(pose[HS_DOF_T_X + a]), 15.0f);
@@ -140,6 +148,8 @@ TEST(Sampler, EveryModeStaysInsideTheLimitsAndTheGlobalRanges) {
     }
     EXPECT_LT(lo_seen, -18.0) << sampleModeName(mode); // the range is used, not just bounded
     EXPECT_GT(hi_seen, 18.0) << sampleModeName(mode);
+    std::printf("  %s: %zu coupled values at their coupled limit\n", sampleModeName(mode),
+                coupled_at_limit);
   }
 }
 
@@ -156,15 +166,19 @@ TEST(Sampler, UniformDrawsAreTheLimitsWithinTheBoundForSamplerAndRandomPoses) {
   EXPECT_FALSE(hs::uniformRange(lim, 0).empty()); // [0, 0]: the value 0
 
   // Uniform mode, attempt 0: articulation DOF d of sample k is u = uniform01(seed, k, d) mapped
-  // onto the limits, as randomPoses maps it (which draws every DOF on stream d).
+  // onto the limits, as randomPoses maps it (which draws every DOF on stream d); a coupled DOF
+  // onto its coupled limits at the drawn value of the DOF it depends on.
   const uint64_t seed = 9;
-  const hs::PoseSampler s(prof(), unchecked(hs::SampleMode::kUniform, 40, seed));
-  const std::vector<float> random = hs::randomPoses(prof(), seed, 40);
+  const size_t n = 400;
+  const hs::PoseSampler s(prof(), unchecked(hs::SampleMode::kUniform, n, seed));
+  const std::vector<float> random = hs::randomPoses(prof(), seed, n);
   float pose[hs::kNumDofs];
-  for (size_t k = 0; k < 40; ++k) {
+  size_t coupled_lowered = 0;
+  for (size_t k = 0; k < n; ++k) {
     s.draw(k, pose);
     for (int d = 0; d < HS_DOF_ROT_X; ++d) {
-      const hs::DofLimit& l = prof().limits[size_t(d)];
+      const hs::DofLimit l = hs::limitInPose(prof(), d, pose);
+      coupled_lowered += l.hi < prof().limits[size_t(d)].hi;
       const double u = hs::uniform01(seed, k, uint64_t(d));
       const float expected = float(
           std::clamp(double(l.lo) + (double(l.hi) - double(l.lo)) * u, double(l.lo), double(l.hi)));
@@ -172,6 +186,7 @@ TEST(Sampler, UniformDrawsAreTheLimitsWithinTheBoundForSamplerAndRandomPoses) {
       ASSERT_EQ(random[k * hs::kNumDofs + size_t(d)], expected) << "pose " << k << " dof " << d;
     }
   }
+  EXPECT_GT(coupled_lowered, 0u); // some draws are in the coupled part of the range
 }
 
 TEST(Sampler, PriorCouplesDipToPipAndNeighbouringMcps) {
@@ -185,7 +200,7 @@ TEST(Sampler, PriorCouplesDipToPipAndNeighbouringMcps) {
     for (int f = 0; f < 4; ++f) {
       const std::string fn = fingers[f];
       const int pip = hs::findDof(fn + "_pip_flex"), dip = hs::findDof(fn + "_dip_flex");
-      const hs::DofLimit& dl = prof().limits[size_t(dip)];
+      const hs::DofLimit dl = hs::limitInPose(prof(), dip, pose); // DIP's max by PIP
       const double want = std::clamp(2.0 / 3.0 * pose[pip], double(dl.lo), double(dl.hi));
       ASSERT_NEAR(pose[dip], want, 5.0 + 1e-4) << fn << " sample " << k;
       mcp[f].push_back(pose[hs::findDof(fn + "_mcp_flex")]);

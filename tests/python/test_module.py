@@ -178,6 +178,27 @@ def test_bad_input_names_row_and_column():
     assert clamped.meshes(bad)["vertices"].tobytes() == clamped.meshes(ok)["vertices"].tobytes()
 
 
+def test_coupled_limit_names_row_and_both_dofs():
+    # The default profile's little_dip_flex maximum falls with little_pip_flex (profile()'s
+    # "coupled"); the array front end checks it with the readers' code.
+    coupled = {c["dof"]: c for c in handsynth.profile()["coupled"]}
+    little = coupled["little_dip_flex"]
+    assert little["by"] == "little_pip_flex"
+    assert handsynth.profile("paper")["coupled"] == []
+    pip, dip = handsynth.dofs().index("little_pip_flex"), handsynth.dofs().index("little_dip_flex")
+    at_110 = little["upper"][-1][1]  # constant beyond the last point (PIP <= 110 there)
+    assert little["upper"][-1][0] <= 110
+    poses = handsynth.rest_pose(count=2)
+    poses[1, pip], poses[1, dip] = 110.0, at_110 + 1.0
+    with pytest.raises(handsynth.Error,
+                       match=r"row 2, columns 'little_dip_flex' and 'little_pip_flex'"):
+        handsynth.Synthesizer(backend="tbb").meshes(poses)
+    ok = poses.copy()
+    ok[1, dip] = at_110
+    clamped = handsynth.Synthesizer(backend="tbb", clamp=True)
+    assert clamped.meshes(poses)["vertices"].tobytes() == clamped.meshes(ok)["vertices"].tobytes()
+
+
 def test_keypoint_orders_convert_both_ways():
     kp = np.random.default_rng(0).normal(size=(4, 21, 3))
     rhd = handsynth.convert_keypoints(kp, "mediapipe21", "rhd21")

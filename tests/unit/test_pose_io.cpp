@@ -407,4 +407,62 @@ TEST(PoseIo, ApplyLimitsClamp) {
   EXPECT_EQ(hs::applyLimits(batch, profile, true, "in.csv"), 0u);
 }
 
+// The default profile's coupled limit (little_dip_flex's max by little_pip_flex): beyond it a
+// row is an error naming the file, the row and both DOFs, from a file and from applyLimits;
+// clamping lowers the DIP to its limit at that PIP and leaves the PIP.
+TEST(PoseIo, CoupledLimitErrorNamesRowAndBothDofs) {
+  const hs::HandProfile& profile = defaultProfile();
+  const int pip = hs::findDof("little_pip_flex"), dip = hs::findDof("little_dip_flex");
+  const hs::CoupledLimit* c = hs::coupledLimitOf(profile, dip);
+  ASSERT_NE(c, nullptr);
+  ASSERT_EQ(c->by, pip);
+  const float max_at_110 = c->upperAt(110.0f);
+  ASSERT_LT(max_at_110, profile.limits[dip].hi); // the coupling bites at PIP 110
+  TempDir dir;
+  const std::string path = dir.file("in.csv");
+  // Row 1 at the coupled boundary (inclusive), row 2 one degree beyond it; both inside the
+  // single limits.
+  writeBytes(path, "little_pip_flex,little_dip_flex\n110," + std::to_string(max_at_110) + "\n110," +
+                       std::to_string(max_at_110 + 1) + "\n");
+  const hs::PoseBatch whole = hs::readPoses(path, profile);
+  ASSERT_EQ(whole.count, 2u);
+  const std::string want = "row 2, columns 'little_dip_flex' and 'little_pip_flex': "
+                           "little_dip_flex ";
+  std::string msg = errorOf([&] {
+    std::unique_ptr<hs::PoseSource> source = hs::openPoseFile(path, profile);
+    hs::PoseBatch batch;
+    source->next(batch, 64);
+  });
+  EXPECT_NE(msg.find(path + ": " + want), std::string::npos) << msg;
+  EXPECT_NE(msg.find("above its coupled limit"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("at little_pip_flex 110 (clamping is off)"), std::string::npos) << msg;
+  hs::PoseBatch batch = whole;
+  EXPECT_THROW(hs::applyLimits(batch, profile, false, "in.csv"), hs::OutOfRangeError);
+  msg = errorOf([&] { hs::applyLimits(batch, profile, false, "in.csv"); });
+  EXPECT_NE(msg.find("in.csv: " + want), std::string::npos) << msg;
+
+  // Clamped: to the boundary (the DIP only), counted once; again: nothing to clamp.
+  EXPECT_EQ(hs::applyLimits(batch, profile, true, "in.csv"), 1u);
+  EXPECT_EQ(batch.pose(1)[dip], max_at_110);
+  EXPECT_EQ(batch.pose(1)[pip], 110.0f);
+  EXPECT_EQ(batch.pose(0)[dip], whole.pose(0)[dip]);
+  EXPECT_EQ(hs::applyLimits(batch, profile, true, "in.csv"), 0u);
+  // Through the reader with clamping on: the same values.
+  hs::PoseFileOptions clamp;
+  clamp.clamp = true;
+  std::unique_ptr<hs::PoseSource> source = hs::openPoseFile(path, profile, clamp);
+  hs::PoseBatch read;
+  source->next(read, 64);
+  ASSERT_EQ(read.count, 2u);
+  EXPECT_EQ(read.pose(1)[dip], max_at_110);
+  EXPECT_EQ(source->clampedCount(), 1u);
+  // A PIP beyond its own limit is clamped first, then the DIP to the coupled limit there.
+  batch = whole;
+  batch.pose(1)[pip] = 130.0f;
+  batch.pose(1)[dip] = 90.0f;
+  EXPECT_EQ(hs::applyLimits(batch, profile, true, "in.csv"), 2u);
+  EXPECT_EQ(batch.pose(1)[pip], profile.limits[pip].hi);
+  EXPECT_EQ(batch.pose(1)[dip], c->upperAt(profile.limits[pip].hi));
+}
+
 } // namespace

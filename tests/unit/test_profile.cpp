@@ -89,6 +89,88 @@ TEST(Profile, MalformedProfilesNameFileAndKey) {
   EXPECT_NE(e.find("chains.middle.tip_cap: expected a number"), std::string::npos) << e;
 }
 
+// "coupled_limits": the upper limit of a DOF piecewise linear in another's value, constant
+// beyond the ends; malformed entries name the file and the key.
+TEST(Profile, CoupledLimits) {
+  const hs::HandProfile def = hs::loadProfile("default");
+  const int pip = hs::findDof("little_pip_flex"), dip = hs::findDof("little_dip_flex");
+  const hs::CoupledLimit* c = hs::coupledLimitOf(def, dip);
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->by, pip);
+  EXPECT_EQ(hs::coupledLimitOf(def, pip), nullptr);
+  // Constant before the first point and after the last, linear between.
+  const auto [x0, y0] = c->points.front();
+  const auto [x1, y1] = c->points.back();
+  EXPECT_EQ(c->upperAt(x0 - 50), y0);
+  EXPECT_EQ(c->upperAt(x0), y0);
+  EXPECT_EQ(c->upperAt(x1 + 50), y1);
+  EXPECT_NEAR(c->upperAt(0.5f * (x0 + x1)), 0.5 * (y0 + y1), 1e-4);
+  float pose[hs::kNumDofs] = {};
+  pose[pip] = x1;
+  EXPECT_EQ(hs::limitInPose(def, dip, pose).hi, std::min(y1, def.limits[dip].hi));
+  EXPECT_EQ(hs::limitInPose(def, dip, pose).lo, def.limits[dip].lo);
+  EXPECT_EQ(hs::limitInPose(def, pip, pose).hi, def.limits[pip].hi); // not coupled
+  pose[pip] = def.limits[pip].lo;
+  EXPECT_EQ(hs::limitInPose(def, dip, pose).hi, def.limits[dip].hi); // the coupling not biting
+
+  nlohmann::json good = nlohmann::json::parse(bundledText("default"));
+  auto withCoupled = [&](const nlohmann::json& list) {
+    nlohmann::json j = good;
+    j["coupled_limits"] = list;
+    return errorOf(j.dump());
+  };
+  const nlohmann::json ok = {{"dof", "index_dip_flex"},
+                             {"by", "index_pip_flex"},
+                             {"upper", nlohmann::json::parse("[[80, 90], [110, 60]]")}};
+  EXPECT_EQ(withCoupled(nlohmann::json::array({ok})), "");
+  auto changed = [&](const char* key, const nlohmann::json& v) {
+    nlohmann::json item = ok;
+    item[key] = v;
+    return withCoupled(nlohmann::json::array({item}));
+  };
+  std::string e = withCoupled(3);
+  EXPECT_NE(e.find("custom.json: coupled_limits: expected an array"), std::string::npos) << e;
+  e = changed("dof", "index_dip_twist");
+  EXPECT_NE(e.find("coupled_limits[0].dof: unknown DOF \"index_dip_twist\""), std::string::npos)
+      << e;
+  e = changed("by", "index_dip_flex");
+  EXPECT_NE(e.find("coupled_limits[0].by: must differ from dof"), std::string::npos) << e;
+  e = changed("upper", nlohmann::json::array());
+  EXPECT_NE(e.find("coupled_limits[0].upper: expected an array of [by, upper] pairs"),
+            std::string::npos)
+      << e;
+  e = changed("upper", nlohmann::json::parse("[[110, 60], [80, 90]]"));
+  EXPECT_NE(e.find("coupled_limits[0].upper[1]: by values must ascend strictly"), std::string::npos)
+      << e;
+  e = changed("upper", nlohmann::json::parse("[[80, 90], [110, -20]]"));
+  EXPECT_NE(e.find("coupled_limits[0].upper[1]: upper limit below the lower limit of "
+                   "index_dip_flex"),
+            std::string::npos)
+      << e;
+  e = changed("upper", nlohmann::json::parse("[[80, 90, 1]]"));
+  EXPECT_NE(e.find("coupled_limits[0].upper[0]: expected an array of 2 numbers"), std::string::npos)
+      << e;
+  e = changed("lower", 1);
+  EXPECT_NE(e.find("coupled_limits[0].lower: unknown key"), std::string::npos) << e;
+  e = withCoupled(nlohmann::json::array({ok, ok}));
+  EXPECT_NE(e.find("coupled_limits[1].dof: index_dip_flex is coupled twice"), std::string::npos)
+      << e;
+  nlohmann::json chained = ok;
+  chained["dof"] = "index_pip_flex";
+  chained["by"] = "index_mcp_flex";
+  e = withCoupled(nlohmann::json::array({ok, chained}));
+  EXPECT_NE(e.find("coupled_limits[0].by: index_pip_flex is itself coupled"), std::string::npos)
+      << e;
+  nlohmann::json j = good;
+  j["coupled_limits"] = nlohmann::json::array({ok});
+  j["rest"] = {{"index_pip_flex", 110}, {"index_dip_flex", 80}};
+  e = errorOf(j.dump());
+  EXPECT_NE(e.find("coupled_limits[0]: the rest value of index_dip_flex is above its coupled "
+                   "limit"),
+            std::string::npos)
+      << e;
+}
+
 TEST(Profile, UnknownNameListsBundled) {
   try {
     hs::loadProfile("gorilla");
