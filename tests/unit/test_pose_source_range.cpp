@@ -28,7 +28,7 @@ using hs_test::writeBytes;
 
 constexpr size_t kRows = 200;
 
-// Values inside the default profile's limits, different in every row.
+// Values inside the default profile's limits (coupled ones too), different in every row.
 std::vector<float> sampleValues(size_t rows) {
   const hs::HandProfile& p = defaultProfile();
   std::vector<float> v(rows * hs::kNumDofs);
@@ -36,6 +36,15 @@ std::vector<float> sampleValues(size_t rows) {
     for (int i = 0; i < hs::kNumDofs; ++i) {
       const float t = float((r * 37 + size_t(i) * 11) % 97) / 96.0f;
       v[r * hs::kNumDofs + size_t(i)] = p.limits[i].lo + t * (p.limits[i].hi - p.limits[i].lo);
+    }
+  // A coupled DOF (the DIPs) scaled into its coupled range at the row's other value instead.
+  for (size_t r = 0; r < rows; ++r)
+    for (const hs::CoupledLimit& c : p.coupled) {
+      float* pose = &v[r * hs::kNumDofs];
+      const hs::DofLimit lim = hs::limitInPose(p, c.dof, pose);
+      pose[c.dof] = std::min(lim.hi, lim.lo + (pose[c.dof] - p.limits[c.dof].lo) /
+                                                  (p.limits[c.dof].hi - p.limits[c.dof].lo) *
+                                                  (lim.hi - lim.lo));
     }
   return v;
 }

@@ -28,7 +28,8 @@ using hs_test::defaultProfile;
 
 using hs_test::errorOf;
 
-// Values inside the default profile's limits (each DOF's range scaled into [lo, hi]).
+// Values inside the default profile's limits (each DOF's range scaled into [lo, hi]; a coupled
+// DOF into its coupled range).
 std::vector<float> sampleValues(size_t rows) {
   const hs::HandProfile& p = defaultProfile();
   std::vector<float> v(rows * hs::kNumDofs);
@@ -36,6 +37,15 @@ std::vector<float> sampleValues(size_t rows) {
     for (int i = 0; i < hs::kNumDofs; ++i) {
       float t = float((r * 31 + size_t(i) * 7) % 101) / 100.0f;
       v[r * hs::kNumDofs + size_t(i)] = p.limits[i].lo + t * (p.limits[i].hi - p.limits[i].lo);
+    }
+  // A coupled DOF (the DIPs) scaled into its coupled range at the row's other value instead.
+  for (size_t r = 0; r < rows; ++r)
+    for (const hs::CoupledLimit& c : p.coupled) {
+      float* pose = &v[r * hs::kNumDofs];
+      const hs::DofLimit lim = hs::limitInPose(p, c.dof, pose);
+      pose[c.dof] = std::min(lim.hi, lim.lo + (pose[c.dof] - p.limits[c.dof].lo) /
+                                                  (p.limits[c.dof].hi - p.limits[c.dof].lo) *
+                                                  (lim.hi - lim.lo));
     }
   return v;
 }
@@ -378,7 +388,14 @@ TEST(PoseStream, LimitsPerChunkMatchApplyLimits) {
 
   hs::PoseBatch clamped = hs::readPoses(path, profile);
   const size_t want_clamped = hs::applyLimits(clamped, profile, true, path);
-  EXPECT_EQ(want_clamped, 8u);
+  // 8 single values, and each index DIP above its coupled limit at the clamped PIP (110).
+  const int dip = hs::findDof("index_dip_flex");
+  const float dip_max = hs::coupledLimitOf(profile, dip)->upperAt(profile.limits[pip].hi);
+  size_t coupled = 0;
+  for (size_t r : {0, 6, 7, 63, 64, 149, 299})
+    coupled += values[r * hs::kNumDofs + size_t(dip)] > dip_max;
+  EXPECT_EQ(coupled, 3u);
+  EXPECT_EQ(want_clamped, 8u + coupled);
   for (size_t chunk : kChunks) {
     auto stream_source = hs::openPoseFile(path, profile, [] {
       hs::PoseFileOptions o;
