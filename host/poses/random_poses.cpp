@@ -27,7 +27,11 @@ void randomPoses(float* out, const HandProfile& profile, uint64_t seed, size_t f
     float* pose = out + p * kNumDofs;
     for (const CoupledLimit& c : profile.coupled) {
       const UniformRange r = uniformRange(limitInPose(profile, c.dof, pose), bound(c.dof));
-      if (!r.empty()) pose[c.dof] = float(r.at(uniform01(seed, index, uint64_t(c.dof))));
+      if (r.empty())
+        throw Error(std::string("random poses: DOF '") + dofTable()[size_t(c.dof)].name +
+                    "': the range bound " + std::to_string(bound(c.dof)) +
+                    " excludes its coupled limits");
+      pose[c.dof] = float(r.at(uniform01(seed, index, uint64_t(c.dof))));
     }
   }
 }

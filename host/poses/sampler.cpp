@@ -307,9 +307,10 @@ void PoseSampler::drawOnce(size_t k, uint64_t attempt, float* pose, SampleInfo& 
     break;
   }
   }
-  // Every mode ends inside the coupled limits: a no-op for uniform draws and gesture key poses,
-  // and for the prior unless a coupling depends on an MCP; a sequence frame between two key
-  // poses when the coupled range is not convex there.
+  // Every mode ends inside the coupled limits. Uniform draws, gesture key poses and the prior's
+  // DIPs are inside already; this catches a coupling on a DOF set later (the prior's MCPs, the
+  // global motion) and a sequence frame between two key poses where the coupled range is not
+  // convex (the default profile's is: min(90, a line falling with PIP)).
   applyCoupledLimits(pose);
 }
 
