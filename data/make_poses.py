@@ -8,10 +8,17 @@ profiles/default.json and each coupled DOF (the DIPs) to its coupled limit
 (a little below it, so that the 3-decimal values stay inside), and sets a random global rotation (rot_x, rot_y,
 rot_z each uniform in [-30, 30] degrees) with zero translation.
 
-Standard library only; the same --count/--seed always gives byte-identical
-output.
+With --handsynth PROGRAM, every pose is measured by that program (its manifest's
+penetration_mm, the measure `sample` rejects by) and a pose deeper than
+--max-penetration mm (default 1) is drawn again between the same two gestures
+(new t and jitter, from a generator seeded by (seed, pose index, attempt)), up
+to 32 times; the least penetrating draw is kept if none passes (reported).
 
-    python3 data/make_poses.py --count 1000 --seed 2026 --out data/poses.csv
+Standard library only; the same --count/--seed (and program) always gives
+byte-identical output.
+
+    python3 data/make_poses.py --count 1000 --seed 2026 --out data/poses.csv \
+        --handsynth build/handsynth
 """
 
 import argparse
@@ -20,7 +27,10 @@ import json
 import math
 import os
 import random
+import shutil
+import subprocess
 import sys
+import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -103,28 +113,88 @@ def fmt(v):
     return "0.000" if s == "-0.000" else s
 
 
+def draw_between(rng, a, b, limits, coupled):
+    """One pose between gestures a and b: t and the jitter from rng."""
+    t = rng.random()
+    pose = {}
+    for d in ARTICULATION:
+        v = a[d] + t * (b[d] - a[d]) + rng.gauss(0.0, JITTER_SIGMA_DEG)
+        pose[d] = clamp(v, *limits[d])
+    for d in ROTATION:
+        pose[d] = clamp(rng.uniform(-ROT_RANGE_DEG, ROT_RANGE_DEG), *limits[d])
+    for d in TRANSLATION:
+        pose[d] = clamp(0.0, *limits[d])
+    # A coupled DOF down to its coupled limit at the written (3-decimal) value of its
+    # `by` DOF, 0.001 below it so that rounding cannot take it over.
+    for d, by, points in coupled:
+        up = min(limits[d][1], coupled_upper(points, float(fmt(pose[by]))))
+        if pose[d] > up:
+            pose[d] = max(limits[d][0], math.floor(up * 1000 - 1) / 1000)
+    return pose
+
+
 def make_poses(gestures, limits, coupled, count, seed):
+    """(id, pose, a, b) per pose: the first draw of each, from one generator."""
     rng = random.Random(seed)
     poses = []
     for i in range(count):
         (name_a, a), (name_b, b) = rng.sample(gestures, 2)
-        t = rng.random()
-        pose = {}
-        for d in ARTICULATION:
-            v = a[d] + t * (b[d] - a[d]) + rng.gauss(0.0, JITTER_SIGMA_DEG)
-            pose[d] = clamp(v, *limits[d])
-        for d in ROTATION:
-            pose[d] = clamp(rng.uniform(-ROT_RANGE_DEG, ROT_RANGE_DEG), *limits[d])
-        for d in TRANSLATION:
-            pose[d] = clamp(0.0, *limits[d])
-        # A coupled DOF down to its coupled limit at the written (3-decimal) value of its
-        # `by` DOF, 0.001 below it so that rounding cannot take it over.
-        for d, by, points in coupled:
-            up = min(limits[d][1], coupled_upper(points, float(fmt(pose[by]))))
-            if pose[d] > up:
-                pose[d] = max(limits[d][0], math.floor(up * 1000 - 1) / 1000)
-        poses.append((f"p{i:06d}-{name_a}-{name_b}", pose))
+        pose = draw_between(rng, a, b, limits, coupled)
+        poses.append((f"p{i:06d}-{name_a}-{name_b}", pose, a, b))
     return poses
+
+
+def csv_text(rows):
+    lines = [",".join(["id"] + DOFS)]
+    for pid, pose in rows:
+        lines.append(",".join([pid] + [fmt(pose[d]) for d in DOFS]))
+    return "\n".join(lines) + "\n"
+
+
+def measure(program, rows):
+    """penetration_mm of each (id, pose) as `program generate` measures it."""
+    tmp = tempfile.mkdtemp(prefix="make_poses.")
+    try:
+        path = os.path.join(tmp, "poses.csv")
+        with open(path, "w", newline="", encoding="utf-8") as f:
+            f.write(csv_text(rows))
+        out = os.path.join(tmp, "run")
+        subprocess.run([program, "generate", "--poses", path, "--maps", "none", "--mesh", "none",
+                        "--out", out], check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+        depth = {}
+        with open(os.path.join(out, "manifest.jsonl"), encoding="utf-8") as f:
+            for line in f:
+                record = json.loads(line)
+                depth[record["index"]] = float(record["penetration_mm"])
+        return [depth[i] for i in range(len(rows))]
+    finally:
+        shutil.rmtree(tmp)
+
+
+def redraw_penetrating(program, poses, limits, coupled, seed, max_mm, attempts=32):
+    """Poses deeper than max_mm drawn again between their two gestures (see above)."""
+    rows = [(pid, pose) for pid, pose, _, _ in poses]
+    depth = measure(program, rows)
+    best = {i: (depth[i], rows[i][1]) for i in range(len(rows)) if depth[i] > max_mm}
+    first_over = len(best)
+    for attempt in range(1, attempts + 1):
+        todo = sorted(i for i, (d, _) in best.items() if d > max_mm)
+        if not todo:
+            break
+        trial = []
+        for i in todo:
+            rng = random.Random(f"{seed}:{i}:{attempt}")
+            trial.append((rows[i][0], draw_between(rng, poses[i][2], poses[i][3], limits, coupled)))
+        for i, d, (_, pose) in zip(todo, measure(program, trial), trial):
+            if d < best[i][0]:
+                best[i] = (d, pose)
+    for i, (_, pose) in best.items():
+        rows[i] = (rows[i][0], pose)
+    left = sum(1 for d, _ in best.values() if d > max_mm)
+    print(f"make_poses: {first_over} of {len(rows)} first draws over {max_mm} mm, drawn again; "
+          f"{left} left over", file=sys.stderr)
+    return rows
 
 
 def main(argv=None):
@@ -137,6 +207,10 @@ def main(argv=None):
                     help="gesture CSV (default: gestures.csv next to this script)")
     ap.add_argument("--profile", default=os.path.join(HERE, "profiles", "default.json"),
                     help="profile whose limits are used (default: profiles/default.json)")
+    ap.add_argument("--handsynth", help="program measuring each pose's interpenetration; "
+                    "poses deeper than --max-penetration are drawn again (see above)")
+    ap.add_argument("--max-penetration", type=float, default=1.0,
+                    help="with --handsynth: mm (default 1)")
     args = ap.parse_args(argv)
     if args.count < 1:
         ap.error("--count must be at least 1")
@@ -145,12 +219,13 @@ def main(argv=None):
     coupled = load_coupled(args.profile)
     gestures = load_gestures(args.gestures, limits, coupled)
     poses = make_poses(gestures, limits, coupled, args.count, args.seed)
-
-    lines = [",".join(["id"] + DOFS)]
-    for pid, pose in poses:
-        lines.append(",".join([pid] + [fmt(pose[d]) for d in DOFS]))
+    if args.handsynth:
+        rows = redraw_penetrating(args.handsynth, poses, limits, coupled, args.seed,
+                                  args.max_penetration)
+    else:
+        rows = [(pid, pose) for pid, pose, _, _ in poses]
     with open(args.out, "w", newline="", encoding="utf-8") as f:
-        f.write("\n".join(lines) + "\n")
+        f.write(csv_text(rows))
 
 
 if __name__ == "__main__":

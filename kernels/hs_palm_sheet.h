@@ -54,6 +54,15 @@ HS_FN HsVec3 hs_palm_row2(HS_GLOBAL const float* h, HS_GLOBAL const float* hb, i
   return hs_sub(ring, hs_scale(hs_sub(next, ring), ratio));
 }
 
+/* The collar's row 1 with the backward part of its handle (row 1 - lens) along the chord from
+ * the lens to row 2 mirrored forward: the v-curve never leaves the lens away from row 2 (a hook
+ * at the lens when the thumb swings far). Unchanged when the handle points forward. */
+HS_FN HsVec3 hs_collar_forward(HsVec3 lens, HsVec3 row1, HsVec3 row2) {
+  HsVec3 d = hs_sub(row1, lens), chord = hs_sub(row2, lens);
+  float back = hs_dot(d, chord) / hs_dot(chord, chord);
+  return back < 0.0f ? hs_sub(row1, hs_scale(chord, 2.0f * back)) : row1;
+}
+
 /*
  * The palm sheet (ours; HsRig.palm_rule = HS_PALM_SHEET, the default profile). It replaces
  * the fixed bones' tubes and wrist domes with one closed surface from the knuckles to the
@@ -81,18 +90,21 @@ HS_FN HsVec3 hs_palm_row2(HS_GLOBAL const float* h, HS_GLOBAL const float* hb, i
  * Weights are 1 throughout (the profile loader requires it): the cuts are polynomial.
  * Collar shape constants: HS_COLLAR_SIDE_HANDLE shortens the ring's handle at its two side
  * points (the collar turns toward the lens corners there), HS_COLLAR_LEAN tilts row 1 out of the
- * palm across the lens (so the collar never leaves the lens inward, wherever the thumb is).
- * The profile's bulge of row 1 (HsRig.collar_handle) is fixed in the hand frame, but the ring
- * moves: at strong CMC flexion the thumb's MCP ring swings palmar and ulnar of the dorsal lens,
- * and the dorsal bulge (back and radially out) then points away from row 2, so each v-curve left
- * the lens away from the ring and turned back within its first few samples (a hook at the lens:
- * inward normals and flipped triangles there at T = 4). So the bulge never points back along the
- * chord from the lens to row 2: a backward part along the chord is mirrored forward (the bulge
- * keeps its length and its part across the chord). In the rest pose and wherever the bulge
- * already points toward the ring (so far the palmar sheet in every pose probed) nothing
- * changes; the reflection is continuous in the pose.
+ * palm across the lens.
+ * Collar row 1 is rigid (HsRig.collar_rigid; the default): the thenar eminence and the first
+ * web are flesh on the palm, which the thumb's metacarpal moves inside but does not carry. Row 1
+ * is the rest pose's (the lens + a third of the chord to row 2 + the profile's bulge
+ * HsRig.collar_handle + the lean), evaluated once by the host (host/model/palm.cpp, with
+ * collar_rigid = 0) and fixed in the hand frame; only rows 2-3 (the thumb's ring and its handle:
+ * G1 with the thumb) follow the thumb. A row 1 that followed the ring (the rule recomputed per
+ * pose) swept the collar through the palm sheet whenever the thumb flexed across the palm (6 of
+ * the 13 bundled gestures, 4 in 10 sampled poses; exact triangle-triangle tests,
+ * tests/unit/test_thumb_base.cpp). When the ring swings far, row 1 can lie behind the lens
+ * relative to row 2; the backward part of its handle along the chord from the lens to row 2 is
+ * then mirrored forward (hs_collar_forward), so no v-curve leaves the lens away from the ring.
+ * At rest the rigid row 1 is the rule's.
  */
-#define HS_COLLAR_SIDE_HANDLE 0.35f
+#define HS_COLLAR_SIDE_HANDLE 0.6f
 #define HS_COLLAR_LEAN 0.8f
 HS_FN void hs_palm_sheet(HS_RIG const HsRig* rig, const HS_PRIVATE HsSkeleton* sk,
                          HS_GLOBAL float* out) {
@@ -194,25 +206,24 @@ HS_FN void hs_palm_sheet(HS_RIG const HsRig* rig, const HS_PRIVATE HsSkeleton* s
         int col = 3 * h + i;
         HsVec3 lens = hs_fetch_point(back0, 0, i);
         HsVec3 lens_b = hs_fetch_point(front0, 0, 3 - i);
-        HsVec3 row1, row1_b;
+        /* The rest pose's rule: a third of the way from the lens to row 2, pushed out by the
+         * profile's bulge (the same at the corners both halves share) and, inside the lens,
+         * leaning out of the sheet across it. */
+        HsVec3 row1 = hs_add(hs_add(lens, hs_scale(hs_sub(row27[col], lens), 1.0f / 3.0f)),
+                             hs_hand_vector(sk, rig->collar_handle[0][col]));
+        HsVec3 row1_b = hs_add(hs_add(lens_b, hs_scale(hs_sub(row27_b[col], lens_b), 1.0f / 3.0f)),
+                               hs_hand_vector(sk, rig->collar_handle[1][col]));
+        if (i == 1 || i == 2) {
+          row1 = hs_add(row1, hs_scale(hs_sub(lens, hs_fetch_point(back0, 1, i)), HS_COLLAR_LEAN));
+          row1_b = hs_add(
+              row1_b, hs_scale(hs_sub(lens_b, hs_fetch_point(front0, 1, 3 - i)), HS_COLLAR_LEAN));
+        }
         if (rig->collar_rigid != 0.0f) {
-          /* Row 1: rigid, the rest pose's (see above). */
-          row1 = hs_hand_point(sk, rig->collar_row1[0][col]);
-          row1_b = hs_hand_point(sk, rig->collar_row1[1][col]);
-        } else {
-          /* The rest pose's rule: a third of the way from the lens to row 2, pushed out by the
-           * profile's bulge (the same at the corners both halves share) and, inside the lens,
-           * leaning out of the sheet across it. */
-          row1 = hs_add(hs_add(lens, hs_scale(hs_sub(row27[col], lens), 1.0f / 3.0f)),
-                        hs_hand_vector(sk, rig->collar_handle[0][col]));
-          row1_b = hs_add(hs_add(lens_b, hs_scale(hs_sub(row27_b[col], lens_b), 1.0f / 3.0f)),
-                          hs_hand_vector(sk, rig->collar_handle[1][col]));
-          if (i == 1 || i == 2) {
-            row1 =
-                hs_add(row1, hs_scale(hs_sub(lens, hs_fetch_point(back0, 1, i)), HS_COLLAR_LEAN));
-            row1_b = hs_add(
-                row1_b, hs_scale(hs_sub(lens_b, hs_fetch_point(front0, 1, 3 - i)), HS_COLLAR_LEAN));
-          }
+          /* Row 1 rigid: the rest pose's (the thenar's flesh stays on the palm while the thumb
+           * moves rows 2-3), its handle kept pointing forward along the chord to row 2. */
+          row1 = hs_collar_forward(lens, hs_hand_point(sk, rig->collar_row1[0][col]), row27[col]);
+          row1_b =
+              hs_collar_forward(lens_b, hs_hand_point(sk, rig->collar_row1[1][col]), row27_b[col]);
         }
         hs_store_point(cu, i, 0, lens, 1.0f);
         hs_store_point(cu, i, 1, row1, 1.0f);

@@ -5,10 +5,13 @@
 // `paper` profile keeps MODEL section 6's join; the same hand with that join is what these tests'
 // figures are compared with (docs/hand-model.md).
 #include "host/eval/posed_mesh.h"
+#include "host/job/pipeline.h"
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
 #include "host/poses/pose_io.h"
+#include "host/poses/sampler.h"
+#include "host/render/penetration.h"
 #include "tests/hand_geometry_support.h"
 #include "tests/test_support.h"
 
@@ -17,6 +20,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -88,17 +92,33 @@ TEST(Knuckles, PaperJoinsLetJointCentresLeaveTheSkin) {
   EXPECT_GT(outside, 0u);
 }
 
+// Over the sweep poses the program accepts (interpenetration within the sampler's allowance,
+// measured as the runs measure it): a joint swept alone to its limit can press one part of the
+// hand into another (the thumb flexed fully without abduction presses its collar 3 mm into the
+// palm), and no sampled or bundled pose is such a pose. The poses left out are counted.
 TEST(Knuckles, NoInwardNormalsOrFlippedTrianglesOverFullSweeps) {
   const hs::HandProfile& prof = hs_test::defaultProfile();
+  const std::shared_ptr<const hs::HandPenetrationModel> measure = hs::handPenetrationModel(prof);
+  const double allowance = hs::SamplerOptions{}.max_penetration_mm;
   for (int tess : {4, 8}) {
     const hs::Topology topo = hs::buildTopology(tess, prof.rig);
+    size_t checked = 0, pressed = 0;
     sweepJoints(prof, [&](int c, int b, double angle, const std::vector<float>& pose) {
+      const hs::PosedBatch fine = hs::posedMesh(prof, *measure->topo, pose.data());
+      if (hs::measurePenetration(measure->model, fine.positions.data()).depth_mm > allowance) {
+        ++pressed;
+        return;
+      }
+      ++checked;
       const NormalReport r = checkNormals(topo, hs::posedMesh(prof, topo, pose.data()));
       EXPECT_EQ(r.inward_vertices, 0u)
           << "T " << tess << " " << flexDof(c, b) << " = " << angle << " deg (chain " << c << ")";
       EXPECT_EQ(r.flipped_triangles, 0u)
           << "T " << tess << " " << flexDof(c, b) << " = " << angle << " deg (chain " << c << ")";
     });
+    std::printf("  T = %d: %zu sweep poses checked, %zu pressed beyond %.1f mm left out\n", tess,
+                checked, pressed, allowance);
+    EXPECT_GT(checked, 20 * pressed);
   }
 }
 

@@ -638,7 +638,10 @@ const std::vector<Probe>& probes() {
       {"rest", {}},
       {"little folded",
        {{"little_mcp_flex", 0}, {"little_pip_flex", 110}, {"little_dip_flex", 90}}},
-      {"thumb collar through the palm", {{"thumb_cmc_flex", 40}, {"thumb_cmc_abd", 25}}},
+      // Flexed fully without abduction, the thumb presses its collar into the palm (the
+      // sampler rejects this pose; the default hand's rigid collar row 1 keeps the collar out
+      // of the palm in the poses it accepts).
+      {"thumb collar through the palm", {{"thumb_cmc_flex", 60}, {"thumb_cmc_abd", 0}}},
   };
   return p;
 }

@@ -1,0 +1,114 @@
+// The thumb base of the default hand (the collar: thenar eminence and first web) against exact
+// references: triangle pairs that cross (hs::selfIntersections, triangle-triangle tests) and
+// triangles facing into the volume (hs::flippedTriangles, ray parity), on the gestures, the
+// bundled poses and a grid over the thumb's CMC range, with the collar's rigid row 1 and with
+// the rule that recomputes row 1 per pose (HsRig::collar_rigid = 0), which let the collar sweep
+// through the palm.
+#include "host/eval/posed_mesh.h"
+#include "host/job/pipeline.h"
+#include "host/model/dofs.h"
+#include "host/model/profile.h"
+#include "host/model/topology.h"
+#include "host/poses/pose_io.h"
+#include "host/render/mesh_audit.h"
+#include "host/render/penetration.h"
+#include "tests/test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct Audit {
+  size_t same_body = 0; // crossing triangle pairs within one body
+  size_t flipped = 0;
+};
+
+Audit audit(const HsRig& rig, const hs::Topology& topo, const float* pose, size_t flip_stride) {
+  const hs::PosedBatch posed = hs::posedMesh(rig, topo, pose);
+  std::vector<uint8_t> body(topo.vertex_count);
+  const size_t per_patch = size_t(topo.grid) * size_t(topo.grid);
+  for (size_t v = 0; v < topo.vertex_count; ++v)
+    body[v] = uint8_t(topo.patches[v / per_patch].body);
+  const hs::AuditMesh mesh{posed.positionsOf(0, topo), topo.vertex_count, topo.indices.data(),
+                           topo.triangle_count, body.data()};
+  Audit a;
+  a.same_body = hs::selfIntersections(mesh, 0).same_body;
+  if (flip_stride) a.flipped = hs::flippedTriangles(mesh, flip_stride).flipped.size();
+  return a;
+}
+
+std::vector<float> restWithThumb(const hs::HandProfile& prof, float cmc_flex, float cmc_abd) {
+  std::vector<float> pose(prof.rest.begin(), prof.rest.end());
+  pose[size_t(hs::findDof("thumb_cmc_flex"))] = cmc_flex;
+  pose[size_t(hs::findDof("thumb_cmc_abd"))] = cmc_abd;
+  return pose;
+}
+
+TEST(ThumbBase, GesturesDoNotCrossThemselvesOrFaceInward) {
+  const hs::HandProfile prof = hs::loadProfile("default");
+  const hs::Topology topo = hs::buildTopology(hs::kDefaultTess, prof.rig);
+  const hs::PoseBatch g = hs::readPoses(hs_test::dataFile("gestures.csv"), prof);
+  HsRig follow = prof.rig;
+  follow.collar_rigid = 0.0f;
+  size_t crossing_before = 0;
+  for (size_t i = 0; i < g.count; ++i) {
+    const Audit a = audit(prof.rig, topo, g.pose(i), 3);
+    EXPECT_EQ(a.same_body, 0u) << g.ids[i];
+    EXPECT_EQ(a.flipped, 0u) << g.ids[i];
+    crossing_before += audit(follow, topo, g.pose(i), 0).same_body > 0;
+  }
+  // The per-pose rule crosses in some gestures: the audit sees what it is meant to see.
+  std::printf("  gestures crossing themselves: 0 (row 1 per pose: %zu of %zu)\n", crossing_before,
+              g.count);
+  EXPECT_GT(crossing_before, 0u);
+}
+
+// Over the thumb's CMC range (flexion x abduction, every other DOF at rest): the rigid row 1
+// leaves at most two thirds as many poses whose surface crosses itself as the per-pose rule
+// (26 against 43 of 81 today). (The
+// rest are flexed with little abduction, the thumb pressed onto the palm: the sampler rejects
+// most of them, and the bundled poses avoid them; docs/hand-model.md.)
+TEST(ThumbBase, RigidCollarKeepsTheCollarOutOfThePalmOverTheCmcRange) {
+  const hs::HandProfile prof = hs::loadProfile("default");
+  const hs::Topology topo = hs::buildTopology(hs::kDefaultTess, prof.rig);
+  HsRig follow = prof.rig;
+  follow.collar_rigid = 0.0f;
+  size_t rigid = 0, per_pose = 0, poses = 0;
+  for (float flex = -20; flex <= 60; flex += 10)
+    for (float abd = -15; abd <= 70; abd += 10) {
+      const std::vector<float> pose = restWithThumb(prof, flex, abd);
+      rigid += audit(prof.rig, topo, pose.data(), 0).same_body > 0;
+      per_pose += audit(follow, topo, pose.data(), 0).same_body > 0;
+      ++poses;
+    }
+  std::printf("  CMC grid: %zu of %zu poses cross themselves (row 1 per pose: %zu)\n", rigid, poses,
+              per_pose);
+  EXPECT_LE(3 * rigid, 2 * per_pose);
+}
+
+// The bundled poses (data/make_poses.py redraws any deeper than 1 mm by the runs' measure):
+// each within 1 mm, and poses whose surface crosses itself within a body, counted exactly
+// (412 of 1,000 did with the per-pose rule).
+TEST(ThumbBase, FewBundledPosesCrossThemselves) {
+  const hs::HandProfile prof = hs::loadProfile("default");
+  const hs::Topology topo = hs::buildTopology(hs::kDefaultTess, prof.rig);
+  const hs::PoseBatch poses = hs::readPoses(hs_test::dataFile("poses.csv"), prof);
+  const std::shared_ptr<const hs::HandPenetrationModel> measure = hs::handPenetrationModel(prof);
+  size_t crossing = 0;
+  for (size_t i = 0; i < poses.count; ++i) {
+    crossing += audit(prof.rig, topo, poses.pose(i), 0).same_body > 0;
+    const hs::PosedBatch fine = hs::posedMesh(prof, *measure->topo, poses.pose(i));
+    EXPECT_LE(hs::measurePenetration(measure->model, fine.positions.data()).depth_mm, 1.0)
+        << poses.ids[i];
+  }
+  std::printf("  bundled poses crossing themselves: %zu of %zu\n", crossing, poses.count);
+  EXPECT_LE(crossing, poses.count / 50);
+}
+
+} // namespace
