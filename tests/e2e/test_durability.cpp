@@ -418,11 +418,11 @@ TEST(Durability, ManifestAfterKill9WithBatchedNpyCountsEveryListedRow) {
 
 // A kill that lands while a chunk's records are being appended. Linux stops a write(2) to a
 // regular file between pages when SIGKILL arrives, so one large append can be cut short: one
-// chunk of 8000 poses makes the manifest append several MB long, and the kill is sent as soon as
+// chunk of 4000 poses makes the manifest append about 15 MB long, and the kill is sent as soon as
 // its first bytes appear. Whatever the kill leaves must still be whole records.
 TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
   TempDir tmp;
-  const int times = 8;
+  const int times = 4;
   const std::string poses = writeBigPoseFile(tmp, times);
   const size_t total = bigPoseCount(times);
   const std::string out = tmp / "out", log = tmp / "log.txt";
@@ -433,10 +433,13 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
   ASSERT_GT(pid, 0);
   const std::string manifest = out + "/manifest.jsonl";
   // Until the chunk's append begins: every view is rasterized for the manifest (2 x 2 pixels
-  // here) and recorded, so the one chunk takes a while in a sanitized build.
-  const auto deadline = std::chrono::steady_clock::now() + waitLimit(20);
+  // here), every pose's penetration measured (at T = 16, whatever the run's T: about 5 s of
+  // the 4000 poses here, several times that in a sanitized build) and recorded. The loop
+  // yields its core to the run's workers between looks.
+  const auto deadline = std::chrono::steady_clock::now() + waitLimit(90);
   bool writing = false, exited = false;
   while (std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::yield();
     struct stat st;
     if (::stat(manifest.c_str(), &st) == 0 && st.st_size > 0) {
       writing = true;
@@ -461,7 +464,7 @@ TEST(Durability, ManifestAfterKill9MidAppendLeavesOnlyATornTail) {
   ASSERT_FALSE(exited) << "the run ended before the kill: " << readBytes(log);
   ASSERT_TRUE(writing) << "the manifest stayed empty";
   const size_t bytes = fs::file_size(manifest);
-  // One 8000-pose chunk, one write: Linux stops a write to a regular file between pages when
+  // One 4000-pose chunk, one write: Linux stops a write to a regular file between pages when
   // SIGKILL arrives, so the append may be torn. What must hold: every complete line is a
   // record whose files are complete, in index order, and what follows the last newline is
   // the start of the next record (readers drop it; docs/conventions.md "Outputs").
