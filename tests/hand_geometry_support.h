@@ -166,19 +166,29 @@ inline std::vector<uint8_t> vertexBodies(const hs::Topology& topo) {
 struct SelfAudit {
   size_t same_body = 0; // crossing triangle pairs within one body (hs::selfIntersections)
   size_t flipped = 0;   // triangles facing into the volume (hs::flippedTriangles; 0: unchecked)
+  size_t inward = 0;    // triangles facing into their own body (hs::flippedTrianglesPerBody,
+                        // every triangle; 0: unchecked)
+  size_t unclosed = 0;  // bodies that audit could not close
 };
 
-// The exact audit of one pose of `rig`: triangle pairs of one body that cross, and, with
-// flip_stride > 0, every flip_stride-th triangle checked for facing inward.
+// The exact audit of one pose of `rig`: triangle pairs of one body that cross; with
+// flip_stride > 0, every flip_stride-th triangle checked for facing into the whole volume; with
+// `inward`, every triangle checked for facing into its own body (contacts with other bodies do
+// not count; folds do).
 inline SelfAudit auditSelf(const HsRig& rig, const hs::Topology& topo,
                            const std::vector<uint8_t>& bodies, const float* pose,
-                           size_t flip_stride) {
+                           size_t flip_stride, bool inward = false) {
   const hs::PosedBatch posed = hs::posedMesh(rig, topo, pose);
   const hs::AuditMesh mesh{posed.positionsOf(0, topo), topo.vertex_count, topo.indices.data(),
                            topo.triangle_count, bodies.data()};
   SelfAudit a;
   a.same_body = hs::selfIntersections(mesh, 0).same_body;
   if (flip_stride) a.flipped = hs::flippedTriangles(mesh, flip_stride).flipped.size();
+  if (inward) {
+    const hs::BodyFlips f = hs::flippedTrianglesPerBody(mesh);
+    a.inward = f.flipped.size();
+    a.unclosed = f.unclosed;
+  }
   return a;
 }
 

@@ -324,6 +324,261 @@ FlippedTriangles flippedTriangles(const AuditMesh& m, size_t stride) {
   return out;
 }
 
+namespace {
+
+// The fixed ray directions of the parity tests (none along an axis or a common mesh edge).
+const V3 kRayDirs[] = {{0.5773502691896258, 0.5773502691896257, 0.5773502691896259},
+                       {0.2672612419124244, -0.5345224838248488, 0.8017837257372732},
+                       {-0.8164965809277261, 0.4082482904638631, 0.4082482904638630},
+                       {0.1313064328597225, 0.9847982464479191, -0.1137657664785220},
+                       {-0.6963106238227914, -0.1740776559556978, 0.6963106238227914}};
+
+// One body's closed triangle soup and, per ray direction, a uniform grid over the triangles'
+// projections onto the plane normal to it: a ray from p meets only the triangles binned in the
+// cell of p's projection.
+class BodySoup {
+public:
+  std::vector<std::array<V3, 3>> tris;
+
+  int crossings(const V3& p, size_t dir, double eps_t) {
+    Grid& g = grid(dir);
+    const double a = dot(p, g.e1), b = dot(p, g.e2);
+    const long i = cellOf(a, g.lo1, g.size1, g.n), j = cellOf(b, g.lo2, g.size2, g.n);
+    if (i < 0 || j < 0) return 0;
+    const V3& d = kRayDirs[dir];
+    const double eps = 1e-9;
+    int count = 0;
+    const std::vector<uint32_t>& cell = g.cells[size_t(i) * g.n + size_t(j)];
+    for (uint32_t t : cell) {
+      const std::array<V3, 3>& tri = tris[t];
+      const V3 e1 = sub(tri[1], tri[0]), e2 = sub(tri[2], tri[0]);
+      const V3 pv = cross(d, e2);
+      const double det = dot(e1, pv);
+      const V3 s = sub(p, tri[0]);
+      if (std::fabs(det) <= 1e-12 * norm(e1) * norm(e2)) {
+        const V3 nrm = cross(e1, e2);
+        const double ln = norm(nrm);
+        if (ln > 0 && std::fabs(dot(s, nrm)) / ln <= eps_t) return -1;
+        continue;
+      }
+      const double u = dot(s, pv) / det;
+      const V3 qv = cross(s, e1);
+      const double v = dot(d, qv) / det, dist = dot(e2, qv) / det;
+      if (u < -eps || v < -eps || u + v > 1 + eps || dist < -eps_t) continue;
+      if (u < eps || v < eps || u + v > 1 - eps || dist < eps_t) return -1;
+      ++count;
+    }
+    return count;
+  }
+
+private:
+  struct Grid {
+    bool built = false;
+    V3 e1{}, e2{};
+    double lo1 = 0, lo2 = 0, size1 = 1, size2 = 1;
+    size_t n = 1;
+    std::vector<std::vector<uint32_t>> cells;
+  };
+  Grid grids[std::size(kRayDirs)];
+
+  static long cellOf(double x, double lo, double size, size_t n) {
+    const double f = (x - lo) / size;
+    if (f < 0 || f >= double(n)) return -1;
+    return long(f);
+  }
+
+  Grid& grid(size_t dir) {
+    Grid& g = grids[dir];
+    if (g.built) return g;
+    g.built = true;
+    const V3& d = kRayDirs[dir];
+    const V3 helper = std::fabs(d[0]) < 0.9 ? V3{1, 0, 0} : V3{0, 1, 0};
+    g.e1 = cross(d, helper);
+    const double l1 = norm(g.e1);
+    g.e1 = {g.e1[0] / l1, g.e1[1] / l1, g.e1[2] / l1};
+    g.e2 = cross(d, g.e1);
+    std::vector<std::array<double, 4>> box(tris.size()); // lo1, hi1, lo2, hi2
+    double lo1 = 1e300, hi1 = -1e300, lo2 = 1e300, hi2 = -1e300;
+    for (size_t t = 0; t < tris.size(); ++t) {
+      std::array<double, 4> b = {1e300, -1e300, 1e300, -1e300};
+      for (const V3& v : tris[t]) {
+        const double x = dot(v, g.e1), y = dot(v, g.e2);
+        b[0] = std::min(b[0], x), b[1] = std::max(b[1], x);
+        b[2] = std::min(b[2], y), b[3] = std::max(b[3], y);
+      }
+      box[t] = b;
+      lo1 = std::min(lo1, b[0]), hi1 = std::max(hi1, b[1]);
+      lo2 = std::min(lo2, b[2]), hi2 = std::max(hi2, b[3]);
+    }
+    // Margins: a ray within the edge tolerance of a triangle still finds it (and is retried).
+    const double margin = 1e-6 * (1 + std::max(hi1 - lo1, hi2 - lo2));
+    g.n = std::max<size_t>(1, size_t(std::sqrt(double(tris.size()) / 2)));
+    g.lo1 = lo1 - margin, g.lo2 = lo2 - margin;
+    g.size1 = (hi1 - lo1 + 2 * margin) / double(g.n) * (1 + 1e-12);
+    g.size2 = (hi2 - lo2 + 2 * margin) / double(g.n) * (1 + 1e-12);
+    g.cells.assign(g.n * g.n, {});
+    for (size_t t = 0; t < tris.size(); ++t) {
+      const auto& b = box[t];
+      auto clampCell = [&](double x, double lo, double size) {
+        return std::min<long>(long(g.n) - 1, std::max<long>(0, long((x - lo) / size)));
+      };
+      const long i0 = clampCell(b[0] - margin, g.lo1, g.size1),
+                 i1 = clampCell(b[1] + margin, g.lo1, g.size1);
+      const long j0 = clampCell(b[2] - margin, g.lo2, g.size2),
+                 j1 = clampCell(b[3] + margin, g.lo2, g.size2);
+      for (long i = i0; i <= i1; ++i)
+        for (long j = j0; j <= j1; ++j) g.cells[size_t(i) * g.n + size_t(j)].push_back(uint32_t(t));
+    }
+    return g;
+  }
+};
+
+using Edge = std::pair<uint32_t, uint32_t>; // welded vertex ids, directed as a triangle runs
+
+// The boundary of a set of triangles: welded edges exactly one triangle of the set uses (how a
+// triangle is wound does not matter), directed as that triangle runs.
+std::vector<Edge> boundaryEdges(const AuditMesh& m, const std::vector<uint32_t>& weld,
+                                const std::vector<uint32_t>& tris) {
+  std::map<Edge, std::pair<int, Edge>> uses; // undirected key -> (count, directed edge)
+  for (uint32_t t : tris)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = weld[m.indices[t * 3 + k]], b = weld[m.indices[t * 3 + (k + 1) % 3]];
+      if (a == b) continue;
+      auto& u = uses[{std::min(a, b), std::max(a, b)}];
+      ++u.first;
+      u.second = {a, b};
+    }
+  std::vector<Edge> out;
+  for (const auto& [key, u] : uses)
+    if (u.first == 1) out.push_back(u.second);
+  return out;
+}
+
+// The boundary as cycles of vertices, or nothing when a vertex has two outgoing edges (or a
+// walk does not close).
+std::vector<std::vector<uint32_t>> boundaryCycles(const std::vector<Edge>& edges) {
+  std::map<uint32_t, uint32_t> next;
+  for (const Edge& e : edges)
+    if (!next.emplace(e.first, e.second).second) return {};
+  std::vector<std::vector<uint32_t>> cycles;
+  std::map<uint32_t, bool> used;
+  for (const auto& [start, unused] : next) {
+    (void)unused;
+    if (used[start]) continue;
+    std::vector<uint32_t> cycle;
+    uint32_t v = start;
+    while (!used[v]) {
+      used[v] = true;
+      cycle.push_back(v);
+      const auto it = next.find(v);
+      if (it == next.end()) return {};
+      v = it->second;
+    }
+    if (v != start) return {};
+    cycles.push_back(std::move(cycle));
+  }
+  return cycles;
+}
+
+} // namespace
+
+BodyFlips flippedTrianglesPerBody(const AuditMesh& m, size_t stride) {
+  BodyFlips out;
+  if (stride == 0) stride = 1;
+  if (!m.vertex_body) return out;
+  const std::vector<uint32_t> weld = weldIds(m);
+  std::map<int, std::vector<uint32_t>> body_tris;
+  for (size_t t = 0; t < m.triangle_count; ++t)
+    body_tris[m.vertex_body[m.indices[t * 3]]].push_back(uint32_t(t));
+  struct Body {
+    std::vector<uint32_t> tris;
+    std::vector<Edge> boundary;
+    std::vector<std::vector<uint32_t>> cycles; // empty when pinched or already closed
+    bool pinched = false;
+  };
+  std::map<int, Body> bodies;
+  for (auto& [id, tris] : body_tris) {
+    Body b;
+    b.tris = tris;
+    b.boundary = boundaryEdges(m, weld, tris);
+    b.cycles = boundaryCycles(b.boundary);
+    b.pinched = !b.boundary.empty() && b.cycles.empty();
+    bodies[id] = std::move(b);
+  }
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (size_t v = 0; v < m.vertex_count; ++v)
+    for (size_t k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], double(m.positions[v * 3 + k]));
+      hi[k] = std::max(hi[k], double(m.positions[v * 3 + k]));
+    }
+  const double diag =
+      std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  // A fan over a cycle, winding against the cycle's direction (reversed: with it).
+  auto fan = [&](BodySoup& soup, const std::vector<uint32_t>& cycle, bool with) {
+    V3 c = {0, 0, 0};
+    for (uint32_t v : cycle) {
+      const V3 p = vertex(m, v);
+      for (int k = 0; k < 3; ++k) c[k] += p[k] / double(cycle.size());
+    }
+    for (size_t i = 0; i < cycle.size(); ++i) {
+      const V3 a = vertex(m, cycle[i]), b = vertex(m, cycle[(i + 1) % cycle.size()]);
+      soup.tris.push_back(with ? std::array<V3, 3>{a, b, c} : std::array<V3, 3>{b, a, c});
+    }
+  };
+  for (auto& [id, body] : bodies) {
+    ++out.bodies;
+    BodySoup soup;
+    for (uint32_t t : body.tris) soup.tris.push_back(triangle(m, t));
+    if (!body.pinched) {
+      for (const auto& cycle : body.cycles) fan(soup, cycle, false);
+    } else {
+      // Capped with the other bodies' cycles along this boundary (reversed: their fans close
+      // this body from the other side of the same ring).
+      std::map<Edge, int> open;
+      for (const Edge& e : body.boundary) ++open[e];
+      for (const auto& [other_id, other] : bodies) {
+        if (other_id == id) continue;
+        for (const auto& cycle : other.cycles) {
+          bool along = true;
+          for (size_t i = 0; i < cycle.size() && along; ++i) {
+            const auto it = open.find({cycle[(i + 1) % cycle.size()], cycle[i]});
+            along = it != open.end() && it->second > 0;
+          }
+          if (!along) continue;
+          for (size_t i = 0; i < cycle.size(); ++i)
+            --open[{cycle[(i + 1) % cycle.size()], cycle[i]}];
+          fan(soup, cycle, true);
+        }
+      }
+      for (const auto& [e, n] : open)
+        if (n != 0) {
+          ++out.unclosed;
+          break;
+        }
+    }
+    for (size_t k = 0; k < body.tris.size(); k += 1) {
+      const uint32_t t = body.tris[k];
+      if (t % stride != 0) continue;
+      const std::array<V3, 3> tri = triangle(m, t);
+      const V3 nrm = cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]));
+      const double ln = norm(nrm);
+      if (ln == 0) continue;
+      ++out.checked;
+      const double off = 1e-4 * std::sqrt(ln);
+      V3 p;
+      for (size_t i = 0; i < 3; ++i)
+        p[i] = (tri[0][i] + tri[1][i] + tri[2][i]) / 3 + off * nrm[i] / ln;
+      int crossings = -1;
+      for (size_t d = 0; d < std::size(kRayDirs) && crossings < 0; ++d)
+        crossings = soup.crossings(p, d, 1e-9 * diag);
+      if (crossings > 0 && crossings % 2 == 1) out.flipped.push_back(t);
+    }
+  }
+  std::sort(out.flipped.begin(), out.flipped.end());
+  return out;
+}
+
 double enclosedVolume(const AuditMesh& m) {
   double sum = 0;
   for (size_t t = 0; t < m.triangle_count; ++t) {

@@ -70,6 +70,27 @@ struct FlippedTriangles {
 };
 FlippedTriangles flippedTriangles(const AuditMesh& mesh, size_t stride = 1);
 
+// The same question asked of each body alone (mesh.vertex_body required): a triangle is flipped
+// when the point c + d n is inside its own body, by ray-crossing parity over that body's triangles
+// closed at its open rings. Contacts with other bodies (a finger resting in the palm, within the
+// sampler's allowance) then do not count, as they do over the whole mesh (parity is odd inside a
+// part of one body overlapped by another); a body folding into itself still does. Closing: each
+// body's boundary (welded edges only one of its triangles uses, directed as that triangle runs;
+// a reversed triangle leaves the boundary as it is) is cut into cycles, each capped by a fan to the
+// cycle's centroid, the fan's winding the opposite of the boundary's. A body whose boundary has a
+// vertex with two outgoing boundary edges (the palm: neighbouring knuckle rings share the web
+// points) is capped instead with the reversed fans of the other bodies' cycles that run along its
+// boundary; a boundary edge no cycle covers counts the body in `unclosed` (its triangles are still
+// checked, against an open body). Rays are cast through a grid of the body's triangles projected
+// along each direction (the same answers as testing every triangle).
+struct BodyFlips {
+  size_t checked = 0;
+  std::vector<uint32_t> flipped; // triangle indices, ascending
+  size_t bodies = 0;             // bodies with at least one triangle
+  size_t unclosed = 0;           // bodies whose boundary could not be capped completely
+};
+BodyFlips flippedTrianglesPerBody(const AuditMesh& mesh, size_t stride = 1);
+
 // Generalized winding number of the mesh about `point` (sum of signed solid angles / 4 pi, Van
 // Oosterom-Strackee), positive inside a counter-clockwise-from-outside closed surface.
 double windingNumber(const AuditMesh& mesh, const double point[3]);

@@ -31,13 +31,15 @@ const hs::HandProfile& prof() {
 
 struct FoldCount {
   size_t poses = 0, crossing = 0;
+  size_t inward = 0;   // poses with a triangle facing into its own body (checked when asked)
+  size_t unclosed = 0; // bodies the audit could not close (over all poses)
   std::vector<size_t> examples; // sample indices that cross themselves (the first few)
 };
 
 // Samples 0..count-1 of `profile` as `sample` draws them (the runs' penetration check on),
 // each audited exactly.
 FoldCount countFolds(const hs::HandProfile& profile, hs::SampleMode mode, hs::ShapeMode shapes,
-                     size_t count, uint64_t seed) {
+                     size_t count, uint64_t seed, bool inward = false) {
   hs::SamplerOptions o;
   o.mode = mode;
   o.count = count;
@@ -53,8 +55,11 @@ FoldCount countFolds(const hs::HandProfile& profile, hs::SampleMode mode, hs::Sh
     const HsRig rig =
         shapes == hs::ShapeMode::kSample ? hs::shapedRig(profile, shape) : profile.rig;
     ++n.poses;
-    if (hs_test::auditSelf(rig, topo, bodies, pose, 0).same_body) {
-      ++n.crossing;
+    const hs_test::SelfAudit a = hs_test::auditSelf(rig, topo, bodies, pose, 0, inward);
+    n.inward += a.inward > 0;
+    n.unclosed += a.unclosed;
+    if (a.same_body || a.inward) {
+      n.crossing += a.same_body > 0;
       if (n.examples.size() < 5) n.examples.push_back(k);
     }
   }
@@ -82,7 +87,10 @@ hs::HandProfile withDipCouplingsOnly() {
 // 1,000 prior and 1,000 uniform samples of the mean hand and 500 prior samples of sampled hand
 // shapes (seed 2028): at most 5 poses in 1,000 cross themselves (measured: 0, 0 and 2 of 500;
 // with other seeds 0-3 in 1,000, the palm's radial edge grazing the thenar where the index is
-// abducted toward a thumb flexed 35-40 deg across the palm; docs/limitations.md).
+// abducted toward a thumb flexed 35-40 deg across the palm; docs/limitations.md), and no more
+// have a triangle facing into its own body (every triangle checked by ray parity against its
+// body closed at its rings, so fingers resting on each other do not count: measured 0, 0 and 1,
+// the 1 one of the 2 crossing poses, where the fold turns a few triangles of the palm's front).
 TEST(HandFolds, SampledPosesDoNotCrossThemselves) {
   struct Set {
     const char* name;
@@ -93,10 +101,12 @@ TEST(HandFolds, SampledPosesDoNotCrossThemselves) {
   for (const Set& set : {Set{"prior", hs::SampleMode::kPrior, hs::ShapeMode::kMean, 1000},
                          Set{"uniform", hs::SampleMode::kUniform, hs::ShapeMode::kMean, 1000},
                          Set{"shaped", hs::SampleMode::kPrior, hs::ShapeMode::kSample, 500}}) {
-    const FoldCount n = countFolds(prof(), set.mode, set.shapes, set.count, 2028);
-    std::printf("  %s: %zu samples, %zu cross themselves (%s)\n", set.name, n.poses, n.crossing,
-                examples(n).c_str());
+    const FoldCount n = countFolds(prof(), set.mode, set.shapes, set.count, 2028, true);
+    std::printf("  %s: %zu samples, %zu cross themselves, %zu face into themselves (%s)\n",
+                set.name, n.poses, n.crossing, n.inward, examples(n).c_str());
     EXPECT_LE(n.crossing * 1000, 5 * n.poses) << set.name << ":" << examples(n);
+    EXPECT_LE(n.inward * 1000, 5 * n.poses) << set.name << ":" << examples(n);
+    EXPECT_EQ(n.unclosed, 0u) << set.name;
   }
 }
 

@@ -306,6 +306,110 @@ TEST(MeshAudit, UvSpheresConverge) {
   }
 }
 
+// Two bodies: cube A (body 0) and cube B (body 1) overlapping by 2 in x. Over the whole mesh,
+// ray parity is odd inside A's part that B overlaps: A's faces inside B count as facing in
+// (with a 1 mm press, every contact would). Body by body none does; a reversed face still does.
+Mesh twoOverlappingCubes() {
+  Mesh m = cube(10, 0, 0, 0);
+  const Mesh b = cube(10, 8, 0.5, 0.5);
+  const uint32_t base = uint32_t(m.body.size());
+  for (size_t v = 0; v < b.body.size(); ++v)
+    m.add(b.positions[v * 3], b.positions[v * 3 + 1], b.positions[v * 3 + 2], 1);
+  for (uint32_t i : b.indices) m.indices.push_back(base + i);
+  return m;
+}
+
+TEST(MeshAudit, PerBodyFlipsIgnoreContactsWithOtherBodies) {
+  Mesh m = twoOverlappingCubes();
+  const hs::FlippedTriangles whole = hs::flippedTriangles(m.view());
+  EXPECT_EQ(whole.flipped, (std::vector<uint32_t>{10, 11, 20, 21})); // A's +x face, B's -x face
+  hs::BodyFlips per = hs::flippedTrianglesPerBody(m.view());
+  EXPECT_EQ(per.checked, 24u);
+  EXPECT_EQ(per.bodies, 2u);
+  EXPECT_EQ(per.unclosed, 0u);
+  EXPECT_TRUE(per.flipped.empty());
+  std::swap(m.indices[2 * 3 + 1], m.indices[2 * 3 + 2]); // A's +z face, one triangle reversed
+  per = hs::flippedTrianglesPerBody(m.view());
+  EXPECT_EQ(per.flipped, (std::vector<uint32_t>{2}));
+  EXPECT_EQ(hs::flippedTrianglesPerBody(m.view(), 2).flipped, (std::vector<uint32_t>{2}));
+  EXPECT_TRUE(hs::flippedTrianglesPerBody(m.view(), 3).flipped.empty()); // 0, 3, 6, ...
+}
+
+// A box [0,10]^2 x [0,10] (body 0) whose +z face is a grid at xs with the cells in `holes` left
+// open; with a tube, a tube (body 1) from the hole at cell (1, 1) up to z = 20, closed on top.
+Mesh boxWithHoles(const std::vector<double>& xs, const std::set<std::pair<int, int>>& holes,
+                  bool tube) {
+  Mesh m;
+  const int n = int(xs.size());
+  std::vector<std::vector<uint32_t>> top(size_t(n), std::vector<uint32_t>(size_t(n), 0));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) top[size_t(i)][size_t(j)] = m.add(xs[size_t(i)], xs[size_t(j)], 10);
+  const double cs[4][2] = {{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+  uint32_t bottom[4];
+  for (int c = 0; c < 4; ++c) bottom[c] = m.add(cs[c][0], cs[c][1], 0);
+  auto quad = [&](uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
+    m.tri(a, b, c);
+    m.tri(a, c, d);
+  };
+  auto at = [&](int i, int j) { return top[size_t(i)][size_t(j)]; };
+  for (int i = 0; i + 1 < n; ++i)
+    for (int j = 0; j + 1 < n; ++j)
+      if (!holes.count({i, j})) quad(at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+  quad(bottom[0], bottom[3], bottom[2], bottom[1]); // -z
+  // Sides: a fan from each bottom corner c over the top's outer edge from corner c to c + 1.
+  std::vector<uint32_t> outline; // counter-clockwise seen from +z, from corner 0
+  for (int i = 0; i + 1 < n; ++i) outline.push_back(at(i, 0));
+  for (int j = 0; j + 1 < n; ++j) outline.push_back(at(n - 1, j));
+  for (int i = n - 1; i > 0; --i) outline.push_back(at(i, n - 1));
+  for (int j = n - 1; j > 0; --j) outline.push_back(at(0, j));
+  const size_t side = size_t(n - 1);
+  for (int c = 0; c < 4; ++c) {
+    const uint32_t next_bottom = bottom[(c + 1) % 4];
+    for (size_t k = 0; k < side; ++k) {
+      const uint32_t a = outline[size_t(c) * side + k],
+                     b = outline[(size_t(c) * side + k + 1) % outline.size()];
+      m.tri(bottom[c], b, a);
+      if (k + 1 == side) m.tri(bottom[c], next_bottom, b);
+    }
+  }
+  if (tube) { // the hole's ring (bit-identical positions, body 1) up to z = 20
+    const uint32_t ring[4] = {at(1, 1), at(2, 1), at(2, 2), at(1, 2)};
+    uint32_t low[4], high[4];
+    for (int c = 0; c < 4; ++c) {
+      const float* p = &m.positions[ring[c] * 3];
+      low[c] = m.add(p[0], p[1], p[2], 1);
+      high[c] = m.add(p[0], p[1], 20, 1);
+    }
+    for (int c = 0; c < 4; ++c) quad(low[c], low[(c + 1) % 4], high[(c + 1) % 4], high[c]);
+    quad(high[0], high[1], high[2], high[3]);
+  }
+  return m;
+}
+
+// The box with the tube: two open bodies that close each other, each capped at the shared ring;
+// a reversed tube face is found. Two holes that share a corner (a boundary vertex with two
+// outgoing edges, as the palm's knuckle rings share the web points) are capped with another
+// body's rings when there are some, and counted as unclosed when there are none.
+TEST(MeshAudit, PerBodyFlipsCloseOpenBodiesAtTheirRings) {
+  Mesh m = boxWithHoles({0, 3, 7, 10}, {{1, 1}}, true);
+  EXPECT_NEAR(hs::enclosedVolume(m.view()), 1000 + 160, 1e-3); // closed as a whole
+  EXPECT_TRUE(hs::flippedTriangles(m.view()).flipped.empty());
+  hs::BodyFlips per = hs::flippedTrianglesPerBody(m.view());
+  EXPECT_EQ(per.bodies, 2u);
+  EXPECT_EQ(per.unclosed, 0u);
+  EXPECT_EQ(per.checked, m.indices.size() / 3);
+  EXPECT_TRUE(per.flipped.empty());
+  const size_t last = m.indices.size() / 3 - 1; // the tube's top, second triangle
+  std::swap(m.indices[last * 3 + 1], m.indices[last * 3 + 2]);
+  per = hs::flippedTrianglesPerBody(m.view());
+  EXPECT_EQ(per.flipped, (std::vector<uint32_t>{uint32_t(last)}));
+  const Mesh pinched = boxWithHoles({0, 3, 5, 7, 10}, {{1, 1}, {2, 2}}, false);
+  // Open: the two 2 x 2 holes at z = 10 miss (1/3) z A each of the divergence sum.
+  EXPECT_NEAR(hs::enclosedVolume(pinched.view()), 1000 - 2 * 10 * 4 / 3.0, 1e-3);
+  per = hs::flippedTrianglesPerBody(pinched.view());
+  EXPECT_EQ(per.unclosed, 1u);
+}
+
 // ---- The hand (a measurement; the product is not fault-free today) ----------------------
 
 struct HandAudit {
@@ -348,6 +452,39 @@ TEST(MeshAudit, MeasureTheHandAtRestAndInTheGestures) {
   EXPECT_TRUE(rest.flipped.flipped.empty());
   const hs::PoseBatch g = hs::readPoses(hs_test::dataFile("gestures.csv"), prof);
   for (size_t i = 0; i < g.count; ++i) print(g.ids[i], auditPose(prof, topo, g.pose(i), 10));
+}
+
+// The per-body audit on the hand: six bodies (five chains' movable parts and the palm, which the
+// fingers' and the thumb's rings close), none facing into itself at rest; a triangle reversed in
+// the palm's front and one in the index finger's middle bone are the two it finds.
+TEST(MeshAudit, PerBodyFlipsOnTheHand) {
+  const hs::HandProfile prof = hs::loadProfile("default");
+  const hs::Topology topo = hs::buildTopology(hs::kDefaultTess, prof.rig);
+  const hs::PosedBatch posed = hs::posedMesh(prof, topo, prof.rest.data());
+  const std::vector<uint8_t> body = hs_test::vertexBodies(topo);
+  std::vector<uint32_t> indices = topo.indices;
+  const hs::AuditMesh mesh{posed.positionsOf(0, topo), topo.vertex_count, indices.data(),
+                           topo.triangle_count, body.data()};
+  hs::BodyFlips rest = hs::flippedTrianglesPerBody(mesh);
+  EXPECT_EQ(rest.bodies, 6u);
+  EXPECT_EQ(rest.unclosed, 0u);
+  EXPECT_EQ(rest.checked, topo.triangle_count);
+  EXPECT_TRUE(rest.flipped.empty());
+  const size_t per_patch = size_t(topo.grid) * size_t(topo.grid);
+  std::vector<uint32_t> reversed;
+  for (int slot : {HS_PALM_FRONT + 1, hs_chain_slot(1, hs_upper_patch(2))}) {
+    const size_t p = size_t(topo.patchOfSlot(slot));
+    size_t seen = 0; // the patch's 40th triangle: inside it, away from its edges
+    for (size_t t = 0; t < topo.triangle_count; ++t)
+      if (topo.indices[t * 3] / per_patch == p && ++seen == 40) {
+        std::swap(indices[t * 3 + 1], indices[t * 3 + 2]);
+        reversed.push_back(uint32_t(t));
+        break;
+      }
+  }
+  std::sort(reversed.begin(), reversed.end());
+  ASSERT_EQ(reversed.size(), 2u);
+  EXPECT_EQ(hs::flippedTrianglesPerBody(mesh).flipped, reversed);
 }
 
 } // namespace

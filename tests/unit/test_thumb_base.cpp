@@ -27,8 +27,9 @@ namespace {
 
 using hs_test::SelfAudit;
 
-SelfAudit audit(const HsRig& rig, const hs::Topology& topo, const float* pose, size_t flip_stride) {
-  return hs_test::auditSelf(rig, topo, hs_test::vertexBodies(topo), pose, flip_stride);
+SelfAudit audit(const HsRig& rig, const hs::Topology& topo, const float* pose, size_t flip_stride,
+                bool inward = false) {
+  return hs_test::auditSelf(rig, topo, hs_test::vertexBodies(topo), pose, flip_stride, inward);
 }
 
 std::vector<float> restWithThumb(const hs::HandProfile& prof, float cmc_flex, float cmc_abd) {
@@ -46,9 +47,11 @@ TEST(ThumbBase, GesturesDoNotCrossThemselvesOrFaceInward) {
   follow.collar_rigid = 0.0f;
   size_t crossing_before = 0;
   for (size_t i = 0; i < g.count; ++i) {
-    const SelfAudit a = audit(prof.rig, topo, g.pose(i), 3);
+    const SelfAudit a = audit(prof.rig, topo, g.pose(i), 3, true);
     EXPECT_EQ(a.same_body, 0u) << g.ids[i];
     EXPECT_EQ(a.flipped, 0u) << g.ids[i];
+    EXPECT_EQ(a.inward, 0u) << g.ids[i];
+    EXPECT_EQ(a.unclosed, 0u) << g.ids[i];
     crossing_before += audit(follow, topo, g.pose(i), 0).same_body > 0;
   }
   // The per-pose rule crosses in some gestures: the audit sees what it is meant to see.
@@ -89,15 +92,20 @@ TEST(ThumbBase, BundledPosesDoNotCrossThemselves) {
   const hs::Topology topo = hs::buildTopology(hs::kDefaultTess, prof.rig);
   const hs::PoseBatch poses = hs::readPoses(hs_test::dataFile("poses.csv"), prof);
   const std::shared_ptr<const hs::HandPenetrationModel> measure = hs::handPenetrationModel(prof);
-  size_t crossing = 0;
+  size_t crossing = 0, inward = 0;
   for (size_t i = 0; i < poses.count; ++i) {
-    crossing += audit(prof.rig, topo, poses.pose(i), 0).same_body > 0;
+    const SelfAudit a = audit(prof.rig, topo, poses.pose(i), 0, true);
+    crossing += a.same_body > 0;
+    inward += a.inward > 0;
+    EXPECT_EQ(a.unclosed, 0u) << poses.ids[i];
     const hs::PosedBatch fine = hs::posedMesh(prof, *measure->topo, poses.pose(i));
     EXPECT_LE(hs::measurePenetration(measure->model, fine.positions.data()).depth_mm, 1.0)
         << poses.ids[i];
   }
-  std::printf("  bundled poses crossing themselves: %zu of %zu\n", crossing, poses.count);
+  std::printf("  bundled poses crossing themselves: %zu of %zu, facing into themselves: %zu\n",
+              crossing, poses.count, inward);
   EXPECT_EQ(crossing, 0u);
+  EXPECT_EQ(inward, 0u);
 }
 
 } // namespace
