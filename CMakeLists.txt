@@ -95,7 +95,7 @@ set(HANDSYNTH_KERNEL_FILES
   kernels/hand_model.cl)
 
 # host/ in stage folders; includes run one way (tests/unit/test_layers.cpp checks it):
-# util <- model <- poses, eval, render <- io <- sinks <- job <- cli, bench, tests.
+# util <- model <- poses, eval, render <- io, sensor <- sinks <- job <- cli, bench, tests.
 set(HANDSYNTH_HOST_SOURCES
   host/util/file_util.cpp
   host/util/json_text.cpp
@@ -123,6 +123,8 @@ set(HANDSYNTH_HOST_SOURCES
   host/render/mesh_audit.cpp
   host/render/penetration.cpp
   host/render/raster.cpp
+  host/sensor/sensor.cpp
+  host/sensor/sensor_apply.cpp
   host/render/section.cpp
   host/render/preview.cpp
   host/render/sampled_cameras.cpp
@@ -136,6 +138,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/sinks/npy_batch_sink.cpp
   host/sinks/controlnet_sink.cpp
   host/sinks/exr_sinks.cpp
+  host/sinks/sensor_png16_sink.cpp
   host/sinks/preview_sink.cpp
   host/sinks/png16_sink.cpp
   host/sinks/manifest_sink.cpp

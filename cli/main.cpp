@@ -16,6 +16,7 @@
 #include "host/render/keypoints.h"
 #include "host/render/sampled_cameras.h"
 #include "host/render/section.h"
+#include "host/sensor/sensor.h"
 #include "host/util/data_dir.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
@@ -399,6 +400,17 @@ int main(int argc, char** argv) {
           return std::string(e.what());
         }
       });
+  std::string sensor = "ideal";
+  generate->add_option("--sensor", sensor,
+                       "Depth sensor model applied to every view: a name in the data "
+                       "directory's sensors/ (ideal: the default, none; kinect-v1, "
+                       "kinect-azure, realsense-d435, nguyen) or a sensor JSON file "
+                       "(docs/sensors.md); written beside the clean depth");
+  CLI::Option* sensor_seed_opt =
+      generate
+          ->add_option("--sensor-seed", gen.sensor_seed,
+                       "Seed of the sensor's noise (default: --seed, or 0)")
+          ->transform(wholeNumber(0, kAnySeed));
   generate->add_option("--camera", gen.view.cameras,
                        "Camera preset (" + choices(hs::cameraPresetNames(), ", ") +
                            "), 'all', a comma list, or a camera JSON file");
@@ -593,6 +605,9 @@ int main(int argc, char** argv) {
       gen.view.width = wh[0];
       gen.view.height = wh[1];
       gen.outputs.exr_codec = hs::parseExrCodec(codec);
+      gen.sensor = hs::loadSensor(sensor);
+      gen.outputs.sensor_depth = !gen.sensor.ideal();
+      if (sensor_seed_opt->count() == 0) gen.sensor_seed = gen_sampler.opt.seed;
       if (shard_opt->count()) gen.shard = hs::parseShard(shard); // '' too: an error
       hs::setFsyncEveryFile(fsync_all);
       // Before any OpenCL or oneTBB work: the thread caps, OpenEXR's pool, the allocator.

@@ -201,7 +201,8 @@ Imf::Header viewHeader(const std::string& path, int w, int h, const Camera& came
 } // namespace
 
 void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
-                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals, int zip_level) {
+                  const ExrPoseInfo& info, ExrCodec codec, bool float_normals, int zip_level,
+                  const float* sensor_depth) {
   checkZipLevel(zip_level);
   const int w = maps.width, h = maps.height;
   assert(w > 0 && h > 0);
@@ -221,6 +222,7 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
   channels.insert("N.Y", Imf::Channel(normal_type));
   channels.insert("N.Z", Imf::Channel(normal_type));
   channels.insert("part", Imf::Channel(Imf::UINT));
+  if (sensor_depth) channels.insert("Z.sensor", Imf::Channel(Imf::FLOAT));
 
   // Z, part and FLOAT normals are read straight from the maps; HALF normals need a converted copy.
   Imf::FrameBuffer fb;
@@ -228,6 +230,9 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
                             sizeof(float) * size_t(w)));
   fb.insert("part", Imf::Slice(Imf::UINT, base(maps.part.data()), sizeof(uint32_t),
                                sizeof(uint32_t) * size_t(w)));
+  if (sensor_depth)
+    fb.insert("Z.sensor",
+              Imf::Slice(Imf::FLOAT, base(sensor_depth), sizeof(float), sizeof(float) * size_t(w)));
   static const char* const kNormalNames[3] = {"N.X", "N.Y", "N.Z"};
   thread_local std::vector<Imath::half> half_normals; // reused: see MemoryOStream
   if (float_normals) {

@@ -46,9 +46,11 @@ struct ExrPoseInfo {
 // Thread-safe for distinct paths. Sets no process-wide state: the program sets OpenEXR's thread
 // pool and the allocator once (host/job/process.h).
 // zip_level: zlib's level (1..9) for zip and zips.
+// sensor_depth (width x height, or null): a sensor's depth (host/sensor/sensor.h), written as
+// one more FLOAT channel Z.sensor (mm, 0 = invalid).
 void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
                   const ExrPoseInfo& info, ExrCodec codec, bool float_normals,
-                  int zip_level = kDefaultExrZipLevel);
+                  int zip_level = kDefaultExrZipLevel, const float* sensor_depth = nullptr);
 
 // The depth alone, for readers that know only colour and grey channels (OpenCV's imread keeps
 // R, G, B, A and Y and leaves others out): one FLOAT channel Y holding the maps' Z bit for bit

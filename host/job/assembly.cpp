@@ -57,6 +57,7 @@ RunParts assembleRun(const RunSpec& spec) {
   for (const auto& sink : parts.sinks) want_views |= sink->views() != ViewNeed::kNone;
   if (want_views) parts.cameras = makeCameraProvider(spec.view);
   parts.eval = makeEvaluator(spec.backend, parts.topo, spec.cl_device);
+  if (!spec.sensor.ideal()) parts.sensor = std::make_shared<const SensorModel>(spec.sensor);
   jointOrder(spec.joint_order); // checked before anything is written
   RunContext& run = parts.context;
   run = runContext(parts.profile, parts.topo, spec.hand, spec.joint_order, 0);

@@ -53,6 +53,7 @@ struct RunParts {
   std::vector<std::unique_ptr<OutputSink>> sinks;
   std::unique_ptr<CameraProvider> cameras; // null when no sink wants views
   EvaluatorChoice eval;
+  std::shared_ptr<const SensorModel> sensor; // null: ideal
   // What the sinks know of the run, as far as its description tells (runContext; the run
   // directory's resume state and the poses' shapes and times are the driver's to add).
   RunContext context;

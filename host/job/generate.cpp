@@ -52,9 +52,12 @@ PipelineStats runAndFinish(PipelineInput& input, RunParts& parts, SinkTotals& to
 // the poses.
 void writeDatasetRecord(const RunSpec& spec, const RunParts& parts, const RunPoses& poses,
                         const RunDirectory& dir) {
-  const std::string extra = ",\"tess\":" + std::to_string(spec.tess) +
-                            ",\"first\":" + std::to_string(spec.rows.first) + "," +
-                            conventionsJson(spec.outputs, spec.hand, spec.joint_order);
+  const std::string extra =
+      ",\"tess\":" + std::to_string(spec.tess) + ",\"first\":" + std::to_string(spec.rows.first) +
+      "," + conventionsJson(spec.outputs, spec.hand, spec.joint_order) +
+      (spec.sensor.ideal() ? std::string()
+                           : ",\"sensor\":{\"model\":" + spec.sensor.json() +
+                                 ",\"seed\":" + std::to_string(spec.sensor_seed) + "}");
   AtomicFile record(dir.dir() + "/" + dir.names().dataset(), /*sync=*/true);
   if (poses.sampler()) {
     record.write(samplerRecordJson(*poses.sampler(), poses.totals(), extra));
@@ -125,6 +128,8 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
                                       *source, std::move(first_chunk), spec.chunk);
   input.out_dir = spec.out_dir;
   input.progress = &progress;
+  input.sensor = parts.sensor.get();
+  input.sensor_seed = spec.sensor_seed;
   SinkTotals totals;
   const PipelineStats stats = runAndFinish(input, parts, totals);
   progress.update(stats.poses, true);

@@ -50,6 +50,8 @@ struct ViewScratch {
   std::vector<RasterMaps> maps;
   RasterScratch raster;
   std::vector<float> right_positions, right_normals; // a left pose's right hand
+  SensorScratch sensor;
+  std::vector<std::vector<float>> sensor_depth; // per view
 };
 
 // x -> -x of n values `stride` floats apart, in place.
@@ -194,7 +196,20 @@ PipelineStats runPipeline(PipelineInput& in) {
       }
       if (pose.left)
         for (Camera& cam : vs.cameras) cam = mirroredCamera(cam);
-      for (size_t v = 0; v < n; ++v) pose.views.push_back({&vs.cameras[v], &vs.maps[v]});
+      // The sensor sees the final view (a left hand's mirrored maps and camera; its second
+      // viewpoint rasterizes the left hand's own mesh).
+      const bool sensor = in.sensor != nullptr;
+      if (sensor) {
+        if (vs.sensor_depth.size() < n) vs.sensor_depth.resize(n);
+        const SensorScene scene{pose.mesh.positions,      pose.mesh.normals,
+                                pose.mesh.vertex_count,   pose.mesh.indices,
+                                pose.mesh.triangle_count, pose.mesh.part_ids};
+        for (size_t v = 0; v < n; ++v)
+          applySensor(*in.sensor, in.sensor_seed, pose.index, v, vs.cameras[v], vs.maps[v], scene,
+                      vs.sensor, vs.sensor_depth[v]);
+      }
+      for (size_t v = 0; v < n; ++v)
+        pose.views.push_back({&vs.cameras[v], &vs.maps[v], sensor ? &vs.sensor_depth[v] : nullptr});
     }
     PoseFiles& files = ch.files[i];
     files = PoseFiles();

@@ -11,6 +11,7 @@
 #include "host/poses/pose_source.h"
 #include "host/render/camera_provider.h"
 #include "host/render/penetration.h"
+#include "host/sensor/sensor.h"
 #include "host/sinks/output_sink.h"
 
 #include <cstddef>
@@ -57,6 +58,10 @@ struct PipelineInput {
   // The hand's penetration model when a sink wantsPenetration(); made from `profile` when null
   // (a caller running many calls keeps one: handPenetrationModel).
   std::shared_ptr<const HandPenetrationModel> penetration;
+  // The depth sensor applied to every rasterized view (host/sensor/sensor.h), or null (ideal:
+  // no sensor depth); its noise from (sensor_seed, pose index, view).
+  const SensorModel* sensor = nullptr;
+  uint64_t sensor_seed = 0;
 };
 
 struct PipelineStats {

@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <stdexcept>
+
 #include <cinttypes>
 #include <sys/stat.h>
 
@@ -29,6 +31,9 @@ void RunSpec::validate() const {
   if (!opt.sample && opt.poses_path.empty()) throw Error("no poses: give --poses or --sample");
   if (opt.hand != HandSide::kRight && opt.outputs.controlnets)
     throw Error("--controlnets: not written for left hands yet (--hand left or both)");
+  if (opt.outputs.sensor_depth != !opt.sensor.ideal())
+    throw std::logic_error("RunSpec: outputs.sensor_depth must be set exactly when the sensor is "
+                           "not ideal");
   if (opt.resume && opt.overwrite)
     throw Error("--resume and --overwrite: continue the run, or replace it, not both");
   if (!opt.sample && !isRegularFile(opt.poses_path) && (opt.resume || opt.shard.sharded()))
@@ -66,6 +71,8 @@ std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
     if (opt.view.cameras.find(".json") != std::string::npos)
       r["cameras"]["fnv1a64"] = hex(fileFnv1a64(opt.view.cameras));
   }
+  if (!opt.sensor.ideal())
+    r["sensor"] = {{"model", nlohmann::json::parse(opt.sensor.json())}, {"seed", opt.sensor_seed}};
   r["joint_order"] = opt.joint_order;
   r["hand"] = int(opt.hand);
   r["clamp"] = opt.rows.clamp;

@@ -10,6 +10,7 @@
 #include "host/poses/pose_source.h"
 #include "host/poses/sampler.h"
 #include "host/render/camera_provider.h"
+#include "host/sensor/sensor.h"
 #include "host/sinks/output_records.h"
 #include "host/sinks/sinks.h"
 
@@ -34,7 +35,10 @@ struct RunSpec {
   int cl_device = -1; // -1: defaultClDevice()
   // The views (fixed or sampled cameras) and what is written.
   ViewOptions view;
-  OutputOptions outputs;
+  OutputOptions outputs; // outputs.sensor_depth: set when `sensor` is not ideal
+  // The depth sensor of every view (host/sensor/sensor.h; loadSensor) and its noise seed.
+  SensorModel sensor;
+  uint64_t sensor_seed = 0;
   // The run directory: created if missing; this shard's slice of the poses; continue the run
   // it holds after its last complete pose, or replace the run it holds (host/job/run_dir.h).
   std::string out_dir;

@@ -20,6 +20,7 @@ using Rgb = std::array<unsigned char, 3>;
 
 constexpr Rgb kBackground = {40, 40, 40}; // dark grey: distinct from every ramp colour
 constexpr Rgb kGutter = {0, 0, 0};        // contact sheet gutters and empty cells
+constexpr Rgb kInvalid = {0, 0, 0};       // a sensor's invalid pixels on the hand
 constexpr int kGutterPx = 2;
 constexpr float kAmbient = 0.15f;
 constexpr float kTint = 0.5f; // how much of the normal-as-colour mixes into the shading
@@ -137,7 +138,7 @@ void drawKeypoints(Rgb8Image& preview, const ViewKeypoints& k) {
   }
 }
 
-Rgb8Image previewImage(const RasterMaps& maps) {
+Rgb8Image previewImage(const RasterMaps& maps, const std::vector<float>* sensor) {
   const int w = maps.width, h = maps.height;
   assert(maps.depth.size() == size_t(w) * size_t(h) && maps.normal.size() == 3 * maps.depth.size());
   Rgb8Image image;
@@ -165,6 +166,15 @@ Rgb8Image previewImage(const RasterMaps& maps) {
         continue;
       }
       put(image.pixels, left, shadeNormal(&maps.normal[3 * src]));
+      if (sensor) {
+        const float s = (*sensor)[src];
+        if (s > 0)
+          put(image.pixels, left + size_t(w),
+              rampColour(std::min(1.0f, std::max(0.0f, (s - near) / range))));
+        else
+          put(image.pixels, left + size_t(w), kInvalid);
+        continue;
+      }
       put(image.pixels, left + size_t(w), rampColour((d - near) / range));
     }
   return image;

@@ -18,8 +18,10 @@ struct Rgb8Image {
 
 // Side by side: left the normal map shaded (Lambert with a fixed light from the camera, plus the
 // normal as colour), right the depth as a colour ramp normalized to the foreground's own min/max
-// depth; background dark grey. Output width 2 * maps.width, height maps.height.
-Rgb8Image previewImage(const RasterMaps& maps);
+// depth; background dark grey. Output width 2 * maps.width, height maps.height. With a sensor's
+// depth (mm, 0 = invalid; host/sensor/sensor.h), the right half shows it instead, on the clean
+// depth's ramp, its invalid pixels on the hand black.
+Rgb8Image previewImage(const RasterMaps& maps, const std::vector<float>* sensor_depth = nullptr);
 
 // The view's 2-D keypoints (MediaPipe order, as projectKeypoints returns them) drawn over a
 // previewImage, the same on both halves (each preview.width / 2 wide): the skeleton's bones

@@ -43,7 +43,7 @@ public:
       const Camera& cam = *pose.views[v].camera;
       const std::string rel = file(pose.name, cam.name);
       info.view = cam.name;
-      writeView(run_.out_dir + "/" + rel, *pose.views[v].maps, cam, info);
+      writeView(run_.out_dir + "/" + rel, pose.views[v], info);
       if (key_ == "file")
         files.addViewFile(v, rel);
       else
@@ -52,7 +52,7 @@ public:
   }
 
 protected:
-  virtual void writeView(const std::string& path, const RasterMaps& maps, const Camera& camera,
+  virtual void writeView(const std::string& path, const PoseView& view,
                          const ExrPoseInfo& info) = 0;
 
 private:
@@ -71,9 +71,9 @@ public:
         zip_level_(zip_level) {}
 
 private:
-  void writeView(const std::string& path, const RasterMaps& maps, const Camera& camera,
-                 const ExrPoseInfo& info) override {
-    writeMapsExr(path, maps, camera, info, codec_, float_normals_, zip_level_);
+  void writeView(const std::string& path, const PoseView& view, const ExrPoseInfo& info) override {
+    writeMapsExr(path, *view.maps, *view.camera, info, codec_, float_normals_, zip_level_,
+                 view.sensor ? view.sensor->data() : nullptr);
   }
 
   ExrCodec codec_;
@@ -87,9 +87,8 @@ public:
       : ViewExrSink("_depth", "depth_exr"), codec_(codec), zip_level_(zip_level) {}
 
 private:
-  void writeView(const std::string& path, const RasterMaps& maps, const Camera& camera,
-                 const ExrPoseInfo& info) override {
-    writeDepthExr(path, maps, camera, info, codec_, zip_level_);
+  void writeView(const std::string& path, const PoseView& view, const ExrPoseInfo& info) override {
+    writeDepthExr(path, *view.maps, *view.camera, info, codec_, zip_level_);
   }
 
   ExrCodec codec_;

@@ -20,6 +20,7 @@ nlohmann::json outputOptionsJson(const OutputOptions& o) {
                       {"controlnets", o.controlnets}};
   if (o.depth_exr) r["depth_exr"] = true;
   if (o.preview_keypoints) r["preview_keypoints"] = true;
+  if (o.sensor_depth) r["sensor_depth"] = true;
   return r;
 }
 
@@ -46,6 +47,7 @@ OutputOptions outputOptionsOfRecord(const nlohmann::json& record, const std::str
   out.maps = flag("maps", false);
   out.depth_png16 = flag("depth_png16", false);
   out.depth_exr = flag("depth_exr", false);
+  out.sensor_depth = flag("sensor_depth", false);
   const auto codec = o.find("exr_codec");
   if (codec == o.end() || !codec->is_string()) throw Error(path + ": outputs.exr_codec: missing");
   out.exr_codec = parseExrCodec(codec->get<std::string>());
@@ -86,6 +88,11 @@ std::string conventionsJson(const OutputOptions& outputs, HandSide hand,
   static_assert(kPng16DepthScaleMm == double(int(kPng16DepthScaleMm)),
                 "depth_png16_scale_mm is written as an integer");
   c["depth_png16_scale_mm"] = outputs.depth_png16 ? int(kPng16DepthScaleMm) : 0;
+  if (outputs.sensor_depth)
+    c["depth_sensor"] = "a depth sensor's measurement of the view (dataset.json \"sensor\": its "
+                        "model and seed): maps/<index>_<camera>_sensor.png (the view's "
+                        "depth_sensor_png16; 16-bit, mm, 0 = invalid) and the EXR map's channel "
+                        "Z.sensor (FLOAT, mm, 0 = invalid); the clean depth stays in Z";
   c["normals"] = "unit, camera space (EXR N.X N.Y N.Z); background 0, 0, 0";
   c["joint_order"] = joint_order;
   nlohmann::ordered_json& joints = c["joints"] = nlohmann::ordered_json::array();

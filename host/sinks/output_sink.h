@@ -66,6 +66,9 @@ struct RunContext {
 struct PoseView {
   const Camera* camera;
   const RasterMaps* maps;
+  // The sensor's depth of the view (mm, 0 = invalid; host/sensor/sensor.h), or null when the
+  // run has no sensor model (ideal).
+  const std::vector<float>* sensor = nullptr;
 };
 
 // One evaluated pose, as the sinks see it (valid during writePose only).

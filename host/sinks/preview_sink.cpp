@@ -62,7 +62,7 @@ public:
     if (keypoints_) {
       const PoseKeypoints keypoints = poseKeypoints(pose);
       for (size_t v = 0; v < pose.views.size(); ++v) {
-        Rgb8Image img = previewImage(*pose.views[v].maps);
+        Rgb8Image img = previewImage(*pose.views[v].maps, pose.views[v].sensor);
         drawKeypoints(img, viewKeypoints(keypoints, pose, v));
         const std::string rel = keypointsFile(pose.name, pose.views[v].camera->name);
         writePng(out_dir_ + "/" + rel, img);
@@ -70,7 +70,7 @@ public:
       }
     }
     if (!first_view_) return;
-    Rgb8Image img = previewImage(*pose.views[0].maps);
+    Rgb8Image img = previewImage(*pose.views[0].maps, pose.views[0].sensor);
     const std::string rel = previewFile(pose.name);
     writePng(out_dir_ + "/" + rel, img);
     files.add("preview", rel);

@@ -64,6 +64,7 @@ std::vector<std::unique_ptr<OutputSink>> makeSinks(const OutputOptions& o) {
   if (o.geometry_image) sinks.push_back(makeGeometryImageSink(o.exr_codec, o.exr_zip_level));
   if (o.maps) sinks.push_back(makeExrMapsSink(o.exr_codec, o.float_normals, o.exr_zip_level));
   if (o.depth_png16) sinks.push_back(makeDepthPng16Sink());
+  if (o.sensor_depth) sinks.push_back(makeSensorPng16Sink());
   if (o.depth_exr) sinks.push_back(makeDepthExrSink(o.exr_codec, o.exr_zip_level));
   if (o.preview || o.preview_keypoints)
     sinks.push_back(makePreviewSink(o.contact_sheet_poses, o.preview, o.preview_keypoints));

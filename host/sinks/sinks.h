@@ -24,6 +24,10 @@ struct OutputOptions {
   bool maps = true;         // maps/<index>_<camera>.exr
   bool depth_png16 = false; // maps/<index>_<camera>_depth.png (16-bit, kPng16DepthScaleMm)
   bool depth_exr = false;   // maps/<index>_<camera>_depth.exr (the depth alone, channel Y)
+  // A sensor model's depth beside the clean one (host/sensor/sensor.h; set when the run's model
+  // is not ideal): maps/<index>_<camera>_sensor.png (16-bit mm, 0 invalid) and the EXR map's
+  // channel Z.sensor.
+  bool sensor_depth = false;
   ExrCodec exr_codec = kDefaultExrCodec;
   int exr_zip_level = kDefaultExrZipLevel; // zlib level of zip / zips, 1..9
   bool float_normals = false;
@@ -54,6 +58,7 @@ std::unique_ptr<OutputSink> makeDepthExrSink(ExrCodec codec, int zip_level);
 std::unique_ptr<OutputSink> makePreviewSink(size_t contact_sheet_poses, bool first_view,
                                             bool keypoints);
 std::unique_ptr<OutputSink> makeDepthPng16Sink();
+std::unique_ptr<OutputSink> makeSensorPng16Sink();
 std::unique_ptr<OutputSink> makeManifestSink();
 
 // The 16-bit PNG depth: millimetres per unit, and a depth's value (0: background, not finite,

@@ -1,5 +1,6 @@
 // The include graph of the sources runs one way (CMakeLists.txt, "host/ in stage folders"):
-//   util, kernels (0) <- model (1) <- poses, eval, render (2) <- io (3) <- sinks (4) <- job (5)
+//   util, kernels (0) <- model (1) <- poses, eval, render (2) <- io, sensor (3) <- sinks (4) <-
+//   job (5)
 //   <- cli, bench, tests (6).
 // A file may include files of strictly lower rank or of its own folder; folders of the same
 // rank do not see each other (poses does not include render, kernels includes nothing from
@@ -49,7 +50,7 @@ std::string layerFolder(const std::string& path) {
 int layerRank(const std::string& folder) {
   static const std::map<std::string, int> ranks = {
       {"host/util", 0}, {"kernels", 0},     {"host/model", 1}, {"host/poses", 2},
-      {"host/eval", 2}, {"host/render", 2}, {"host/io", 3},    {"host/sinks", 4},
+      {"host/eval", 2}, {"host/render", 2}, {"host/io", 3},    {"host/sensor", 3}, {"host/sinks", 4},
       {"host/job", 5},  {"cli", 6},         {"bench", 6},      {"tests", 6},
   };
   auto it = ranks.find(folder);
