@@ -312,7 +312,7 @@ endif()
 # Installing: the program, its data, the Slurm recipes and the Python package; the
 # installed program and module find the data relative to themselves (host/util/data_dir.h).
 install(TARGETS handsynth RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY data/profiles DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR})
+install(DIRECTORY data/profiles data/sensors DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR})
 install(FILES data/gestures.csv data/poses.csv data/README.md
         DESTINATION ${HANDSYNTH_DATA_INSTALL_DIR})
 install(FILES data/figures/oblique_camera.json data/figures/palm_camera.json

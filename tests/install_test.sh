@@ -50,6 +50,9 @@ grep -q "^data     $prefix/share/handsynth (installed)\$" info.txt ||
 "$prefix/bin/handsynth" generate --poses "$prefix/share/handsynth/poses.csv" --chunk 8 \
   --out out --tess 4 --size 32x32 --camera back --quiet --backend tbb
 test "\$(wc -l <out/manifest.jsonl)" -gt 0
+"$prefix/bin/handsynth" generate --poses "$prefix/share/handsynth/gestures.csv" --out sensed \
+  --tess 4 --size 64x64 --camera back --mesh none --sensor kinect-azure --quiet --backend tbb
+test -f sensed/maps/000000_back_sensor.png
 "$prefix/bin/handsynth" sample --mode gestures --count 5 --out poses.csv --quiet
 test "\$(wc -l <poses.csv)" = 6
 if [ "$python_built" = ON ]; then

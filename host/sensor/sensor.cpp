@@ -87,6 +87,7 @@ std::string SensorModel::json() const {
   nlohmann::ordered_json j;
   j["name"] = name;
   j["range_mm"] = {min_mm, max_mm};
+  if (native_width_px) j["native_width_px"] = native_width_px;
   if (lateral_px || lateral_angle_px)
     j["lateral"] = {{"sigma_px", lateral_px}, {"angle_px", lateral_angle_px}};
   if (axial_mm || axial_quad_mm || axial_linear_mm_per_m || axial_angle_mm)
@@ -117,9 +118,9 @@ SensorModel parseSensorJson(const std::string& text, const std::string& origin) 
     throw Error(origin + ": " + key + ": " + what);
   };
   if (!doc.is_object()) fail("(top level)", "expected an object");
-  static const std::set<std::string> kTop = {"name",      "description", "sources",      "range_mm",
-                                             "lateral",   "axial",       "disparity",    "window",
-                                             "fattening", "shadow",      "flying_pixels"};
+  static const std::set<std::string> kTop = {
+      "name",  "description", "sources", "range_mm",  "native_width_px", "lateral",
+      "axial", "disparity",   "window",  "fattening", "shadow",          "flying_pixels"};
   for (auto it = doc.begin(); it != doc.end(); ++it)
     if (!kTop.count(it.key())) fail(it.key(), "unknown key");
   SensorModel m;
@@ -148,6 +149,12 @@ SensorModel parseSensorJson(const std::string& text, const std::string& origin) 
       (m.max_mm != 0 && m.max_mm <= m.min_mm))
     fail("range_mm", "expected 0 <= min < max <= 100000 (max 0: no upper limit)");
 
+  if (auto nw = doc.find("native_width_px"); nw != doc.end()) {
+    if (!nw->is_number() || !std::isfinite(nw->get<double>()) || nw->get<double>() < 16 ||
+        nw->get<double>() > 16384 || nw->get<double>() != std::floor(nw->get<double>()))
+      fail("native_width_px", "expected an integer in [16, 16384]");
+    m.native_width_px = nw->get<double>();
+  }
   if (StageReader r(origin, doc, "lateral"); r.present()) {
     r.only({"sigma_px", "angle_px"});
     m.lateral_px = r.number("sigma_px", 0, 10);
@@ -209,6 +216,7 @@ std::vector<std::string> sensorNames() {
 }
 
 SensorModel loadSensor(const std::string& spec) {
+  if (spec == "ideal") return SensorModel(); // needs no file (data/sensors/ideal.json says so)
   const bool file = spec.find('/') != std::string::npos ||
                     (spec.size() > 5 && spec.compare(spec.size() - 5, 5, ".json") == 0);
   const std::string path = file ? spec : sensorDir() + "/" + spec + ".json";

@@ -19,7 +19,10 @@
 //   6. flying pixels (flying_mm > 0): invalid where the clean depth's 3 x 3 max - min exceeds
 //      flying_mm (mixed pixels at discontinuities);
 //   7. range: invalid outside [min_mm, max_mm].
-// theta is the angle between the surface normal (the normal map) and the ray to the pixel.
+// theta is the angle between the surface normal (the normal map) and the ray to the pixel. Pixel
+// parameters are in the sensor's own pixels (native_width_px): in a view of width W they are
+// scaled by W / native_width_px (shifts, windows), and disparities use the sensor's focal length
+// fx native_width_px / W.
 // Invalid pixels are 0. The noise is counter-based: a pixel's draws depend only on (seed, pose
 // index, view, pixel), never on threads, chunks, back ends, shards or resume.
 //
@@ -41,6 +44,9 @@ struct SensorModel {
   std::string name = "ideal";
   std::string description;
   double min_mm = 0, max_mm = 0; // range; max_mm 0: no upper limit
+  // The sensor's image width: pixel parameters (shifts, disparities, windows) are in its pixels,
+  // and a view of width W is its image resampled by W / native_width_px (0: the view's pixels).
+  double native_width_px = 0;
   double lateral_px = 0, lateral_angle_px = 0;
   double axial_mm = 0, axial_quad_mm = 0, axial_quad_m = 0, axial_linear_mm_per_m = 0,
          axial_knee_mm = 0, axial_angle_mm = 0;
@@ -63,7 +69,7 @@ struct SensorModel {
 // The built-in models' names (the files in data/sensors/), sorted.
 std::vector<std::string> sensorNames();
 
-// `spec`: a built-in name or a path to a sensor file (JSON). Every key is checked: unknown keys,
+// `spec`: a built-in name or a path to a sensor file (JSON); "ideal" needs no file. Every key is checked: unknown keys,
 // missing ones, wrong types and values outside their ranges are hs::Error naming the file and
 // the key.
 SensorModel loadSensor(const std::string& spec);

@@ -62,6 +62,13 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
   const int w = maps.width, h = maps.height;
   const size_t n = size_t(w) * size_t(h);
   const uint64_t key = sensorKey(seed, pose, view);
+  // Pixel parameters are the sensor's own pixels: a view `scale` times narrower than the
+  // sensor's image is that image resampled (disparities in the sensor's pixels, shifts and
+  // windows in the view's).
+  const double scale = m.native_width_px > 0 ? m.native_width_px / double(w) : 1.0;
+  auto viewPixels = [&](double native_px) {
+    return std::max(1, int(std::lround(native_px / scale)));
+  };
   const float inf = std::numeric_limits<float>::infinity();
   out.assign(n, 0.0f);
   s.depth.assign(n, inf);
@@ -74,7 +81,7 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
       const double theta = incidence(cam, maps, p, i, j);
       const double grazing = theta / (kPi / 2 - theta);
       double z = maps.depth[p];
-      const double sigma_l = m.lateral_px + m.lateral_angle_px * grazing;
+      const double sigma_l = (m.lateral_px + m.lateral_angle_px * grazing) / scale;
       if (sigma_l > 0) {
         z = sampleDepth(maps, i + sigma_l * sensorGaussian(key, p, kShiftX),
                         j + sigma_l * sensorGaussian(key, p, kShiftY));
@@ -91,7 +98,7 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
 
   // 3. Disparity: quantized, the correlation window, then noise and quantized again.
   if (m.baseline_mm > 0) {
-    const double fb = cam.fx * m.baseline_mm, step = m.disparity_step_px;
+    const double fb = cam.fx * scale * m.baseline_mm, step = m.disparity_step_px;
     auto quantize = [&](double d) { return step > 0 ? std::nearbyint(d / step) * step : d; };
     s.disparity.assign(n, 0.0f); // 0: no disparity
     for (size_t p = 0; p < n; ++p)
@@ -99,11 +106,12 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
     if (m.window_px > 0) {
       // Each dot whose window agrees fills the pixels within 3 px of it, the nearest dot's value
       // winning (Handa et al. 2014's filter).
-      const int r = m.window_px / 2;
+      const int r = viewPixels(m.window_px / 2), fill = viewPixels(3);
+      const double density = std::min(1.0, m.dot_density * scale * scale);
       std::vector<float> filtered(n, 0.0f);
       s.fill.assign(n, 0.0f);
       auto dot = [&](int i, int j) {
-        return uniform01(kDotSeed, uint64_t(j) * 65536u + uint64_t(i), 0) < m.dot_density;
+        return uniform01(kDotSeed, uint64_t(j) * 65536u + uint64_t(i), 0) < density;
       };
       for (int j = r; j + r < h; ++j)
         for (int i = r; i + r < w; ++i) {
@@ -125,15 +133,15 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
             for (int a = -r; a <= r; ++a) {
               const float d = s.disparity[size_t(j + b) * size_t(w) + size_t(i + a)];
               if (d <= 0 || !dot(i + a, j + b)) continue;
-              const double r2 = double(a * a + b * b);
+              const double r2 = double(a * a + b * b) * scale * scale; // sensor pixels
               const double weight = r2 == 0 ? 1.0 : 1.0 / (r2 * 1.44);
               inliers += std::fabs(d - mean) * weight < m.window_inlier_px;
             }
           if (!(inliers > m.window_valid * dots)) continue;
-          for (int b = -3; b <= 3; ++b)
-            for (int a = -3; a <= 3; ++a) {
+          for (int b = -fill; b <= fill; ++b)
+            for (int a = -fill; a <= fill; ++a) {
               const int r2 = a * a + b * b;
-              if (r2 > 9) continue;
+              if (r2 > fill * fill) continue;
               const size_t q = size_t(j + b) * size_t(w) + size_t(i + a);
               const float weight = 1.0f / float(1 + r2);
               if (s.fill[q] < weight) s.fill[q] = weight, filtered[q] = s.disparity[c];
@@ -157,7 +165,7 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
   // a pixel takes the measurement of the nearest surface pixel within fattening_px.
   if (m.fattening_px > 0) {
     std::vector<float> fat(s.depth);
-    const int r = m.fattening_px;
+    const int r = viewPixels(m.fattening_px);
     for (int j = 0; j < h; ++j)
       for (int i = 0; i < w; ++i) {
         const size_t p = size_t(j) * size_t(w) + size_t(i);

@@ -107,9 +107,10 @@ struct Spread {
   double measured = 0, predicted = 0;
 };
 
+// Lateral sigmas are in the sensor's pixels: `scale` of them per view pixel (native width / W).
 Spread spreadOnPlane(const Rendered& r, double z0, double tilt, double sigma_axial_extra,
                      double (*axial)(double z, double theta), double (*lateral)(double theta),
-                     int border = 6) {
+                     double scale, int border = 6) {
   const double nx = std::sin(tilt), nz = -std::cos(tilt); // plane: nx x + nz z = nz z0
   const double c = nz * z0;
   double se = 0, sp = 0;
@@ -124,7 +125,7 @@ Spread spreadOnPlane(const Rendered& r, double z0, double tilt, double sigma_axi
       const double theta = std::acos(std::fabs(nr) / std::sqrt(rx * rx + ry * ry + 1));
       const double gu = -z * z * nx / (r.cam.fx * c); // dz/du
       const double e = r.sensor[p] - z;
-      const double sl = lateral(theta), sa = axial(z, theta);
+      const double sl = lateral(theta) / scale, sa = axial(z, theta);
       se += e * e;
       sp += sa * sa + sl * sl * gu * gu + sigma_axial_extra * sigma_axial_extra;
       ++out.pixels;
@@ -168,24 +169,29 @@ void expectWithin5Percent(const Spread& s, const std::string& what) {
 constexpr int kW = 480, kH = 360; // 172,800 pixels
 constexpr double kF = 400;
 
+// The model's pixels per view pixel at the test's width.
+double scaleOf(const hs::SensorModel& m) {
+  return m.native_width_px > 0 ? m.native_width_px / kW : 1.0;
+}
+
 TEST(Sensor, NguyenAxialAndLateralSpreadFollowTheirFormulas) {
   const hs::SensorModel m = hs::loadSensor("nguyen");
   // Facing the camera: the axial term alone (the lateral shift moves along a flat depth).
   for (double z : {500.0, 900.0, 1500.0}) {
     const Rendered r = render(tiltedPlane(z, 0), m, kW, kH, kF);
-    expectWithin5Percent(spreadOnPlane(r, z, 0, 0, nguyenAxial, nguyenLateral),
+    expectWithin5Percent(spreadOnPlane(r, z, 0, 0, nguyenAxial, nguyenLateral, scaleOf(m)),
                          "nguyen z " + std::to_string(int(z)) + " facing");
   }
   // Tilted 40 and 60 deg: the lateral shift across the depth gradient dominates.
   for (double tilt : {40.0, 60.0}) {
     const double t = tilt * kPi / 180, z = tilt < 50 ? 700 : 1000; // the plane fills the view
     const Rendered r = render(tiltedPlane(z, t), m, kW, kH, kF);
-    const Spread s = spreadOnPlane(r, z, t, 0, nguyenAxial, nguyenLateral);
+    const Spread s = spreadOnPlane(r, z, t, 0, nguyenAxial, nguyenLateral, scaleOf(m));
     expectWithin5Percent(s, "nguyen z " + std::to_string(int(z)) + " tilt " +
                                 std::to_string(int(tilt)));
-    // The lateral part is what the tilt adds: without it the prediction is far too small.
-    const Spread axial_only = spreadOnPlane(r, z, t, 0, nguyenAxial, noLateral);
-    EXPECT_GT(s.measured, 1.3 * axial_only.predicted);
+    // The lateral part is what the tilt adds: without it the prediction is more than 10% low.
+    const Spread axial_only = spreadOnPlane(r, z, t, 0, nguyenAxial, noLateral, scaleOf(m));
+    EXPECT_GT(s.measured, 1.1 * axial_only.predicted);
   }
 }
 
@@ -193,21 +199,22 @@ TEST(Sensor, KinectAzureAxialAndLateralSpreadFollowTheirFormulas) {
   const hs::SensorModel m = hs::loadSensor("kinect-azure");
   for (double z : {400.0, 1000.0, 2500.0}) {
     const Rendered r = render(tiltedPlane(z, 0), m, kW, kH, kF);
-    expectWithin5Percent(spreadOnPlane(r, z, 0, 0, azureAxial, azureLateral),
+    expectWithin5Percent(spreadOnPlane(r, z, 0, 0, azureAxial, azureLateral, scaleOf(m)),
                          "kinect-azure z " + std::to_string(int(z)) + " facing");
   }
   const double t = 55 * kPi / 180;
   const Rendered r = render(tiltedPlane(600, t), m, kW, kH, kF);
-  expectWithin5Percent(spreadOnPlane(r, 600, t, 0, azureAxial, azureLateral),
+  expectWithin5Percent(spreadOnPlane(r, 600, t, 0, azureAxial, azureLateral, scaleOf(m)),
                        "kinect-azure z 600 tilt 55");
 }
 
-// Kinect v1: every depth is f b / (k s) for an integer k (s = 1/8 px); the spread is the
-// quantization's (uniform over a step: s / sqrt(12) in disparity, z^2 / (f b) times that in
-// depth) and the lateral shift's across the gradient, on a plane whose depths cross many steps.
+// Kinect v1: every depth is f b / (k s) for an integer k (s = 1/8 of the sensor's pixel, f the
+// sensor's focal length in its pixels); the spread is the quantization's (uniform over a step:
+// s / sqrt(12) in disparity, z^2 / (f b) times that in depth) and the lateral shift's across the
+// gradient, on a plane whose depths cross many steps.
 TEST(Sensor, KinectV1DepthsLieOnQuantizedDisparityLevels) {
   const hs::SensorModel m = hs::loadSensor("kinect-v1");
-  const double fb = kF * 75, s = 0.125;
+  const double fb = kF * scaleOf(m) * 75, s = 0.125, lateral = 0.5 / scaleOf(m);
   const double t = 12 * kPi / 180;
   const Rendered r = render(tiltedPlane(600, t), m, kW, kH, kF);
   size_t valid = 0, off_level = 0;
@@ -230,7 +237,8 @@ TEST(Sensor, KinectV1DepthsLieOnQuantizedDisparityLevels) {
       const double rx = (i + 0.5 - r.cam.cx) / kF, nr = nx * rx + nz, z = c / nr;
       const double gu = -z * z * nx / (kF * c), q = z * z / fb;
       se += (r.sensor[p] - z) * (r.sensor[p] - z);
-      sp += q * q * (s * s / 12 + m.disparity_noise_px * m.disparity_noise_px) + 0.25 * gu * gu;
+      sp += q * q * (s * s / 12 + m.disparity_noise_px * m.disparity_noise_px) +
+            lateral * lateral * gu * gu;
       ++n;
     }
   Spread spread;
@@ -243,11 +251,12 @@ TEST(Sensor, KinectV1DepthsLieOnQuantizedDisparityLevels) {
 // RealSense D435: depth RMS Z^2 sigma_d / (f B) (sigma_d 0.08 px; its 1/32-px steps add s^2/12).
 TEST(Sensor, RealsenseAxialSpreadIsZSquaredSubpixelOverFocalBaseline) {
   const hs::SensorModel m = hs::loadSensor("realsense-d435");
-  const double fb = kF * 50, sd = 0.08, s = 1.0 / 32;
+  const double fb = kF * scaleOf(m) * 50, sd = 0.08, s = 1.0 / 32;
   for (double z : {400.0, 800.0}) {
     const Rendered r = render(tiltedPlane(z, 0), m, kW, kH, kF);
     const double q = z * z / fb; // facing the camera: z is the same at every pixel
-    Spread spread = spreadOnPlane(r, z, 0, q * std::sqrt(sd * sd + s * s / 12), none, noLateral);
+    Spread spread =
+        spreadOnPlane(r, z, 0, q * std::sqrt(sd * sd + s * s / 12), none, noLateral, 1.0);
     expectWithin5Percent(spread, "realsense-d435 z " + std::to_string(int(z)));
   }
 }

@@ -1,0 +1,259 @@
+// Sensor models in runs (`generate --sensor`): the sensor depth beside the clean depth (EXR
+// channel Z.sensor, maps/<index>_<camera>_sensor.png, dataset.json's model and seed), the same
+// bytes whatever the threads, chunks, the serial and oneTBB back ends, shards + merge and
+// resume; `ideal` writes exactly what a run without --sensor writes; bad sensor flags and files
+// are refused before anything is written.
+#include "host/io/png.h"
+#include "tests/exr_test_support.h"
+#include "tests/test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace fs = std::filesystem;
+using hs_test::TempDir;
+
+namespace {
+
+std::map<std::string, std::string> tree(const std::string& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.is_regular_file())
+      out[fs::relative(e.path(), root).string()] = hs_test::readBytes(e.path().string());
+  return out;
+}
+
+std::string treeDifference(const std::string& a, const std::string& b) {
+  const auto ta = tree(a), tb = tree(b);
+  std::string diff;
+  for (const auto& [rel, bytes] : ta) {
+    auto it = tb.find(rel);
+    if (it == tb.end())
+      diff += "only in " + a + ": " + rel + "\n";
+    else if (it->second != bytes)
+      diff += "differs: " + rel + "\n";
+  }
+  for (const auto& [rel, bytes] : tb)
+    if (!ta.count(rel)) diff += "only in " + b + ": " + rel + "\n";
+  return diff;
+}
+
+// The first n poses of data/poses.csv.
+std::string posesHead(const TempDir& dir, size_t n) {
+  const std::string path = dir / "poses.csv";
+  std::ifstream in(hs_test::dataFile("poses.csv"));
+  std::ofstream out(path);
+  std::string line;
+  for (size_t i = 0; i <= n && std::getline(in, line); ++i) out << line << '\n';
+  return path;
+}
+
+// A camera 450 mm above the back of the hand (in the sensors' ranges), looking down at it,
+// fingers up, 128 x 128.
+std::string nearCamera(const TempDir& dir) {
+  const std::string path = dir / "near.json";
+  hs_test::writeBytes(path, R"({"name": "near", "fx": 150, "fy": 150, "cx": 64, "cy": 64,
+    "width": 128, "height": 128,
+    "camera_from_hand": [1, 0, 0, 0, 0, 0, 1, 80, 0, -1, 0, 450, 0, 0, 0, 1]})");
+  return path;
+}
+
+std::string run(const std::string& poses, const std::string& camera, const std::string& out,
+                const std::string& extra) {
+  return "generate --poses " + poses + " --camera " + camera + " --out " + out +
+         " --mesh none --preview --quiet --backend tbb " + extra;
+}
+
+std::vector<float> readChannel(const std::string& path, const char* name, int& w, int& h) {
+  Imf::InputFile file(path.c_str());
+  const Imath::Box2i dw = file.header().dataWindow();
+  w = dw.max.x - dw.min.x + 1;
+  h = dw.max.y - dw.min.y + 1;
+  std::vector<float> z(size_t(w) * size_t(h), -1.0f);
+  if (!file.header().channels().findChannel(name)) return {};
+  Imf::FrameBuffer fb;
+  fb.insert(name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float),
+                             sizeof(float) * size_t(w)));
+  file.setFrameBuffer(fb);
+  file.readPixels(dw.min.y, dw.max.y);
+  return z;
+}
+
+TEST(SensorRuns, SensorDepthIsWrittenBesideTheCleanDepth) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 6), cam = nearCamera(dir);
+  const hs_test::CliRun r = hs_test::runCli(
+      run(poses, cam, dir / "out", "--maps exr,png16 --sensor kinect-v1 --sensor-seed 5"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json dataset =
+      nlohmann::json::parse(hs_test::readBytes(dir / "out/dataset.json"));
+  ASSERT_TRUE(dataset.contains("sensor")) << dataset.dump();
+  EXPECT_EQ(dataset["sensor"]["model"]["name"], "kinect-v1");
+  EXPECT_EQ(dataset["sensor"]["model"]["disparity"]["baseline_mm"], 75);
+  EXPECT_EQ(dataset["sensor"]["seed"], 5);
+  EXPECT_TRUE(dataset["conventions"].contains("depth_sensor"));
+  size_t valid = 0, hand = 0;
+  const std::vector<nlohmann::json> records = hs_test::readManifestRecords(dir / "out");
+  ASSERT_EQ(records.size(), 6u);
+  for (const nlohmann::json& rec : records) {
+    const nlohmann::json& view = rec["views"][0];
+    ASSERT_TRUE(view.contains("depth_sensor_png16")) << view.dump();
+    int w = 0, h = 0;
+    const std::string exr = dir / ("out/" + view["file"].get<std::string>());
+    const std::vector<float> clean = hs_test::readZ(exr, w, h);
+    const std::vector<float> sensor = readChannel(exr, "Z.sensor", w, h);
+    ASSERT_EQ(sensor.size(), clean.size());
+    const hs::Gray16Image png =
+        hs::readPng16(dir / ("out/" + view["depth_sensor_png16"].get<std::string>()));
+    ASSERT_EQ(png.pixels.size(), sensor.size());
+    for (size_t p = 0; p < sensor.size(); ++p) {
+      // The PNG is the channel in whole millimetres.
+      EXPECT_EQ(png.pixels[p], sensor[p] > 0 ? uint16_t(std::nearbyint(sensor[p])) : 0) << p;
+      const bool surface = std::isfinite(clean[p]);
+      hand += surface;
+      if (!(sensor[p] > 0)) continue;
+      valid += surface;
+      // A measurement of a surface point near the pixel: within the clean depths of the 9 x 9
+      // pixels around it (the correlation window's fill reaches 3 px, past the silhouette too,
+      // as block matching fattens the foreground; the pixel shift), give or take a few mm of
+      // disparity steps. None away from the hand.
+      const int i = int(p % size_t(w)), j = int(p / size_t(w));
+      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+      for (int b = std::max(0, j - 4); b <= std::min(h - 1, j + 4); ++b)
+        for (int a = std::max(0, i - 4); a <= std::min(w - 1, i + 4); ++a) {
+          const float c = clean[size_t(b) * size_t(w) + size_t(a)];
+          if (std::isfinite(c)) lo = std::min(lo, c), hi = std::max(hi, c);
+        }
+      ASSERT_TRUE(std::isfinite(lo)) << "a measurement away from the hand at pixel " << p;
+      EXPECT_GE(sensor[p], lo - 5.0f) << p;
+      EXPECT_LE(sensor[p], hi + 5.0f) << p;
+    }
+  }
+  EXPECT_GT(valid, hand / 2); // most of the hand is measured ...
+  EXPECT_LT(valid, hand);     // ... not all: shadows, windows and edges leave holes
+  // Without --sensor there is no channel and no file.
+  ASSERT_EQ(hs_test::runCli(run(poses, cam, dir / "plain", "--maps exr,png16")).status, 0);
+  int w = 0, h = 0;
+  EXPECT_TRUE(readChannel(dir / "plain/maps/000000_near.exr", "Z.sensor", w, h).empty());
+  EXPECT_FALSE(fs::exists(dir / "plain/maps/000000_near_sensor.png"));
+}
+
+TEST(SensorRuns, IdealWritesWhatARunWithoutASensorWrites) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 6), cam = nearCamera(dir);
+  ASSERT_EQ(hs_test::runCli(run(poses, cam, dir / "plain", "")).status, 0);
+  ASSERT_EQ(hs_test::runCli(run(poses, cam, dir / "ideal", "--sensor ideal")).status, 0);
+  EXPECT_EQ(treeDifference(dir / "plain", dir / "ideal"), "");
+}
+
+TEST(SensorRuns, SameBytesForThreadsChunksBackEndsAndShards) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 24), cam = nearCamera(dir);
+  for (const char* sensor : {"kinect-v1", "nguyen", "realsense-d435", "kinect-azure"}) {
+    SCOPED_TRACE(sensor);
+    const std::string s = std::string("--sensor ") + sensor + " --sensor-seed 11 ";
+    const std::string whole = dir / (std::string("whole-") + sensor);
+    ASSERT_EQ(hs_test::runCli(run(poses, cam, whole, s + "--threads 2 --chunk 64")).status, 0);
+    const std::string one = dir / (std::string("one-") + sensor);
+    ASSERT_EQ(hs_test::runCli(run(poses, cam, one, s + "--threads 1 --chunk 5")).status, 0);
+    EXPECT_EQ(treeDifference(whole, one), "");
+    const std::string serial = dir / (std::string("serial-") + sensor);
+    std::string serial_cmd = run(poses, cam, serial, s);
+    serial_cmd.replace(serial_cmd.find("--backend tbb"), 13, "--backend serial");
+    ASSERT_EQ(hs_test::runCli(serial_cmd).status, 0);
+    // The back end is in the run record; every map, preview and manifest line is the same.
+    auto maps = [](const std::string& d) {
+      auto t = tree(d);
+      t.erase("run.json");
+      return t;
+    };
+    EXPECT_TRUE(maps(whole) == maps(serial));
+    // Shards, merged.
+    const std::string shards = dir / (std::string("shards-") + sensor);
+    for (const char* k : {"0/3", "1/3", "2/3"})
+      ASSERT_EQ(hs_test::runCli(run(poses, cam, shards, s + "--shard " + k)).status, 0);
+    ASSERT_EQ(hs_test::runCli("merge " + shards).status, 0);
+    EXPECT_EQ(treeDifference(whole, shards), "");
+  }
+}
+
+// Stopped by SIGINT after a few chunks, then resumed: the same bytes as one run.
+TEST(SensorRuns, InterruptedThenResumedIsByteIdentical) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 120), cam = nearCamera(dir);
+  const std::string args = run(poses, cam, dir / "out", "--sensor kinect-v1 --chunk 8");
+  ASSERT_EQ(hs_test::runCli(run(poses, cam, dir / "whole", "--sensor kinect-v1 --chunk 8")).status,
+            0);
+  std::vector<std::string> argv = {HANDSYNTH_CLI};
+  for (size_t a = 0, b; a < args.size(); a = b + 1) {
+    b = args.find(' ', a);
+    if (b == std::string::npos) b = args.size();
+    if (b > a) argv.push_back(args.substr(a, b - a));
+  }
+  const pid_t pid = hs_test::spawn(argv, dir / "log.txt");
+  const auto deadline = std::chrono::steady_clock::now() + hs_test::waitLimit(30);
+  while (hs_test::readManifestRecords(dir / "out").size() < 16 &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ::kill(pid, SIGINT);
+  const hs_test::Exit e = hs_test::waitFor(pid);
+  ASSERT_TRUE(e.exited);
+  const size_t listed = hs_test::readManifestRecords(dir / "out").size();
+  if (listed == 120) GTEST_SKIP() << "the run finished before the signal";
+  EXPECT_EQ(e.status, 128 + SIGINT) << hs_test::readBytes(dir / "log.txt");
+  const hs_test::CliRun resumed = hs_test::runCli(args + " --resume");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_EQ(treeDifference(dir / "whole", dir / "out"), "");
+}
+
+TEST(SensorRuns, ResumeRefusesAnotherSensor) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 4), cam = nearCamera(dir);
+  ASSERT_EQ(hs_test::runCli(run(poses, cam, dir / "out", "--sensor nguyen")).status, 0);
+  const hs_test::CliRun again =
+      hs_test::runCli(run(poses, cam, dir / "out", "--sensor kinect-azure --resume"));
+  EXPECT_NE(again.status, 0);
+  EXPECT_NE(again.output.find("sensor"), std::string::npos) << again.output;
+}
+
+TEST(SensorRuns, BadSensorsAreRefusedBeforeAnythingIsWritten) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 2), cam = nearCamera(dir);
+  hs_test::CliRun r = hs_test::runCli(run(poses, cam, dir / "a", "--sensor kinect-v9"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("unknown sensor 'kinect-v9'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("realsense-d435"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "a"));
+  hs_test::writeBytes(dir / "bad.json",
+                      R"({"name": "x", "range_mm": [0, 1000], "axial": {"base_mm": -1,
+      "quadratic_mm": 0, "quadratic_centre_m": 0, "linear_mm_per_m": 0, "knee_mm": 0,
+      "angle_mm": 0}})");
+  r = hs_test::runCli(run(poses, cam, dir / "b", "--sensor " + dir / "bad.json"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("axial.base_mm"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "b"));
+  r = hs_test::runCli(run(poses, cam, dir / "c", "--sensor " + dir / "missing.json"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("missing.json"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "c"));
+}
+
+} // namespace
