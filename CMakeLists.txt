@@ -295,7 +295,7 @@ if(HANDSYNTH_WITH_TESTS)
 endif()
 
 if(HANDSYNTH_FUZZ)
-  foreach(target pose_csv pose_npy profile camera run_record)
+  foreach(target pose_csv pose_npy profile camera run_record sensor)
     add_executable(fuzz_${target} tests/fuzz/fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE handsynth_core)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)

@@ -300,7 +300,7 @@ MeshData readObj(const std::string& path) {
         if (slash2 == std::string_view::npos)
           bad("face vertex '" + std::string(token) + "' has no normal index (expected a//a)");
         std::string_view texture = token.substr(slash1 + 1, slash2 - slash1 - 1);
-        long long v_raw, n_raw, t_raw;
+        long long v_raw = 0, n_raw = 0, t_raw = 0;
         if (!parseLong(token.substr(0, slash1), v_raw) ||
             !parseLong(token.substr(slash2 + 1), n_raw) ||
             (!texture.empty() && !parseLong(texture, t_raw)))
