@@ -69,9 +69,9 @@ struct SensorModel {
 // The built-in models' names (the files in data/sensors/), sorted.
 std::vector<std::string> sensorNames();
 
-// `spec`: a built-in name or a path to a sensor file (JSON); "ideal" needs no file. Every key is checked: unknown keys,
-// missing ones, wrong types and values outside their ranges are hs::Error naming the file and
-// the key.
+// `spec`: a built-in name or a path to a sensor file (JSON); "ideal" needs no file. Every key is
+// checked: unknown keys, missing ones, wrong types and values outside their ranges are hs::Error
+// naming the file and the key.
 SensorModel loadSensor(const std::string& spec);
 SensorModel parseSensorJson(const std::string& text, const std::string& origin);
 
@@ -79,8 +79,12 @@ SensorModel parseSensorJson(const std::string& text, const std::string& origin);
 struct SensorScratch {
   RasterMaps second; // the second viewpoint's depth (shadows)
   RasterScratch raster;
-  std::vector<float> depth, disparity, fill;
+  std::vector<float> depth, disparity, fill, filtered;
+  std::vector<uint32_t> pick;
   std::vector<uint8_t> valid;
+  std::vector<uint8_t> dots; // the projected dot pattern at the last view's size
+  double dot_density = -1;
+  int dot_width = 0;
 };
 
 // The scene of a view as the rasterizer saw it (for the second viewpoint's pass).
@@ -99,8 +103,8 @@ void applySensor(const SensorModel& model, uint64_t seed, size_t pose, size_t vi
                  const Camera& camera, const RasterMaps& maps, const SensorScene& scene,
                  SensorScratch& scratch, std::vector<float>& out);
 
-// A standard normal draw from the counters (Box-Muller of two uniform01 draws); exposed for
-// tests.
+// A standard normal draw from the counters (the inverse normal CDF of one uniform01 draw);
+// exposed for tests.
 double sensorGaussian(uint64_t key, uint64_t pixel, uint64_t stream);
 // The key of (seed, pose, view).
 uint64_t sensorKey(uint64_t seed, size_t pose, size_t view);

@@ -388,15 +388,22 @@ TEST(Sensor, NoiseIsCountedFromSeedPoseViewAndPixel) {
   EXPECT_NE(a.sensor, render(plane, m, 64, 48, 60, 8, 3, 1).sensor); // seed
   EXPECT_NE(a.sensor, render(plane, m, 64, 48, 60, 7, 4, 1).sensor); // pose
   EXPECT_NE(a.sensor, render(plane, m, 64, 48, 60, 7, 3, 2).sensor); // view
-  // Standard normal: mean 0, variance 1 over 10^6 counters.
-  double sum = 0, sq = 0;
+  // Standard normal, streams independent: over 10^6 counters mean 0, variance 1, the fourth
+  // moment 3 (the tails), two streams uncorrelated; P(|g| > 2) = 0.0455.
+  double sum = 0, sq = 0, four = 0, ab = 0;
+  size_t beyond2 = 0;
   const size_t n = 1000000;
+  const uint64_t key = hs::sensorKey(1, 2, 3);
   for (size_t p = 0; p < n; ++p) {
-    const double g = hs::sensorGaussian(hs::sensorKey(1, 2, 3), p, 5);
-    sum += g, sq += g * g;
+    const double a = hs::sensorGaussian(key, p, 5), b = hs::sensorGaussian(key, p, 6);
+    sum += a, sq += a * a, four += a * a * a * a, ab += a * b;
+    beyond2 += std::fabs(a) > 2;
   }
   EXPECT_NEAR(sum / n, 0, 0.005);
   EXPECT_NEAR(sq / n, 1, 0.005);
+  EXPECT_NEAR(four / n, 3, 0.03);
+  EXPECT_NEAR(ab / n, 0, 0.005);
+  EXPECT_NEAR(double(beyond2) / n, 0.0455, 0.001);
 }
 
 TEST(Sensor, RangeLimitsAndTheBackgroundAreInvalid) {
