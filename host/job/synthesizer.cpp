@@ -38,7 +38,8 @@ size_t Synthesizer::viewCount(const ViewOptions& views) const {
   return makeCameraProvider(views)->viewsPerPose();
 }
 
-void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets) {
+void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
+                      const SensorModel* sensor, uint64_t sensor_seed) {
   if (targets.first != poses.first_index || targets.count != poses.count)
     throw std::logic_error("synthesizer: targets do not match the poses");
   std::unique_ptr<CameraProvider> cameras;
@@ -77,6 +78,10 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
       pipelineInput(*profile_, *evaluator_, cameras.get(), {sink.get()}, options_.hand,
                     poses.side_seed, *source, std::move(first_chunk), kChunk);
   input.stop_on_signal = false; // the caller's signals are its own (Python's KeyboardInterrupt)
+  if (sensor && !sensor->ideal()) {
+    input.sensor = sensor;
+    input.sensor_seed = sensor_seed;
+  }
   if (sink->wantsPenetration()) {
     if (!penetration_) penetration_ = handPenetrationModel(*profile_);
     input.penetration = penetration_;

@@ -9,6 +9,7 @@
 #include "host/model/topology.h"
 #include "host/render/camera_provider.h"
 #include "host/render/penetration.h"
+#include "host/sensor/sensor.h"
 #include "host/sinks/array_sink.h"
 #include "host/sinks/output_sink.h"
 
@@ -64,7 +65,10 @@ public:
   // pose (naming the row and column) or camera spec before anything is filled. Called in a
   // child forked after the OpenCL evaluator was made: an auto back end switches to oneTBB
   // (notice() says so), an explicit "opencl" one throws hs::Error naming the fix; never hangs.
-  void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets);
+  // `sensor` (null or ideal: none) is applied to every view, its noise from sensor_seed, as
+  // `generate --sensor` does.
+  void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
+           const SensorModel* sensor = nullptr, uint64_t sensor_seed = 0);
 
 private:
   SynthesizerOptions options_;

@@ -55,6 +55,8 @@ public:
       if (maps.width != t_.width || maps.height != t_.height)
         throw std::logic_error("array sink: view size differs from the targets'");
       if (t_.depth) std::memcpy(t_.depth + rv * pixels, maps.depth.data(), pixels * 4);
+      if (t_.depth_sensor && pose.views[v].sensor)
+        std::memcpy(t_.depth_sensor + rv * pixels, pose.views[v].sensor->data(), pixels * 4);
       if (t_.normal_maps)
         std::memcpy(t_.normal_maps + rv * pixels * 3, maps.normal.data(), pixels * 12);
       if (t_.part) {

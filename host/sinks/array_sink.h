@@ -30,6 +30,8 @@ struct ArrayTargets {
   int8_t* penetration_bodies = nullptr; // count x 2
   // Views (only when views > 0):
   float* depth = nullptr;             // count x K x H x W, mm, +infinity background (EXR Z)
+  float* depth_sensor = nullptr;      // count x K x H x W, mm, 0 invalid (EXR Z.sensor; filled
+                                      // when the run has a sensor model)
   float* normal_maps = nullptr;       // count x K x H x W x 3, camera space (EXR N.X N.Y N.Z)
   uint8_t* part = nullptr;            // count x K x H x W, part ids (EXR part), 0 background
   double* keypoints_camera = nullptr; // count x K x J x 3, mm

@@ -210,13 +210,17 @@ class Synthesizer(_handsynth.Synthesizer):
                views=_RENDER["views"], camera_setup=None, fit=None, min_pixels=None,
                camera_seed=None, first_index=_RENDER["first_index"],
                side_seed=_RENDER["side_seed"], meshes=_RENDER["meshes"], *, height=None,
-               width=None, penetration=_RENDER["penetration"]):
+               width=None, penetration=_RENDER["penetration"], sensor=None,
+               sensor_seed=_RENDER["sensor_seed"]):
         """Rendered views: depth (N, K, H, W) float32 mm (+inf background), normals
         (N, K, H, W, 3), part (N, K, H, W) uint8, keypoints_2d (N, K, 21, 2), keypoints_camera
         (N, K, 21, 3), keypoints_3d (N, 21, 3), visible (N, K, 21), intrinsics (N, K, 3, 3),
         extrinsics (N, K, 4, 4), bbox (N, K, 4), left (N,), camera_names; with meshes=True
         also vertices and mesh_normals; with penetration=True penetration_mm and
-        penetration_bodies as in meshes().
+        penetration_bodies as in meshes(); with sensor= (a model name: "kinect-v1",
+        "kinect-azure", "realsense-d435", "nguyen", or a sensor file; None or "ideal": none)
+        depth_sensor (N, K, H, W) float32 mm (0 where the sensor measures nothing) and valid
+        (N, K, H, W) bool, as ``generate --sensor NAME --sensor-seed sensor_seed`` writes.
 
         poses, shapes, ids, first_index, side_seed: as in meshes(). Cameras: `cameras` (a
         preset, "all", a comma list or a camera file; None: the library's default), or views=K
@@ -233,7 +237,8 @@ class Synthesizer(_handsynth.Synthesizer):
             _number("fit", fit), _number("min_pixels", min_pixels),
             None if camera_seed is None else _integer("camera_seed", camera_seed),
             _integer("first_index", first_index), _integer("side_seed", side_seed),
-            bool(meshes), bool(penetration))
+            bool(meshes), bool(penetration), _text("sensor", sensor, optional=True),
+            _integer("sensor_seed", sensor_seed))
 
 
 def sample(count, mode=_SAMPLE["mode"], seed=_SAMPLE["seed"], first=_SAMPLE["first"], **options):

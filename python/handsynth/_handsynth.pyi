@@ -101,4 +101,6 @@ class Synthesizer:
         side_seed: int = 0,
         meshes: bool = False,
         penetration: bool = False,
+        sensor: Optional[str] = None,
+        sensor_seed: int = 0,
     ) -> Dict[str, Any]: ...

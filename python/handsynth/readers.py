@@ -71,7 +71,9 @@ def read_maps(path):
     Returns a dict: depth (H, W) float32 mm (+inf background), normals (H, W, 3) in camera
     space (float16 as stored by default, float32 with --float-normals; 0 background), part
     (H, W) uint32 (part_names(), 0 background), fx, fy, cx, cy, camera_from_hand (4, 4),
-    pose_index, pose_id, profile, view, and `attributes` (every header attribute by name).
+    pose_index, pose_id, profile, view, and `attributes` (every header attribute by name);
+    from a run with a depth sensor (``generate --sensor``) also depth_sensor (H, W) float32 mm,
+    0 where the sensor measured nothing (channel Z.sensor).
     """
     image = _handsynth.read_exr(os.fspath(path))
     ch = image["channels"]
@@ -82,6 +84,8 @@ def read_maps(path):
         "part": ch["part"],
         "attributes": attrs,
     }
+    if "Z.sensor" in ch:
+        out["depth_sensor"] = ch["Z.sensor"]
     for key, value in attrs.items():
         # handsynth:depth and handsynth:normals describe the maps in words: they stay in
         # `attributes` only.

@@ -17,6 +17,12 @@ Both yield the same items, one per view of a pose, a dict of tensors:
     shape             (12,) float32: the hand-shape factors (handsynth.shape_factors();
                       all 1 for the mean shape)
 
+and, from a run or a render with a depth sensor (``generate --sensor``, render={"sensor": ...}):
+
+    depth_sensor      (1, H, W) float32, mm: what the sensor measured; 0 where it measured
+                      nothing (holes, shadows, range, background)
+    valid             (1, H, W) bool: depth_sensor > 0
+
 `transform`: a callable applied to each item (the dict) before it is yielded / returned.
 
 HandDataset serves what the directory holds: every key above from EXR maps; from depth files
@@ -68,12 +74,16 @@ def split_of(index, splits=None, seed=0):
 
 
 def _item(depth, normals, part, kp2, kpc, kp3, visible, intrinsics, extrinsics, bbox, index,
-          view, background_depth, left, pose, shape):
+          view, background_depth, left, pose, shape, depth_sensor=None):
     item = {}
     if depth is not None:
         depth = np.array(depth, dtype=np.float32, copy=True)
         depth[~np.isfinite(depth)] = background_depth
         item["depth"] = torch.from_numpy(depth)[None]
+    if depth_sensor is not None:
+        depth_sensor = np.array(depth_sensor, dtype=np.float32, copy=True)
+        item["depth_sensor"] = torch.from_numpy(depth_sensor)[None]
+        item["valid"] = torch.from_numpy(depth_sensor > 0)[None]
     if normals is not None:
         item["normals"] = torch.from_numpy(np.ascontiguousarray(
             np.moveaxis(np.asarray(normals, dtype=np.float32), -1, 0)))
@@ -156,10 +166,15 @@ class HandDataset(Dataset):
         index, v = self.items[i]
         record = self.records[index]
         view = record["views"][v]
-        depth = normals = part = None
+        depth = normals = part = depth_sensor = None
         if self.maps == "exr":
             maps = readers.read_maps(f"{self.out_dir}/{view['file']}")
             depth, normals, part = maps["depth"], maps["normals"], maps["part"]
+            depth_sensor = maps.get("depth_sensor")
+        if depth_sensor is None and "depth_sensor_png16" in view:  # in 1 mm steps
+            depth_sensor = readers.read_depth_png16(
+                f"{self.out_dir}/{view['depth_sensor_png16']}").astype(np.float32)
+            depth_sensor[~np.isfinite(depth_sensor)] = 0  # the reader's +inf: not measured
         elif self.maps == "depth-exr":
             depth = readers.read_depth_exr(f"{self.out_dir}/{view['depth_exr']}")
         elif self.maps == "png16":
@@ -176,12 +191,12 @@ class HandDataset(Dataset):
         item = _item(depth, normals, part, kp2, view["keypoints_camera"],
                      record["keypoints_hand"], view["visible"], intrinsics, extrinsics, bbox,
                      index, v, self.background_depth, record.get("side", "right") == "left",
-                     pose, factors)
+                     pose, factors, depth_sensor)
         return item if self.transform is None else self.transform(item)
 
 
 _RENDER_KEYS = {"cameras", "size", "height", "width", "views", "camera_setup", "fit",
-                "min_pixels", "camera_seed"}
+                "min_pixels", "camera_seed", "sensor", "sensor_seed"}
 _MODES = ("uniform", "prior", "gestures", "sequence")
 
 
@@ -339,5 +354,6 @@ class SynthesizedDataset(IterableDataset):
                                  out["intrinsics"][i, v], out["extrinsics"][i, v],
                                  out["bbox"][i, v], first + i, v, self.background_depth,
                                  bool(out["left"][i]), drawn["poses"][i],
-                                 np.ones(len(shape_factors())) if shapes is None else shapes[i])
+                                 np.ones(len(shape_factors())) if shapes is None else shapes[i],
+                                 out["depth_sensor"][i, v] if "depth_sensor" in out else None)
                     yield item if self.transform is None else self.transform(item)

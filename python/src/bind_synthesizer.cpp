@@ -5,12 +5,14 @@
 
 #include "host/eval/cl_fork.h"
 #include "host/eval/evaluator_factory.h"
+#include "host/job/run_spec.h"
 #include "host/job/synthesizer.h"
 #include "host/model/dofs.h"
 #include "host/model/shape.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
 #include "host/render/penetration.h"
+#include "host/sensor/sensor.h"
 #include "host/util/error.h"
 
 #include <pybind11/stl.h>
@@ -190,8 +192,11 @@ public:
                   int width, const py::object& shapes, const py::object& ids, size_t views,
                   const std::optional<std::string>& camera_setup, std::optional<double> fit,
                   std::optional<double> min_pixels, std::optional<uint64_t> camera_seed,
-                  size_t first_index, uint64_t side_seed, bool meshes, bool penetration) {
+                  size_t first_index, uint64_t side_seed, bool meshes, bool penetration,
+                  const std::optional<std::string>& sensor_spec, uint64_t sensor_seed) {
     ViewOptions v;
+    // The sensor (a name or a sensor file), read before anything is rendered.
+    const SensorModel sensor = loadSensor(sensor_spec.value_or("ideal"));
     if (views > 0 && cameras)
       throw Error("cameras= and views= exclude each other (fixed cameras, or views= sampled "
                   "ones)");
@@ -222,6 +227,8 @@ public:
                W = py::ssize_t(v.width), J = py::ssize_t(HS_NUM_JOINTS),
                V = py::ssize_t(vertexCount());
     auto depth = newArray<float>({N, K, H, W});
+    py::array_t<float> depth_sensor;
+    if (!sensor.ideal()) depth_sensor = newArray<float>({N, K, H, W});
     auto normal_maps = newArray<float>({N, K, H, W, 3});
     auto part = newArray<uint8_t>({N, K, H, W});
     auto kp3 = newArray<float>({N, J, 3});
@@ -241,6 +248,7 @@ public:
     t.width = v.width;
     t.height = v.height;
     t.depth = depth.mutable_data();
+    if (!sensor.ideal()) t.depth_sensor = depth_sensor.mutable_data();
     t.normal_maps = normal_maps.mutable_data();
     t.part = part.mutable_data();
     t.keypoints_hand = kp3.mutable_data();
@@ -261,11 +269,15 @@ public:
     Penetrations pen(N, penetration, t);
     {
       py::gil_scoped_release release;
-      synth_->run(in.arrays, &v, t);
+      synth_->run(in.arrays, &v, t, &sensor, sensor_seed);
     }
     warnIfForkedToTbb();
     py::dict d;
     d["depth"] = depth;
+    if (!sensor.ideal()) {
+      d["depth_sensor"] = depth_sensor;
+      d["valid"] = depth_sensor.attr("__gt__")(0.0f);
+    }
     d["normals"] = normal_maps;
     d["part"] = part;
     d["keypoints_3d"] = kp3;
@@ -364,6 +376,9 @@ py::dict renderDefaults() {
   d["min_pixels"] = v.min_pixels;
   d["camera_seed"] = v.camera_seed;
   d["meshes"] = false; // no struct: whether to fill ArrayTargets' vertex arrays too
+  // None in the signature: no sensor (RunSpec's default model); the seed as generate's.
+  d["sensor"] = RunSpec().sensor.name;
+  d["sensor_seed"] = RunSpec().sensor_seed;
   return d;
 }
 
@@ -428,7 +443,7 @@ void registerSynthesizer(py::module_& m) {
            argFrom(r, "views"), py::arg("camera_setup") = py::none(), py::arg("fit") = py::none(),
            py::arg("min_pixels") = py::none(), py::arg("camera_seed") = py::none(),
            argFrom(r, "first_index"), argFrom(r, "side_seed"), argFrom(r, "meshes"),
-           argFrom(r, "penetration"),
+           argFrom(r, "penetration"), py::arg("sensor") = py::none(), argFrom(r, "sensor_seed"),
            docstring(
                "Rendered views of the poses: fixed cameras, or views= sampled ones per pose.",
                {kPosesDoc,
@@ -453,13 +468,18 @@ void registerSynthesizer(py::module_& m) {
                 kFirstIndexDoc,
                 kSideSeedDoc,
                 {"meshes", "also return the posed meshes (vertices, mesh_normals)"},
-                kPenetrationDoc},
+                kPenetrationDoc,
+                {"sensor", "a depth sensor model applied to every view (a name: \"kinect-v1\", "
+                           "\"kinect-azure\", \"realsense-d435\", \"nguyen\"; or a sensor "
+                           "file; None or \"ideal\": none), as generate --sensor"},
+                {"sensor_seed", "the sensor noise's seed (generate's --sensor-seed)"}},
                "a dict: depth (N, K, H, W) float32 mm (+inf background), normals (N, K, H, "
                "W, 3), part (N, K, H, W) uint8, keypoints_3d (N, 21, 3), keypoints_camera (N, "
                "K, 21, 3), keypoints_2d (N, K, 21, 2), visible (N, K, 21), intrinsics (N, K, "
                "3, 3), extrinsics (N, K, 4, 4), bbox (N, K, 4) int32, left (N,), camera_names "
-               "(N lists of K), with meshes=True vertices and mesh_normals, with "
-               "penetration=True " +
+               "(N lists of K), with a sensor depth_sensor (N, K, H, W) float32 mm (0 "
+               "invalid) and valid (N, K, H, W) bool, with meshes=True vertices and "
+               "mesh_normals, with penetration=True " +
                    std::string(kPenetrationResult))
                .c_str());
   m.def(

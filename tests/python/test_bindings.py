@@ -27,7 +27,7 @@ BOUND = {
 }
 # render's arguments whose default is None, "not given" (the binding checks which apply to
 # fixed or sampled cameras): defaults() holds what None stands for.
-NOT_GIVEN = {"cameras", "camera_setup", "fit", "min_pixels", "camera_seed"}
+NOT_GIVEN = {"cameras", "camera_setup", "fit", "min_pixels", "camera_seed", "sensor"}
 
 
 def _public(obj):

@@ -345,3 +345,53 @@ def test_draw_keypoints_draws_bones_and_points_over_the_image():
     again = handsynth.draw_keypoints(torch.from_numpy(depth)[None], torch.from_numpy(rhd),
                                      joint_order="rhd21", radius=1)
     np.testing.assert_array_equal(again, picture)
+
+
+def test_render_with_a_sensor_equals_generate_with_it(cli, source_dir, tmp_path):
+    """render(sensor=...) gives generate --sensor's numbers: the EXR's Z.sensor bit for bit,
+    the sensor PNG in whole millimetres, and valid where it is positive; HandDataset and
+    SynthesizedDataset items carry depth_sensor and valid."""
+    import torch
+    from handsynth.torch import HandDataset
+    poses_csv = os.path.join(source_dir, "data", "gestures.csv")
+    camera = str(tmp_path / "near.json")  # 450 mm above the back of the hand, fingers up
+    with open(camera, "w") as f:
+        f.write('{"name": "near", "fx": 110, "fy": 110, "cx": 48, "cy": 40, '
+                '"camera_from_hand": [1, 0, 0, 0, 0, 0, 1, 80, 0, -1, 0, 450, 0, 0, 0, 1]}')
+    out_dir = tmp_path / "run"
+    cli("generate", "--poses", poses_csv, "--out", out_dir, "--camera", camera, "--size",
+        "96x80", "--mesh", "none", "--maps", "exr", "--backend", "tbb", "--tess", "6",
+        "--sensor", "kinect-v1", "--sensor-seed", "9", "--quiet")
+    records = handsynth.read_manifest(out_dir)
+    dofs = handsynth.dofs()
+    poses = np.array([[r["dofs"][d] for d in dofs] for r in records], dtype=np.float32)
+    synth = handsynth.Synthesizer(tess=6, backend="tbb")
+    out = synth.render(poses, cameras=camera, height=80, width=96, sensor="kinect-v1",
+                       sensor_seed=9)
+    assert out["depth_sensor"].shape == out["depth"].shape == (13, 1, 80, 96)
+    np.testing.assert_array_equal(out["valid"], out["depth_sensor"] > 0)
+    assert out["valid"].any() and not out["valid"].all()
+    for i, record in enumerate(records):
+        view = record["views"][0]
+        maps = handsynth.read_maps(os.path.join(out_dir, view["file"]))
+        assert out["depth_sensor"][i, 0].tobytes() == maps["depth_sensor"].tobytes()
+        png = handsynth.read_depth_png16(os.path.join(out_dir, view["depth_sensor_png16"]))
+        measured = out["valid"][i, 0]
+        assert (np.isfinite(png) == measured).all()
+        assert np.abs(png[measured] - out["depth_sensor"][i, 0][measured]).max() <= 0.5
+    # Another seed, other noise; no sensor, no sensor arrays.
+    other = synth.render(poses[:2], cameras=camera, height=80, width=96, sensor="kinect-v1",
+                         sensor_seed=10)
+    assert other["depth_sensor"].tobytes() != out["depth_sensor"][:2].tobytes()
+    assert "depth_sensor" not in synth.render(poses[:1], cameras=camera, height=80, width=96)
+    with pytest.raises(ValueError, match="unknown sensor 'kinect-v9'"):
+        synth.render(poses[:1], cameras=camera, height=80, width=96, sensor="kinect-v9")
+    # The datasets' items.
+    item = HandDataset(str(out_dir))[3]
+    np.testing.assert_array_equal(item["depth_sensor"][0].numpy(), out["depth_sensor"][3, 0])
+    np.testing.assert_array_equal(item["valid"][0].numpy(), out["valid"][3, 0])
+    from handsynth.torch import SynthesizedDataset
+    streamed = next(iter(SynthesizedDataset(2, seed=4, render={
+        "cameras": camera, "height": 80, "width": 96, "sensor": "nguyen", "sensor_seed": 1})))
+    assert streamed["depth_sensor"].shape == streamed["depth"].shape == (1, 80, 96)
+    assert streamed["valid"].dtype == torch.bool and streamed["valid"].any()
