@@ -123,6 +123,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/render/mesh_audit.cpp
   host/render/penetration.cpp
   host/render/raster.cpp
+  host/render/background.cpp
   host/sensor/sensor.cpp
   host/sensor/sensor_apply.cpp
   host/render/section.cpp

@@ -12,6 +12,7 @@
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
+#include "host/render/background.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
 #include "host/render/sampled_cameras.h"
@@ -409,8 +410,15 @@ int main(int argc, char** argv) {
   CLI::Option* sensor_seed_opt =
       generate
           ->add_option("--sensor-seed", gen.sensor_seed,
-                       "Seed of the sensor's noise (default: --seed, or 0)")
+                       "Seed of the sensor's noise and the background's placement (default: "
+                       "--seed, or 0)")
           ->transform(wholeNumber(0, kAnySeed));
+  std::string background = "none";
+  generate
+      ->add_option("--background", background,
+                   "A surface behind or under the hand in every view: none (default), plane, "
+                   "wall or table (docs/sensors.md)")
+      ->check(oneOf(hs::backgroundNames()));
   generate->add_option("--camera", gen.view.cameras,
                        "Camera preset (" + choices(hs::cameraPresetNames(), ", ") +
                            "), 'all', a comma list, or a camera JSON file");
@@ -606,6 +614,7 @@ int main(int argc, char** argv) {
       gen.view.height = wh[1];
       gen.outputs.exr_codec = hs::parseExrCodec(codec);
       gen.sensor = hs::loadSensor(sensor);
+      gen.background = hs::parseBackground(background);
       gen.outputs.sensor_depth = !gen.sensor.ideal();
       if (sensor_seed_opt->count() == 0) gen.sensor_seed = gen_sampler.opt.seed;
       if (shard_opt->count()) gen.shard = hs::parseShard(shard); // '' too: an error

@@ -9,7 +9,7 @@ from PIL import Image
 
 prefix, out = sys.argv[1], sys.argv[2]
 order = ["open", "fist", "point", "pinch", "ok", "v", "thumbs_up", "call_me", "rock", "three"]
-sensors = ["ideal", "kinect-v1", "kinect-azure", "realsense-d435", "nguyen"]
+sensors = sys.argv[3:] or ["ideal", "kinect-v1", "kinect-azure", "realsense-d435", "nguyen"]
 crops = {"fist": (60, 120, 240, 300), "three": (40, 20, 250, 300)}
 rows = []
 for gesture, box in crops.items():

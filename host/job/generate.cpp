@@ -50,6 +50,18 @@ PipelineStats runAndFinish(PipelineInput& input, RunParts& parts, SinkTotals& to
 
 // dataset.json, beside the manifest of a complete run: the annotation contract, and what made
 // the poses.
+// dataset.json's "background" (empty without one).
+std::string backgroundRecord(const RunSpec& spec) {
+  if (spec.background == BackgroundKind::kNone) return "";
+  return ",\"background\":{\"kind\":\"" + backgroundNames()[size_t(spec.background)] +
+         "\",\"seed\":" + std::to_string(spec.sensor_seed) +
+         ",\"part_id\":" + std::to_string(backgroundPartId()) +
+         ",\"description\":\"a plane drawn behind or under the hand in every view, its pixels "
+         "part part_id; each view record's background gives it (kind, normal, offset_mm: the "
+         "plane normal . p = offset_mm in camera space, mm); boxes, visibility and framing are "
+         "the hand's\"}";
+}
+
 void writeDatasetRecord(const RunSpec& spec, const RunParts& parts, const RunPoses& poses,
                         const RunDirectory& dir) {
   const std::string extra =
@@ -57,7 +69,8 @@ void writeDatasetRecord(const RunSpec& spec, const RunParts& parts, const RunPos
       "," + conventionsJson(spec.outputs, spec.hand, spec.joint_order) +
       (spec.sensor.ideal() ? std::string()
                            : ",\"sensor\":{\"model\":" + spec.sensor.json() +
-                                 ",\"seed\":" + std::to_string(spec.sensor_seed) + "}");
+                                 ",\"seed\":" + std::to_string(spec.sensor_seed) + "}") +
+      backgroundRecord(spec);
   AtomicFile record(dir.dir() + "/" + dir.names().dataset(), /*sync=*/true);
   if (poses.sampler()) {
     record.write(samplerRecordJson(*poses.sampler(), poses.totals(), extra));
@@ -130,6 +143,8 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   input.progress = &progress;
   input.sensor = parts.sensor.get();
   input.sensor_seed = spec.sensor_seed;
+  input.background = spec.background;
+  input.background_seed = spec.sensor_seed;
   SinkTotals totals;
   const PipelineStats stats = runAndFinish(input, parts, totals);
   progress.update(stats.poses, true);

@@ -52,6 +52,7 @@ struct ViewScratch {
   std::vector<float> right_positions, right_normals; // a left pose's right hand
   SensorScratch sensor;
   std::vector<std::vector<float>> sensor_depth; // per view
+  std::vector<BackgroundPlane> backgrounds;     // per view
 };
 
 // x -> -x of n values `stride` floats apart, in place.
@@ -196,8 +197,19 @@ PipelineStats runPipeline(PipelineInput& in) {
       }
       if (pose.left)
         for (Camera& cam : vs.cameras) cam = mirroredCamera(cam);
-      // The sensor sees the final view (a left hand's mirrored maps and camera; its second
-      // viewpoint rasterizes the left hand's own mesh).
+      // The background behind or under the final view's hand (a left hand's own mesh and
+      // mirrored camera), then the sensor, which sees both (its second viewpoint rasterizes the
+      // left hand's own mesh).
+      const bool background = in.background != BackgroundKind::kNone;
+      if (background) {
+        vs.backgrounds.resize(n);
+        for (size_t v = 0; v < n; ++v) {
+          vs.backgrounds[v] =
+              placeBackground(in.background, in.background_seed, pose.index, v, vs.cameras[v],
+                              pose.mesh.positions, pose.mesh.vertex_count);
+          drawBackground(vs.backgrounds[v], vs.cameras[v], vs.maps[v]);
+        }
+      }
       const bool sensor = in.sensor != nullptr;
       if (sensor) {
         if (vs.sensor_depth.size() < n) vs.sensor_depth.resize(n);
@@ -209,7 +221,10 @@ PipelineStats runPipeline(PipelineInput& in) {
                       vs.sensor, vs.sensor_depth[v]);
       }
       for (size_t v = 0; v < n; ++v)
-        pose.views.push_back({&vs.cameras[v], &vs.maps[v], sensor ? &vs.sensor_depth[v] : nullptr});
+        pose.views.push_back({&vs.cameras[v], &vs.maps[v], sensor ? &vs.sensor_depth[v] : nullptr,
+                              background && vs.backgrounds[v].kind != BackgroundKind::kNone
+                                  ? &vs.backgrounds[v]
+                                  : nullptr});
     }
     PoseFiles& files = ch.files[i];
     files = PoseFiles();

@@ -9,6 +9,7 @@
 #include "host/eval/evaluator.h"
 #include "host/job/progress.h"
 #include "host/poses/pose_source.h"
+#include "host/render/background.h"
 #include "host/render/camera_provider.h"
 #include "host/render/penetration.h"
 #include "host/sensor/sensor.h"
@@ -62,6 +63,10 @@ struct PipelineInput {
   // no sensor depth); its noise from (sensor_seed, pose index, view).
   const SensorModel* sensor = nullptr;
   uint64_t sensor_seed = 0;
+  // A background surface drawn into every view (host/render/background.h), placed from
+  // (background_seed, pose index, view).
+  BackgroundKind background = BackgroundKind::kNone;
+  uint64_t background_seed = 0;
 };
 
 struct PipelineStats {

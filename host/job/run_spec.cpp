@@ -73,6 +73,9 @@ std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
   }
   if (!opt.sensor.ideal())
     r["sensor"] = {{"model", nlohmann::json::parse(opt.sensor.json())}, {"seed", opt.sensor_seed}};
+  if (opt.background != BackgroundKind::kNone)
+    r["background"] = {{"kind", backgroundNames()[size_t(opt.background)]},
+                       {"seed", opt.sensor_seed}};
   r["joint_order"] = opt.joint_order;
   r["hand"] = int(opt.hand);
   r["clamp"] = opt.rows.clamp;

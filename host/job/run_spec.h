@@ -9,6 +9,7 @@
 #include "host/model/topology.h"
 #include "host/poses/pose_source.h"
 #include "host/poses/sampler.h"
+#include "host/render/background.h"
 #include "host/render/camera_provider.h"
 #include "host/sensor/sensor.h"
 #include "host/sinks/output_records.h"
@@ -39,6 +40,8 @@ struct RunSpec {
   // The depth sensor of every view (host/sensor/sensor.h; loadSensor) and its noise seed.
   SensorModel sensor;
   uint64_t sensor_seed = 0;
+  // A background surface in every view (host/render/background.h), placed from sensor_seed.
+  BackgroundKind background = BackgroundKind::kNone;
   // The run directory: created if missing; this shard's slice of the poses; continue the run
   // it holds after its last complete pose, or replace the run it holds (host/job/run_dir.h).
   std::string out_dir;

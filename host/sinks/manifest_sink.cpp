@@ -96,7 +96,20 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
     if (j) out += ',';
     out += k.visible[size_t(order[size_t(j)])] ? "true" : "false";
   }
-  out += "]}";
+  out += ']';
+  if (view.background) { // the plane n . p = offset_mm in camera space
+    out += ",\"background\":{\"kind\":";
+    appendJsonString(out, backgroundNames()[size_t(view.background->kind)]);
+    out += ",\"normal\":[";
+    for (int c = 0; c < 3; ++c) {
+      if (c) out += ',';
+      appendDouble(out, view.background->normal[c]);
+    }
+    out += "],\"offset_mm\":";
+    appendDouble(out, view.background->offset_mm);
+    out += '}';
+  }
+  out += '}';
 }
 
 // "penetration_mm": depth rounded to 0.01 mm, "penetration_bodies": [inner, outer] or [] and

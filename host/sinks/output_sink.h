@@ -8,6 +8,7 @@
 #include "host/model/mesh.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
+#include "host/render/background.h"
 #include "host/render/camera.h"
 #include "host/render/penetration.h"
 #include "host/render/raster.h"
@@ -69,6 +70,8 @@ struct PoseView {
   // The sensor's depth of the view (mm, 0 = invalid; host/sensor/sensor.h), or null when the
   // run has no sensor model (ideal).
   const std::vector<float>* sensor = nullptr;
+  // The background surface drawn into the maps (host/render/background.h), or null.
+  const BackgroundPlane* background = nullptr;
 };
 
 // One evaluated pose, as the sinks see it (valid during writePose only).

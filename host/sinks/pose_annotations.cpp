@@ -42,7 +42,8 @@ bool handBox(const RasterMaps& m, std::array<int, 4>& box) {
   int x0 = m.width, y0 = m.height, x1 = -1, y1 = -1;
   for (int y = 0; y < m.height; ++y)
     for (int x = 0; x < m.width; ++x)
-      if (const uint32_t p = m.part[size_t(y) * size_t(m.width) + size_t(x)]; p && p != forearm)
+      if (const uint32_t p = m.part[size_t(y) * size_t(m.width) + size_t(x)];
+          p && p != forearm && p < partNames().size()) // not a background surface
         x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
   if (x1 < 0) return false;
   box = {x0, y0, x1 + 1, y1 + 1};

@@ -223,6 +223,64 @@ TEST(SensorRuns, InterruptedThenResumedIsByteIdentical) {
   EXPECT_EQ(treeDifference(dir / "whole", dir / "out"), "");
 }
 
+// A background (wall, table) is drawn into the maps with its own part id and recorded per view;
+// the hand's annotations (boxes, keypoints, visibility) are those of the run without it; the same
+// bytes for threads, chunks and shards.
+TEST(SensorRuns, BackgroundsKeepTheHandsAnnotations) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 8), cam = nearCamera(dir);
+  ASSERT_EQ(hs_test::runCli(run(poses, cam, dir / "plain", "--sensor nguyen")).status, 0);
+  for (const char* kind : {"wall", "table"}) {
+    SCOPED_TRACE(kind);
+    const std::string out = dir / kind;
+    const std::string args = std::string("--sensor nguyen --background ") + kind;
+    ASSERT_EQ(hs_test::runCli(run(poses, cam, out, args + " --threads 2")).status, 0);
+    const nlohmann::json dataset = nlohmann::json::parse(hs_test::readBytes(out + "/dataset.json"));
+    EXPECT_EQ(dataset["background"]["kind"], kind);
+    EXPECT_EQ(dataset["background"]["part_id"], 20); // one past the hand's parts
+    const std::vector<nlohmann::json> plain = hs_test::readManifestRecords(dir / "plain");
+    const std::vector<nlohmann::json> with = hs_test::readManifestRecords(out);
+    ASSERT_EQ(plain.size(), with.size());
+    for (size_t i = 0; i < with.size(); ++i) {
+      const nlohmann::json& a = plain[i]["views"][0];
+      const nlohmann::json& b = with[i]["views"][0];
+      for (const char* key : {"bbox", "keypoints_2d", "keypoints_camera", "visible"})
+        EXPECT_EQ(a[key], b[key]) << key;
+      ASSERT_TRUE(b.contains("background"));
+      EXPECT_EQ(b["background"]["kind"], kind);
+      EXPECT_LT(b["background"]["offset_mm"].get<double>(), 0);
+      // The clean depth: the hand's pixels as before, every other pixel the plane's (or, past
+      // kBackgroundFarMm, still background), its sensor depth measured on the wall too.
+      int w = 0, h = 0;
+      const std::vector<float> z0 =
+          hs_test::readZ(dir / ("plain/" + a["file"].get<std::string>()), w, h);
+      const std::vector<float> z1 = hs_test::readZ(out + "/" + b["file"].get<std::string>(), w, h);
+      const std::vector<float> s1 =
+          readChannel(out + "/" + b["file"].get<std::string>(), "Z.sensor", w, h);
+      size_t plane = 0, measured = 0;
+      for (size_t p = 0; p < z0.size(); ++p) {
+        if (std::isfinite(z0[p])) {
+          EXPECT_EQ(z0[p], z1[p]) << p;
+        } else if (std::isfinite(z1[p])) {
+          ++plane;
+          measured += s1[p] > 0;
+        }
+      }
+      EXPECT_GT(plane, z0.size() / 4);
+      EXPECT_GT(measured, plane / 2);
+    }
+    // The same bytes with one thread and small chunks, and from shards merged.
+    const std::string one = out + "-one";
+    ASSERT_EQ(hs_test::runCli(run(poses, cam, one, args + " --threads 1 --chunk 3")).status, 0);
+    EXPECT_EQ(treeDifference(out, one), "");
+    const std::string shards = out + "-shards";
+    for (const char* k : {"0/2", "1/2"})
+      ASSERT_EQ(hs_test::runCli(run(poses, cam, shards, args + " --shard " + k)).status, 0);
+    ASSERT_EQ(hs_test::runCli("merge " + shards).status, 0);
+    EXPECT_EQ(treeDifference(out, shards), "");
+  }
+}
+
 TEST(SensorRuns, ResumeRefusesAnotherSensor) {
   TempDir dir;
   const std::string poses = posesHead(dir, 4), cam = nearCamera(dir);
