@@ -95,6 +95,15 @@ Box surfaceBox(const RasterMaps& maps, int margin) {
   return b;
 }
 
+// `v` sized for the image (n values) and `value` in the box: what the stages read there (they
+// read and write nothing outside it).
+template <typename T> void fillBox(std::vector<T>& v, size_t n, int w, const Box& b, T value) {
+  if (v.size() != n) v.resize(n);
+  for (int j = b.y0; j < b.y1; ++j)
+    std::fill(v.begin() + std::ptrdiff_t(size_t(j) * size_t(w) + size_t(b.x0)),
+              v.begin() + std::ptrdiff_t(size_t(j) * size_t(w) + size_t(b.x1)), value);
+}
+
 } // namespace
 
 uint64_t sensorKey(uint64_t seed, size_t pose, size_t view) {
@@ -129,7 +138,7 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
   // around them): outside it nothing is measured.
   const Box box = surfaceBox(maps, std::max({window_r + fill_r, fat_r, 1}) + 1);
   if (box.empty()) return;
-  s.depth.assign(n, inf);
+  fillBox(s.depth, n, w, box, inf);
   auto at = [w](int i, int j) { return size_t(j) * size_t(w) + size_t(i); };
 
   // 1. Lateral shift and 2. axial noise.
@@ -163,7 +172,7 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
   if (m.baseline_mm > 0) {
     const double fb = cam.fx * scale * m.baseline_mm, step = m.disparity_step_px;
     auto quantize = [&](double d) { return step > 0 ? std::nearbyint(d / step) * step : d; };
-    s.disparity.assign(n, 0.0f); // 0: no disparity
+    fillBox(s.disparity, n, w, box, 0.0f); // 0: no disparity
     for (int j = box.y0; j < box.y1; ++j)
       for (int i = box.x0; i < box.x1; ++i) {
         const size_t p = at(i, j);
@@ -174,8 +183,8 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
       // dot's value winning (Handa et al. 2014's filter).
       const int r = window_r, fill = fill_r;
       const double density = std::min(1.0, m.dot_density * scale * scale);
-      s.filtered.assign(n, 0.0f);
-      s.fill.assign(n, 0.0f);
+      fillBox(s.filtered, n, w, box, 0.0f);
+      fillBox(s.fill, n, w, box, 0.0f);
       // The pattern (fixed: a function of the pixel and the density only), made once per size.
       if (s.dots.size() != n || s.dot_density != density || s.dot_width != w) {
         s.dots.resize(n);
@@ -197,6 +206,8 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
         for (int i = std::max(r, box.x0); i < std::min(w - r, box.x1); ++i) {
           const size_t c = at(i, j);
           if (!s.dots[c] || s.disparity[c] == 0) continue;
+          // The window lies in the box: the box reaches r + fill past every surface pixel, or
+          // the image's edge, which the loop keeps the window inside.
           int dots = 0, valid = 0, count = 0;
           double sum = 0;
           for (int b = -r; b <= r; ++b) {
@@ -252,7 +263,7 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
     const int r = fat_r;
     // The nearest clean depth over the (2r + 1)^2 window, separably: along each row, then down
     // each column of the rows' picks (the first of equal ones, rows before columns).
-    s.pick.assign(n, 0);
+    fillBox(s.pick, n, w, box, uint32_t(0));
     for (int j = box.y0; j < box.y1; ++j)
       for (int i = box.x0; i < box.x1; ++i) {
         size_t best = at(std::max(0, i - r), j);
@@ -278,7 +289,7 @@ void applySensor(const SensorModel& m, uint64_t seed, size_t pose, size_t view, 
   }
 
   // 6. Flying pixels: the clean depth's 3 x 3 spread (the background is infinitely far).
-  s.valid.assign(n, 1);
+  fillBox(s.valid, n, w, box, uint8_t(1));
   if (m.flying_mm > 0)
     for (int j = box.y0; j < box.y1; ++j)
       for (int i = box.x0; i < box.x1; ++i) {
