@@ -39,7 +39,7 @@ size_t Synthesizer::viewCount(const ViewOptions& views) const {
 }
 
 void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
-                      const SensorModel* sensor, uint64_t sensor_seed) {
+                      const SensorModel* sensor, uint64_t sensor_seed, BackgroundKind background) {
   if (targets.first != poses.first_index || targets.count != poses.count)
     throw std::logic_error("synthesizer: targets do not match the poses");
   std::unique_ptr<CameraProvider> cameras;
@@ -82,6 +82,8 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
     input.sensor = sensor;
     input.sensor_seed = sensor_seed;
   }
+  input.background = background;
+  input.background_seed = sensor_seed;
   if (sink->wantsPenetration()) {
     if (!penetration_) penetration_ = handPenetrationModel(*profile_);
     input.penetration = penetration_;

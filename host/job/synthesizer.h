@@ -7,6 +7,7 @@
 #include "host/eval/evaluator_factory.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
+#include "host/render/background.h"
 #include "host/render/camera_provider.h"
 #include "host/render/penetration.h"
 #include "host/sensor/sensor.h"
@@ -65,10 +66,11 @@ public:
   // pose (naming the row and column) or camera spec before anything is filled. Called in a
   // child forked after the OpenCL evaluator was made: an auto back end switches to oneTBB
   // (notice() says so), an explicit "opencl" one throws hs::Error naming the fix; never hangs.
-  // `sensor` (null or ideal: none) is applied to every view, its noise from sensor_seed, as
-  // `generate --sensor` does.
+  // `background` is drawn into every view and `sensor` (null or ideal: none) applied to it, both
+  // from sensor_seed, as `generate --background --sensor --sensor-seed` do.
   void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
-           const SensorModel* sensor = nullptr, uint64_t sensor_seed = 0);
+           const SensorModel* sensor = nullptr, uint64_t sensor_seed = 0,
+           BackgroundKind background = BackgroundKind::kNone);
 
 private:
   SynthesizerOptions options_;

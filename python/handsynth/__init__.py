@@ -211,7 +211,7 @@ class Synthesizer(_handsynth.Synthesizer):
                camera_seed=None, first_index=_RENDER["first_index"],
                side_seed=_RENDER["side_seed"], meshes=_RENDER["meshes"], *, height=None,
                width=None, penetration=_RENDER["penetration"], sensor=None,
-               sensor_seed=_RENDER["sensor_seed"]):
+               sensor_seed=_RENDER["sensor_seed"], background=_RENDER["background"]):
         """Rendered views: depth (N, K, H, W) float32 mm (+inf background), normals
         (N, K, H, W, 3), part (N, K, H, W) uint8, keypoints_2d (N, K, 21, 2), keypoints_camera
         (N, K, 21, 3), keypoints_3d (N, 21, 3), visible (N, K, 21), intrinsics (N, K, 3, 3),
@@ -220,7 +220,10 @@ class Synthesizer(_handsynth.Synthesizer):
         penetration_bodies as in meshes(); with sensor= (a model name: "kinect-v1",
         "kinect-azure", "realsense-d435", "nguyen", or a sensor file; None or "ideal": none)
         depth_sensor (N, K, H, W) float32 mm (0 where the sensor measures nothing) and valid
-        (N, K, H, W) bool, as ``generate --sensor NAME --sensor-seed sensor_seed`` writes.
+        (N, K, H, W) bool, as ``generate --sensor NAME --sensor-seed sensor_seed`` writes;
+        background= "plane", "wall" or "table" draws a surface behind or under the hand in
+        every view (its part id one past part_names(); placed from sensor_seed), as
+        ``generate --background``.
 
         poses, shapes, ids, first_index, side_seed: as in meshes(). Cameras: `cameras` (a
         preset, "all", a comma list or a camera file; None: the library's default), or views=K
@@ -238,7 +241,7 @@ class Synthesizer(_handsynth.Synthesizer):
             None if camera_seed is None else _integer("camera_seed", camera_seed),
             _integer("first_index", first_index), _integer("side_seed", side_seed),
             bool(meshes), bool(penetration), _text("sensor", sensor, optional=True),
-            _integer("sensor_seed", sensor_seed))
+            _integer("sensor_seed", sensor_seed), _text("background", background))
 
 
 def sample(count, mode=_SAMPLE["mode"], seed=_SAMPLE["seed"], first=_SAMPLE["first"], **options):

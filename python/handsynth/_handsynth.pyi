@@ -103,4 +103,5 @@ class Synthesizer:
         penetration: bool = False,
         sensor: Optional[str] = None,
         sensor_seed: int = 0,
+        background: str = "none",
     ) -> Dict[str, Any]: ...

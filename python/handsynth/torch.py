@@ -196,7 +196,7 @@ class HandDataset(Dataset):
 
 
 _RENDER_KEYS = {"cameras", "size", "height", "width", "views", "camera_setup", "fit",
-                "min_pixels", "camera_seed", "sensor", "sensor_seed"}
+                "min_pixels", "camera_seed", "sensor", "sensor_seed", "background"}
 _MODES = ("uniform", "prior", "gestures", "sequence")
 
 

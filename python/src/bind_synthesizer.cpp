@@ -9,6 +9,7 @@
 #include "host/job/synthesizer.h"
 #include "host/model/dofs.h"
 #include "host/model/shape.h"
+#include "host/render/background.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
 #include "host/render/penetration.h"
@@ -193,8 +194,10 @@ public:
                   const std::optional<std::string>& camera_setup, std::optional<double> fit,
                   std::optional<double> min_pixels, std::optional<uint64_t> camera_seed,
                   size_t first_index, uint64_t side_seed, bool meshes, bool penetration,
-                  const std::optional<std::string>& sensor_spec, uint64_t sensor_seed) {
+                  const std::optional<std::string>& sensor_spec, uint64_t sensor_seed,
+                  const std::string& background_name) {
     ViewOptions v;
+    const BackgroundKind background = parseBackground(background_name);
     // The sensor (a name or a sensor file), read before anything is rendered.
     const SensorModel sensor = loadSensor(sensor_spec.value_or("ideal"));
     if (views > 0 && cameras)
@@ -269,7 +272,7 @@ public:
     Penetrations pen(N, penetration, t);
     {
       py::gil_scoped_release release;
-      synth_->run(in.arrays, &v, t, &sensor, sensor_seed);
+      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background);
     }
     warnIfForkedToTbb();
     py::dict d;
@@ -379,6 +382,7 @@ py::dict renderDefaults() {
   // None in the signature: no sensor (RunSpec's default model); the seed as generate's.
   d["sensor"] = RunSpec().sensor.name;
   d["sensor_seed"] = RunSpec().sensor_seed;
+  d["background"] = backgroundNames()[size_t(RunSpec().background)];
   return d;
 }
 
@@ -444,6 +448,7 @@ void registerSynthesizer(py::module_& m) {
            py::arg("min_pixels") = py::none(), py::arg("camera_seed") = py::none(),
            argFrom(r, "first_index"), argFrom(r, "side_seed"), argFrom(r, "meshes"),
            argFrom(r, "penetration"), py::arg("sensor") = py::none(), argFrom(r, "sensor_seed"),
+           argFrom(r, "background"),
            docstring(
                "Rendered views of the poses: fixed cameras, or views= sampled ones per pose.",
                {kPosesDoc,
@@ -472,7 +477,12 @@ void registerSynthesizer(py::module_& m) {
                 {"sensor", "a depth sensor model applied to every view (a name: \"kinect-v1\", "
                            "\"kinect-azure\", \"realsense-d435\", \"nguyen\"; or a sensor "
                            "file; None or \"ideal\": none), as generate --sensor"},
-                {"sensor_seed", "the sensor noise's seed (generate's --sensor-seed)"}},
+                {"sensor_seed", "the seed of the sensor noise and the background's placement "
+                                "(generate's --sensor-seed)"},
+                {"background", "a surface behind or under the hand in every view: \"none\", "
+                               "\"plane\", \"wall\" or \"table\" (its pixels part id "
+                               "part_names() has none for: one past the last), as generate "
+                               "--background"}},
                "a dict: depth (N, K, H, W) float32 mm (+inf background), normals (N, K, H, "
                "W, 3), part (N, K, H, W) uint8, keypoints_3d (N, 21, 3), keypoints_camera (N, "
                "K, 21, 3), keypoints_2d (N, K, 21, 2), visible (N, K, 21), intrinsics (N, K, "

@@ -386,6 +386,21 @@ def test_render_with_a_sensor_equals_generate_with_it(cli, source_dir, tmp_path)
     assert "depth_sensor" not in synth.render(poses[:1], cameras=camera, height=80, width=96)
     with pytest.raises(ValueError, match="unknown sensor 'kinect-v9'"):
         synth.render(poses[:1], cameras=camera, height=80, width=96, sensor="kinect-v9")
+    # A background: the same maps as generate --background wall (depth, part and sensor).
+    walled = tmp_path / "walled"
+    cli("generate", "--poses", poses_csv, "--out", walled, "--camera", camera, "--size",
+        "96x80", "--mesh", "none", "--maps", "exr", "--backend", "tbb", "--tess", "6",
+        "--sensor", "kinect-v1", "--sensor-seed", "9", "--background", "wall", "--quiet")
+    wall = synth.render(poses[:3], cameras=camera, height=80, width=96, sensor="kinect-v1",
+                        sensor_seed=9, background="wall")
+    for i, record in enumerate(handsynth.read_manifest(walled)[:3]):
+        maps = handsynth.read_maps(os.path.join(walled, record["views"][0]["file"]))
+        assert wall["depth"][i, 0].tobytes() == maps["depth"].tobytes()
+        assert wall["depth_sensor"][i, 0].tobytes() == maps["depth_sensor"].tobytes()
+        np.testing.assert_array_equal(wall["part"][i, 0], maps["part"])
+        assert (maps["part"] == len(handsynth.part_names())).sum() > maps["part"].size // 4
+    with pytest.raises(ValueError, match="unknown background 'floor'"):
+        synth.render(poses[:1], cameras=camera, height=80, width=96, background="floor")
     # The datasets' items.
     item = HandDataset(str(out_dir))[3]
     np.testing.assert_array_equal(item["depth_sensor"][0].numpy(), out["depth_sensor"][3, 0])
