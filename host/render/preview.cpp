@@ -1,5 +1,6 @@
 #include "host/render/preview.h"
 
+#include "host/render/background.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
 
@@ -146,12 +147,14 @@ Rgb8Image previewImage(const RasterMaps& maps, const std::vector<float>* sensor)
   image.height = h;
   image.pixels.resize(size_t(image.width) * size_t(h) * 3);
 
-  // The ramp spans the foreground's own depth range, so any hand distance uses all colours.
+  // The ramp spans the hand's own depth range, so any hand distance uses all colours (a
+  // background surface, host/render/background.h, takes the colours at the ramp's ends).
   float near = std::numeric_limits<float>::infinity(), far = -near;
-  for (float d : maps.depth)
-    if (std::isfinite(d)) {
-      near = std::min(near, d);
-      far = std::max(far, d);
+  const uint32_t background_part = backgroundPartId();
+  for (size_t p = 0; p < maps.depth.size(); ++p)
+    if (std::isfinite(maps.depth[p]) && maps.part[p] != background_part) {
+      near = std::min(near, maps.depth[p]);
+      far = std::max(far, maps.depth[p]);
     }
   const float range = far > near ? far - near : 1.0f;
 
@@ -175,7 +178,8 @@ Rgb8Image previewImage(const RasterMaps& maps, const std::vector<float>* sensor)
           put(image.pixels, left + size_t(w), kInvalid);
         continue;
       }
-      put(image.pixels, left + size_t(w), rampColour((d - near) / range));
+      put(image.pixels, left + size_t(w),
+          rampColour(std::min(1.0f, std::max(0.0f, (d - near) / range))));
     }
   return image;
 }

@@ -17,8 +17,8 @@ struct Rgb8Image {
 };
 
 // Side by side: left the normal map shaded (Lambert with a fixed light from the camera, plus the
-// normal as colour), right the depth as a colour ramp normalized to the foreground's own min/max
-// depth; background dark grey. Output width 2 * maps.width, height maps.height. With a sensor's
+// normal as colour), right the depth as a colour ramp normalized to the hand's own min/max
+// depth (a background surface clamped to the ramp's ends); background dark grey. Output width 2 * maps.width, height maps.height. With a sensor's
 // depth (mm, 0 = invalid; host/sensor/sensor.h), the right half shows it instead, on the clean
 // depth's ramp, its invalid pixels on the hand black.
 Rgb8Image previewImage(const RasterMaps& maps, const std::vector<float>* sensor_depth = nullptr);

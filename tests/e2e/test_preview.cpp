@@ -1,5 +1,6 @@
 #include "host/io/exr_io.h"
 #include "host/io/png.h"
+#include "host/render/background.h"
 #include "host/render/preview.h"
 #include "host/render/raster.h"
 #include "host/util/error.h"
@@ -109,6 +110,27 @@ TEST(Preview, LayoutBackgroundShadingAndRamp) {
   // Normalized to the foreground's own range: the same plane further away looks the same.
   hs::Rgb8Image far_img = hs::previewImage(planeMaps(1234.5f));
   EXPECT_EQ(far_img.pixels, img.pixels);
+}
+
+// A background surface (host/render/background.h) in the left half, nearer and farther than the
+// hand: the ramp stays the hand's (the same depth half as without it), the surface takes the
+// ramp's ends; the shaded half shades it like any surface.
+TEST(Preview, TheRampIsTheHandsWithABackgroundSurface) {
+  const hs::Rgb8Image plain = hs::previewImage(planeMaps(0));
+  hs::RasterMaps maps = planeMaps(0);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW / 2; ++x) {
+      const size_t i = size_t(y) * kW + size_t(x);
+      maps.depth[i] = y < kH / 2 ? 100.0f : 2000.0f;
+      maps.normal[3 * i + 2] = -1;
+      maps.part[i] = hs::backgroundPartId();
+    }
+  const hs::Rgb8Image img = hs::previewImage(maps);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = kW / 2; x < kW; ++x) EXPECT_EQ(pixel(img, kW + x, y), pixel(plain, kW + x, y));
+    for (int x = 0; x < kW / 2; ++x)
+      EXPECT_EQ(pixel(img, kW + x, y), y < kH / 2 ? kNearColour : kFarColour) << x << "," << y;
+  }
 }
 
 TEST(Preview, FlatDepthAndEmptyMaps) {
