@@ -18,8 +18,7 @@ constexpr double kPi = 3.14159265358979323846;
 enum Stream : uint64_t { kGap = 0, kTilt = 1, kAxis = 2, kElevation = 3 };
 
 uint64_t backgroundKey(uint64_t seed, size_t pose, size_t view) {
-  return splitmix64(splitmix64(splitmix64(seed ^ 0x6261636b67726e64ull) ^ uint64_t(pose)) ^
-                    uint64_t(view));
+  return viewKey(seed, 0x6261636b67726e64ull, pose, view); // "backgrnd"
 }
 
 double lerp(double a, double b, double u) {

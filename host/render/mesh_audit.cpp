@@ -257,27 +257,53 @@ double windingNumber(const AuditMesh& m, const double point[3]) {
 namespace {
 
 // Crossings of the ray p + s d (s > 0) with the mesh; -1 when one is too close to call.
-int rayCrossings(const AuditMesh& m, const V3& p, const V3& d, double eps_t) {
+// The fixed ray directions of the parity tests (none along an axis or a common mesh edge).
+const V3 kRayDirs[] = {{0.5773502691896258, 0.5773502691896257, 0.5773502691896259},
+                       {0.2672612419124244, -0.5345224838248488, 0.8017837257372732},
+                       {-0.8164965809277261, 0.4082482904638631, 0.4082482904638630},
+                       {0.1313064328597225, 0.9847982464479191, -0.1137657664785220},
+                       {-0.6963106238227914, -0.1740776559556978, 0.6963106238227914}};
+
+// Whether the ray p + s d (s > 0) crosses triangle `tri`: 1, 0, or -1 when the crossing is too
+// close to call (within 1e-9 of an edge in barycentric terms, within eps_t of the origin, or
+// the ray in the triangle's plane).
+int rayHitsTriangle(const V3& p, const V3& d, const std::array<V3, 3>& tri, double eps_t) {
   const double eps = 1e-9;
+  const V3 e1 = sub(tri[1], tri[0]), e2 = sub(tri[2], tri[0]);
+  const V3 pv = cross(d, e2);
+  const double det = dot(e1, pv);
+  const V3 s = sub(p, tri[0]);
+  if (std::fabs(det) <= 1e-12 * norm(e1) * norm(e2)) { // ray parallel to the plane
+    const V3 nrm = cross(e1, e2);
+    const double ln = norm(nrm);
+    return ln > 0 && std::fabs(dot(s, nrm)) / ln <= eps_t ? -1 : 0; // in the plane: -1
+  }
+  const double u = dot(s, pv) / det;
+  const V3 qv = cross(s, e1);
+  const double v = dot(d, qv) / det, dist = dot(e2, qv) / det;
+  if (u < -eps || v < -eps || u + v > 1 + eps || dist < -eps_t) return 0;
+  if (u < eps || v < eps || u + v > 1 - eps || dist < eps_t) return -1;
+  return 1;
+}
+
+// The diagonal of the mesh's bounding box (the scale of the ray tests' tolerances).
+double boxDiagonal(const AuditMesh& m) {
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (size_t v = 0; v < m.vertex_count; ++v)
+    for (size_t k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], double(m.positions[v * 3 + k]));
+      hi[k] = std::max(hi[k], double(m.positions[v * 3 + k]));
+    }
+  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                   (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+int rayCrossings(const AuditMesh& m, const V3& p, const V3& d, double eps_t) {
   int count = 0;
   for (size_t t = 0; t < m.triangle_count; ++t) {
-    const std::array<V3, 3> tri = triangle(m, t);
-    const V3 e1 = sub(tri[1], tri[0]), e2 = sub(tri[2], tri[0]);
-    const V3 pv = cross(d, e2);
-    const double det = dot(e1, pv);
-    const V3 s = sub(p, tri[0]);
-    if (std::fabs(det) <= 1e-12 * norm(e1) * norm(e2)) { // ray parallel to the plane
-      const V3 nrm = cross(e1, e2);
-      const double ln = norm(nrm);
-      if (ln > 0 && std::fabs(dot(s, nrm)) / ln <= eps_t) return -1; // in the plane
-      continue;
-    }
-    const double u = dot(s, pv) / det;
-    const V3 qv = cross(s, e1);
-    const double v = dot(d, qv) / det, dist = dot(e2, qv) / det;
-    if (u < -eps || v < -eps || u + v > 1 + eps || dist < -eps_t) continue;
-    if (u < eps || v < eps || u + v > 1 - eps || dist < eps_t) return -1;
-    ++count;
+    const int hit = rayHitsTriangle(p, d, triangle(m, t), eps_t);
+    if (hit < 0) return -1;
+    count += hit;
   }
   return count;
 }
@@ -287,20 +313,7 @@ int rayCrossings(const AuditMesh& m, const V3& p, const V3& d, double eps_t) {
 FlippedTriangles flippedTriangles(const AuditMesh& m, size_t stride) {
   FlippedTriangles out;
   if (stride == 0) stride = 1;
-  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  for (size_t v = 0; v < m.vertex_count; ++v)
-    for (size_t k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], double(m.positions[v * 3 + k]));
-      hi[k] = std::max(hi[k], double(m.positions[v * 3 + k]));
-    }
-  const double diag =
-      std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                (hi[2] - lo[2]) * (hi[2] - lo[2]));
-  static const V3 kDirs[] = {{0.5773502691896258, 0.5773502691896257, 0.5773502691896259},
-                             {0.2672612419124244, -0.5345224838248488, 0.8017837257372732},
-                             {-0.8164965809277261, 0.4082482904638631, 0.4082482904638630},
-                             {0.1313064328597225, 0.9847982464479191, -0.1137657664785220},
-                             {-0.6963106238227914, -0.1740776559556978, 0.6963106238227914}};
+  const double diag = boxDiagonal(m);
   for (size_t t = 0; t < m.triangle_count; t += stride) {
     const std::array<V3, 3> tri = triangle(m, t);
     const V3 nrm = cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]));
@@ -313,7 +326,7 @@ FlippedTriangles flippedTriangles(const AuditMesh& m, size_t stride) {
       q[k] = (tri[0][k] + tri[1][k] + tri[2][k]) / 3 + off * nrm[k] / ln;
     const V3 p = {q[0], q[1], q[2]};
     int crossings = -1;
-    for (const V3& d : kDirs) {
+    for (const V3& d : kRayDirs) {
       crossings = rayCrossings(m, p, d, 1e-9 * diag);
       if (crossings >= 0) break;
     }
@@ -325,13 +338,6 @@ FlippedTriangles flippedTriangles(const AuditMesh& m, size_t stride) {
 }
 
 namespace {
-
-// The fixed ray directions of the parity tests (none along an axis or a common mesh edge).
-const V3 kRayDirs[] = {{0.5773502691896258, 0.5773502691896257, 0.5773502691896259},
-                       {0.2672612419124244, -0.5345224838248488, 0.8017837257372732},
-                       {-0.8164965809277261, 0.4082482904638631, 0.4082482904638630},
-                       {0.1313064328597225, 0.9847982464479191, -0.1137657664785220},
-                       {-0.6963106238227914, -0.1740776559556978, 0.6963106238227914}};
 
 // One body's closed triangle soup and, per ray direction, a uniform grid over the triangles'
 // projections onto the plane normal to it: a ray from p meets only the triangles binned in the
@@ -345,28 +351,11 @@ public:
     const double a = dot(p, g.e1), b = dot(p, g.e2);
     const long i = cellOf(a, g.lo1, g.size1, g.n), j = cellOf(b, g.lo2, g.size2, g.n);
     if (i < 0 || j < 0) return 0;
-    const V3& d = kRayDirs[dir];
-    const double eps = 1e-9;
     int count = 0;
-    const std::vector<uint32_t>& cell = g.cells[size_t(i) * g.n + size_t(j)];
-    for (uint32_t t : cell) {
-      const std::array<V3, 3>& tri = tris[t];
-      const V3 e1 = sub(tri[1], tri[0]), e2 = sub(tri[2], tri[0]);
-      const V3 pv = cross(d, e2);
-      const double det = dot(e1, pv);
-      const V3 s = sub(p, tri[0]);
-      if (std::fabs(det) <= 1e-12 * norm(e1) * norm(e2)) {
-        const V3 nrm = cross(e1, e2);
-        const double ln = norm(nrm);
-        if (ln > 0 && std::fabs(dot(s, nrm)) / ln <= eps_t) return -1;
-        continue;
-      }
-      const double u = dot(s, pv) / det;
-      const V3 qv = cross(s, e1);
-      const double v = dot(d, qv) / det, dist = dot(e2, qv) / det;
-      if (u < -eps || v < -eps || u + v > 1 + eps || dist < -eps_t) continue;
-      if (u < eps || v < eps || u + v > 1 - eps || dist < eps_t) return -1;
-      ++count;
+    for (uint32_t t : g.cells[size_t(i) * g.n + size_t(j)]) {
+      const int hit = rayHitsTriangle(p, kRayDirs[dir], tris[t], eps_t);
+      if (hit < 0) return -1;
+      count += hit;
     }
     return count;
   }
@@ -505,15 +494,7 @@ BodyFlips flippedTrianglesPerBody(const AuditMesh& m, size_t stride) {
     b.pinched = !b.boundary.empty() && b.cycles.empty();
     bodies[id] = std::move(b);
   }
-  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  for (size_t v = 0; v < m.vertex_count; ++v)
-    for (size_t k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], double(m.positions[v * 3 + k]));
-      hi[k] = std::max(hi[k], double(m.positions[v * 3 + k]));
-    }
-  const double diag =
-      std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  const double diag = boxDiagonal(m);
   // A fan over a cycle, winding against the cycle's direction (reversed: with it).
   auto fan = [&](BodySoup& soup, const std::vector<uint32_t>& cycle, bool with) {
     V3 c = {0, 0, 0};

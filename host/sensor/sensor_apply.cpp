@@ -107,8 +107,7 @@ template <typename T> void fillBox(std::vector<T>& v, size_t n, int w, const Box
 } // namespace
 
 uint64_t sensorKey(uint64_t seed, size_t pose, size_t view) {
-  return splitmix64(splitmix64(splitmix64(seed ^ 0x73656e736f72ull) ^ uint64_t(pose)) ^
-                    uint64_t(view));
+  return viewKey(seed, 0x73656e736f72ull, pose, view); // "sensor"
 }
 
 double sensorGaussian(uint64_t key, uint64_t pixel, uint64_t stream) {

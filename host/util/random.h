@@ -14,6 +14,12 @@ inline uint64_t splitmix64(uint64_t x) {
   return x ^ (x >> 31);
 }
 
+// The key of a stage's draws for one (pose, view): `salt` tells the stages apart, so a sensor's
+// noise and a background's placement from the same seed are independent.
+inline uint64_t viewKey(uint64_t seed, uint64_t salt, uint64_t pose, uint64_t view) {
+  return splitmix64(splitmix64(splitmix64(seed ^ salt) ^ pose) ^ view);
+}
+
 inline double uniform01(uint64_t seed, uint64_t index, uint64_t stream) {
   const uint64_t h = splitmix64(splitmix64(splitmix64(seed) ^ index) ^ stream);
   return double(h >> 11) * 0x1.0p-53;
