@@ -26,6 +26,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -316,6 +317,31 @@ inline Exit waitFor(pid_t pid) {
   if (WIFEXITED(raw)) e.exited = true, e.status = WEXITSTATUS(raw);
   if (WIFSIGNALED(raw)) e.signal = WTERMSIG(raw);
   return e;
+}
+
+// Every regular file under root (hidden ones too), relative path -> bytes.
+inline std::map<std::string, std::string> tree(const std::string& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(root))
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), root).string()] = readBytes(e.path().string());
+  return out;
+}
+
+// Names where two trees differ (missing on either side, or other bytes); "" when equal.
+inline std::string treeDifference(const std::string& a, const std::string& b) {
+  const auto ta = tree(a), tb = tree(b);
+  std::string diff;
+  for (const auto& [rel, bytes] : ta) {
+    auto it = tb.find(rel);
+    if (it == tb.end())
+      diff += "only in " + a + ": " + rel + "\n";
+    else if (it->second != bytes)
+      diff += "differs: " + rel + "\n";
+  }
+  for (const auto& [rel, bytes] : tb)
+    if (!ta.count(rel)) diff += "only in " + b + ": " + rel + "\n";
+  return diff;
 }
 
 // Path of a bundled data file.

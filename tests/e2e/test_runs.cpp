@@ -29,31 +29,8 @@ namespace fs = std::filesystem;
 namespace {
 
 using hs_test::TempDir;
-
-// Every regular file under root (hidden ones too), relative path -> bytes.
-std::map<std::string, std::string> tree(const std::string& root) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(root))
-    if (e.is_regular_file())
-      out[fs::relative(e.path(), root).string()] = hs_test::readBytes(e.path().string());
-  return out;
-}
-
-// Names where two trees differ (missing on either side, or other bytes).
-std::string treeDifference(const std::string& a, const std::string& b) {
-  const auto ta = tree(a), tb = tree(b);
-  std::string diff;
-  for (const auto& [rel, bytes] : ta) {
-    auto it = tb.find(rel);
-    if (it == tb.end())
-      diff += "only in " + a + ": " + rel + "\n";
-    else if (it->second != bytes)
-      diff += "differs: " + rel + "\n";
-  }
-  for (const auto& [rel, bytes] : tb)
-    if (!ta.count(rel)) diff += "only in " + b + ": " + rel + "\n";
-  return diff;
-}
+using hs_test::tree;
+using hs_test::treeDifference;
 
 size_t manifestLines(const std::string& path) {
   std::error_code ec;
