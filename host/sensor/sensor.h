@@ -82,7 +82,10 @@ struct SensorScratch {
   std::vector<float> depth, disparity, fill, filtered;
   std::vector<uint32_t> pick;
   std::vector<uint8_t> valid;
-  std::vector<uint8_t> dots; // the projected dot pattern at the last view's size
+  // The correlation window's sums, thresholds and fill disc.
+  std::vector<float> window_rows, window_centres, inlier_limit, fill_weights;
+  std::vector<std::ptrdiff_t> fill_offsets;
+  std::vector<float> dots; // the projected dot pattern at the last view's size (1 = a dot)
   double dot_density = -1;
   int dot_width = 0;
 };
@@ -103,7 +106,7 @@ void applySensor(const SensorModel& model, uint64_t seed, size_t pose, size_t vi
                  const Camera& camera, const RasterMaps& maps, const SensorScene& scene,
                  SensorScratch& scratch, std::vector<float>& out);
 
-// A standard normal draw from the counters (the inverse normal CDF of one uniform01 draw);
+// A standard normal draw from the counters (a ziggurat over counter draws of (key, pixel, stream));
 // exposed for tests.
 double sensorGaussian(uint64_t key, uint64_t pixel, uint64_t stream);
 // The key of (seed, pose, view).

@@ -20,9 +20,25 @@ inline uint64_t viewKey(uint64_t seed, uint64_t salt, uint64_t pose, uint64_t vi
   return splitmix64(splitmix64(splitmix64(seed ^ salt) ^ pose) ^ view);
 }
 
+// The draws of one index under one seed, the mixing they share done once:
+// CounterDraws(seed, index).uniform01(stream) == uniform01(seed, index, stream), bit for bit.
+// `CounterDraws::seedMix(seed)` is the part shared by every index of a seed.
+struct CounterDraws {
+  static uint64_t seedMix(uint64_t seed) { return splitmix64(seed); }
+  static CounterDraws fromMix(uint64_t seed_mix, uint64_t index) {
+    return CounterDraws{splitmix64(seed_mix ^ index)};
+  }
+  CounterDraws(uint64_t seed, uint64_t index) : base(splitmix64(seedMix(seed) ^ index)) {}
+  uint64_t bits(uint64_t stream) const { return splitmix64(base ^ stream); }
+  double uniform01(uint64_t stream) const { return double(bits(stream) >> 11) * 0x1.0p-53; }
+  uint64_t base;
+
+private:
+  explicit CounterDraws(uint64_t b) : base(b) {}
+};
+
 inline double uniform01(uint64_t seed, uint64_t index, uint64_t stream) {
-  const uint64_t h = splitmix64(splitmix64(splitmix64(seed) ^ index) ^ stream);
-  return double(h >> 11) * 0x1.0p-53;
+  return CounterDraws(seed, index).uniform01(stream);
 }
 
 } // namespace hs

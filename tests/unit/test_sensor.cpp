@@ -406,6 +406,29 @@ TEST(Sensor, NoiseIsCountedFromSeedPoseViewAndPixel) {
   EXPECT_NEAR(double(beyond2) / n, 0.0455, 0.001);
 }
 
+TEST(Sensor, NormalDrawsFollowTheNormalDistributionIntoTheTails) {
+  // Kolmogorov-Smirnov distance of 10^6 draws from the standard normal CDF (the 0.1% critical
+  // value is 1.95 / sqrt(n)), and the tails, where the draws take their rare paths (a layer's
+  // wedge, the tail beyond r = 3.4426): P(|g| > t) = erfc(t / sqrt(2)) within 4 standard errors.
+  const size_t n = 1000000;
+  const uint64_t key = hs::sensorKey(9, 8, 7);
+  std::vector<double> g(n);
+  for (size_t p = 0; p < n; ++p) g[p] = hs::sensorGaussian(key, p, 1);
+  std::sort(g.begin(), g.end());
+  double ks = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double cdf = 0.5 * std::erfc(-g[i] / std::sqrt(2.0));
+    ks = std::max({ks, std::fabs(cdf - double(i) / n), std::fabs(cdf - double(i + 1) / n)});
+  }
+  EXPECT_LT(ks, 1.95 / std::sqrt(double(n)));
+  for (const double t : {1.0, 2.5, 3.0, 3.4426, 4.0, 4.5}) {
+    const double expected = std::erfc(t / std::sqrt(2.0));
+    const size_t beyond = size_t(g.end() - std::upper_bound(g.begin(), g.end(), t)) +
+                          size_t(std::lower_bound(g.begin(), g.end(), -t) - g.begin());
+    EXPECT_NEAR(double(beyond) / n, expected, 4 * std::sqrt(expected / n)) << "t = " << t;
+  }
+}
+
 TEST(Sensor, RangeLimitsAndTheBackgroundAreInvalid) {
   const hs::SensorModel m = hs::loadSensor("kinect-v1"); // 400 .. 4000 mm
   const Rendered near = render(tiltedPlane(300, 0), m, 64, 48, 60);
