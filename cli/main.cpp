@@ -12,6 +12,7 @@
 #include "host/model/dofs.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
+#include "host/render/arm.h"
 #include "host/render/background.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
@@ -419,6 +420,13 @@ int main(int argc, char** argv) {
                    "A surface behind or under the hand in every view: none (default), plane, "
                    "wall or table (docs/sensors.md)")
       ->check(oneOf(hs::backgroundNames()));
+  std::string arm = "auto";
+  generate
+      ->add_option("--arm", arm,
+                   "The arm in the views: long (the forearm continued out of the frame), stub "
+                   "(the profile's forearm and its end dome) or auto (default: long with --views, "
+                   "stub with presets and camera files); meshes keep the profile's forearm")
+      ->check(oneOf(hs::armNames()));
   generate->add_option("--camera", gen.view.cameras,
                        "Camera preset (" + choices(hs::cameraPresetNames(), ", ") +
                            "), 'all', a comma list, or a camera JSON file");
@@ -615,6 +623,7 @@ int main(int argc, char** argv) {
       gen.outputs.exr_codec = hs::parseExrCodec(codec);
       gen.sensor = hs::loadSensor(sensor);
       gen.background = hs::parseBackground(background);
+      gen.arm = hs::parseArm(arm);
       gen.outputs.sensor_depth = !gen.sensor.ideal();
       if (sensor_seed_opt->count() == 0) gen.sensor_seed = gen_sampler.opt.seed;
       if (shard_opt->count()) gen.shard = hs::parseShard(shard); // '' too: an error

@@ -1,5 +1,6 @@
 #include "host/job/assembly.h"
 
+#include "host/eval/posed_mesh.h"
 #include "host/job/sample.h"
 #include "host/render/keypoints.h"
 #include "host/util/error.h"
@@ -58,6 +59,10 @@ RunParts assembleRun(const RunSpec& spec) {
   if (want_views) parts.cameras = makeCameraProvider(spec.view);
   parts.eval = makeEvaluator(spec.backend, parts.topo, spec.cl_device);
   if (!spec.sensor.ideal()) parts.sensor = std::make_shared<const SensorModel>(spec.sensor);
+  if (want_views && runArm(spec, *parts.profile) == ArmKind::kLong) {
+    const PosedBatch rest = posedMesh(*parts.profile, *parts.topo, parts.profile->rest.data());
+    parts.arm = std::make_shared<const ArmModel>(makeArmModel(*parts.topo, rest.positions.data()));
+  }
   jointOrder(spec.joint_order); // checked before anything is written
   RunContext& run = parts.context;
   run = runContext(parts.profile, parts.topo, spec.hand, spec.joint_order, 0);

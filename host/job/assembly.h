@@ -54,6 +54,7 @@ struct RunParts {
   std::unique_ptr<CameraProvider> cameras; // null when no sink wants views
   EvaluatorChoice eval;
   std::shared_ptr<const SensorModel> sensor; // null: ideal
+  std::shared_ptr<const ArmModel> arm;       // null: the views see the hand's mesh as it is
   // What the sinks know of the run, as far as its description tells (runContext; the run
   // directory's resume state and the poses' shapes and times are the driver's to add).
   RunContext context;

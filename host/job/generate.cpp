@@ -62,6 +62,17 @@ std::string backgroundRecord(const RunSpec& spec) {
          "the hand's\"}";
 }
 
+// dataset.json's "arm" (empty with the stub).
+std::string armRecord(const RunParts& parts) {
+  if (!parts.arm) return "";
+  char length[32];
+  std::snprintf(length, sizeof length, "%g", kArmLengthMm);
+  return std::string(",\"arm\":{\"kind\":\"long\",\"length_mm\":") + length +
+         ",\"description\":\"the views draw the forearm continued straight past its end for "
+         "length_mm, in place of its end dome (part forearm); the meshes keep the profile's "
+         "forearm; boxes and framing ignore the forearm\"}";
+}
+
 void writeDatasetRecord(const RunSpec& spec, const RunParts& parts, const RunPoses& poses,
                         const RunDirectory& dir) {
   const std::string extra =
@@ -70,7 +81,7 @@ void writeDatasetRecord(const RunSpec& spec, const RunParts& parts, const RunPos
       (spec.sensor.ideal() ? std::string()
                            : ",\"sensor\":{\"model\":" + spec.sensor.json() +
                                  ",\"seed\":" + std::to_string(spec.sensor_seed) + "}") +
-      backgroundRecord(spec);
+      backgroundRecord(spec) + armRecord(parts);
   AtomicFile record(dir.dir() + "/" + dir.names().dataset(), /*sync=*/true);
   if (poses.sampler()) {
     record.write(samplerRecordJson(*poses.sampler(), poses.totals(), extra));
@@ -145,6 +156,7 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   input.sensor_seed = spec.sensor_seed;
   input.background = spec.background;
   input.background_seed = spec.sensor_seed;
+  input.arm = parts.arm.get();
   SinkTotals totals;
   const PipelineStats stats = runAndFinish(input, parts, totals);
   progress.update(stats.poses, true);

@@ -53,6 +53,9 @@ struct ViewScratch {
   SensorScratch sensor;
   std::vector<std::vector<float>> sensor_depth; // per view
   std::vector<BackgroundPlane> backgrounds;     // per view
+  // The scene with the long arm (host/render/arm.h): the views' (a right hand's frame) and, for
+  // a left hand, its own frame's (the sensor's second viewpoint).
+  std::vector<float> arm_positions, arm_normals, arm_own_positions, arm_own_normals;
 };
 
 // x -> -x of n values `stride` floats apart, in place.
@@ -190,9 +193,17 @@ PipelineStats runPipeline(PipelineInput& in) {
         normals = vs.right_normals.data();
         indices = topo.indices.data();
       }
+      // The scene the views see: the hand, or the hand with the long arm in place of its dome.
+      SensorScene scene{positions,       normals, pose.mesh.vertex_count, indices,
+                        pose.mesh.triangle_count, pose.mesh.part_ids};
+      if (in.arm) {
+        armScene(*in.arm, positions, normals, vs.arm_positions, vs.arm_normals);
+        scene = {vs.arm_positions.data(), vs.arm_normals.data(), in.arm->vertexCount(),
+                 in.arm->indices.data(),  in.arm->triangleCount(), in.arm->part_ids.data()};
+      }
       for (size_t v = 0; v < n; ++v) {
-        rasterize(vs.maps[v], vs.raster, vs.cameras[v], positions, normals, pose.mesh.vertex_count,
-                  indices, pose.mesh.triangle_count, pose.mesh.part_ids);
+        rasterize(vs.maps[v], vs.raster, vs.cameras[v], scene.positions, scene.normals,
+                  scene.vertex_count, scene.indices, scene.triangle_count, scene.part_ids);
         if (pose.left) mirrorMaps(vs.maps[v]);
       }
       if (pose.left)
@@ -213,11 +224,21 @@ PipelineStats runPipeline(PipelineInput& in) {
       const bool sensor = in.sensor != nullptr;
       if (sensor) {
         if (vs.sensor_depth.size() < n) vs.sensor_depth.resize(n);
-        const SensorScene scene{pose.mesh.positions,      pose.mesh.normals,
-                                pose.mesh.vertex_count,   pose.mesh.indices,
-                                pose.mesh.triangle_count, pose.mesh.part_ids};
+        // The hand in its own frame (a left hand's own mesh, as its cameras are now mirrored).
+        SensorScene own{pose.mesh.positions,      pose.mesh.normals,
+                        pose.mesh.vertex_count,   pose.mesh.indices,
+                        pose.mesh.triangle_count, pose.mesh.part_ids};
+        if (in.arm && !pose.left) {
+          own = scene;
+        } else if (in.arm) {
+          armScene(*in.arm, pose.mesh.positions, pose.mesh.normals, vs.arm_own_positions,
+                   vs.arm_own_normals);
+          own = {vs.arm_own_positions.data(),     vs.arm_own_normals.data(),
+                 in.arm->vertexCount(),           in.arm->indices_mirrored.data(),
+                 in.arm->triangleCount(),         in.arm->part_ids.data()};
+        }
         for (size_t v = 0; v < n; ++v)
-          applySensor(*in.sensor, in.sensor_seed, pose.index, v, vs.cameras[v], vs.maps[v], scene,
+          applySensor(*in.sensor, in.sensor_seed, pose.index, v, vs.cameras[v], vs.maps[v], own,
                       vs.sensor, vs.sensor_depth[v]);
       }
       for (size_t v = 0; v < n; ++v)

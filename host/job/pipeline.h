@@ -9,6 +9,7 @@
 #include "host/eval/evaluator.h"
 #include "host/job/progress.h"
 #include "host/poses/pose_source.h"
+#include "host/render/arm.h"
 #include "host/render/background.h"
 #include "host/render/camera_provider.h"
 #include "host/render/penetration.h"
@@ -67,6 +68,9 @@ struct PipelineInput {
   // (background_seed, pose index, view).
   BackgroundKind background = BackgroundKind::kNone;
   uint64_t background_seed = 0;
+  // The long arm of every view (host/render/arm.h; built on the evaluator's topology), or null:
+  // the views see the hand's mesh as it is.
+  const ArmModel* arm = nullptr;
 };
 
 struct PipelineStats {

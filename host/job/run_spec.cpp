@@ -42,6 +42,14 @@ void RunSpec::validate() const {
                 "cannot be read again to continue or to split)");
 }
 
+bool hasForearm(const HandProfile& profile) {
+  return profile.rig.palm_rule == HS_PALM_SHEET && profile.rig.forearm_length > 0;
+}
+
+ArmKind runArm(const RunSpec& spec, const HandProfile& profile) {
+  return resolveArm(spec.arm, spec.view.views > 0, hasForearm(profile));
+}
+
 std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
                           const PoseSampler* sampler, const std::string& backend,
                           const std::string& profile_hash, const RunFileList& files, size_t first,
@@ -76,6 +84,8 @@ std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
   if (opt.background != BackgroundKind::kNone)
     r["background"] = {{"kind", backgroundNames()[size_t(opt.background)]},
                        {"seed", opt.sensor_seed}};
+  if (runArm(opt, profile) == ArmKind::kLong)
+    r["arm"] = {{"kind", "long"}, {"length_mm", kArmLengthMm}};
   r["joint_order"] = opt.joint_order;
   r["hand"] = int(opt.hand);
   r["clamp"] = opt.rows.clamp;

@@ -9,6 +9,7 @@
 #include "host/model/topology.h"
 #include "host/poses/pose_source.h"
 #include "host/poses/sampler.h"
+#include "host/render/arm.h"
 #include "host/render/background.h"
 #include "host/render/camera_provider.h"
 #include "host/sensor/sensor.h"
@@ -42,6 +43,8 @@ struct RunSpec {
   uint64_t sensor_seed = 0;
   // A background surface in every view (host/render/background.h), placed from sensor_seed.
   BackgroundKind background = BackgroundKind::kNone;
+  // The arm of the views (host/render/arm.h): auto is long with sampled cameras.
+  ArmKind arm = ArmKind::kAuto;
   // The run directory: created if missing; this shard's slice of the poses; continue the run
   // it holds after its last complete pose, or replace the run it holds (host/job/run_dir.h).
   std::string out_dir;
@@ -53,6 +56,11 @@ struct RunSpec {
   // Throws hs::Error naming what is wrong.
   void validate() const;
 };
+
+// Whether `profile`'s hand has a forearm (the palm sheet's, forearm_length > 0).
+bool hasForearm(const HandProfile& profile);
+// The arm of `spec`'s views, auto resolved (host/render/arm.h).
+ArmKind runArm(const RunSpec& spec, const HandProfile& profile);
 
 // Whether `path` names a regular file (not "-", a pipe or a directory).
 bool isRegularFile(const std::string& path);
