@@ -194,11 +194,12 @@ PipelineStats runPipeline(PipelineInput& in) {
         indices = topo.indices.data();
       }
       // The scene the views see: the hand, or the hand with the long arm in place of its dome.
-      SensorScene scene{positions,       normals, pose.mesh.vertex_count, indices,
-                        pose.mesh.triangle_count, pose.mesh.part_ids};
+      SensorScene scene{
+          positions,         normals, pose.mesh.vertex_count, indices, pose.mesh.triangle_count,
+          pose.mesh.part_ids};
       if (in.arm) {
         armScene(*in.arm, positions, normals, vs.arm_positions, vs.arm_normals);
-        scene = {vs.arm_positions.data(), vs.arm_normals.data(), in.arm->vertexCount(),
+        scene = {vs.arm_positions.data(), vs.arm_normals.data(),   in.arm->vertexCount(),
                  in.arm->indices.data(),  in.arm->triangleCount(), in.arm->part_ids.data()};
       }
       for (size_t v = 0; v < n; ++v) {
@@ -225,17 +226,16 @@ PipelineStats runPipeline(PipelineInput& in) {
       if (sensor) {
         if (vs.sensor_depth.size() < n) vs.sensor_depth.resize(n);
         // The hand in its own frame (a left hand's own mesh, as its cameras are now mirrored).
-        SensorScene own{pose.mesh.positions,      pose.mesh.normals,
-                        pose.mesh.vertex_count,   pose.mesh.indices,
-                        pose.mesh.triangle_count, pose.mesh.part_ids};
+        SensorScene own{pose.mesh.positions, pose.mesh.normals,        pose.mesh.vertex_count,
+                        pose.mesh.indices,   pose.mesh.triangle_count, pose.mesh.part_ids};
         if (in.arm && !pose.left) {
           own = scene;
         } else if (in.arm) {
           armScene(*in.arm, pose.mesh.positions, pose.mesh.normals, vs.arm_own_positions,
                    vs.arm_own_normals);
-          own = {vs.arm_own_positions.data(),     vs.arm_own_normals.data(),
-                 in.arm->vertexCount(),           in.arm->indices_mirrored.data(),
-                 in.arm->triangleCount(),         in.arm->part_ids.data()};
+          own = {vs.arm_own_positions.data(), vs.arm_own_normals.data(),
+                 in.arm->vertexCount(),       in.arm->indices_mirrored.data(),
+                 in.arm->triangleCount(),     in.arm->part_ids.data()};
         }
         for (size_t v = 0; v < n; ++v)
           applySensor(*in.sensor, in.sensor_seed, pose.index, v, vs.cameras[v], vs.maps[v], own,

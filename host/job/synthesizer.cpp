@@ -1,6 +1,7 @@
 #include "host/job/synthesizer.h"
 
 #include "host/eval/cl_fork.h"
+#include "host/eval/posed_mesh.h"
 #include "host/job/assembly.h"
 #include "host/job/pipeline.h"
 #include "host/poses/array_pose_source.h"
@@ -39,7 +40,8 @@ size_t Synthesizer::viewCount(const ViewOptions& views) const {
 }
 
 void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
-                      const SensorModel* sensor, uint64_t sensor_seed, BackgroundKind background) {
+                      const SensorModel* sensor, uint64_t sensor_seed, BackgroundKind background,
+                      ArmKind arm) {
   if (targets.first != poses.first_index || targets.count != poses.count)
     throw std::logic_error("synthesizer: targets do not match the poses");
   std::unique_ptr<CameraProvider> cameras;
@@ -84,6 +86,13 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
   }
   input.background = background;
   input.background_seed = sensor_seed;
+  if (views && resolveArm(arm, views->views > 0, hasForearm(*profile_)) == ArmKind::kLong) {
+    if (!arm_) {
+      const PosedBatch rest = posedMesh(*profile_, *topo_, profile_->rest.data());
+      arm_ = std::make_shared<const ArmModel>(makeArmModel(*topo_, rest.positions.data()));
+    }
+    input.arm = arm_.get();
+  }
   if (sink->wantsPenetration()) {
     if (!penetration_) penetration_ = handPenetrationModel(*profile_);
     input.penetration = penetration_;

@@ -7,6 +7,7 @@
 #include "host/eval/evaluator_factory.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
+#include "host/render/arm.h"
 #include "host/render/background.h"
 #include "host/render/camera_provider.h"
 #include "host/render/penetration.h"
@@ -67,16 +68,18 @@ public:
   // child forked after the OpenCL evaluator was made: an auto back end switches to oneTBB
   // (notice() says so), an explicit "opencl" one throws hs::Error naming the fix; never hangs.
   // `background` is drawn into every view and `sensor` (null or ideal: none) applied to it, both
-  // from sensor_seed, as `generate --background --sensor --sensor-seed` do.
+  // from sensor_seed, as `generate --background --sensor --sensor-seed` do; `arm` is the views'
+  // arm, as `generate --arm` (auto: long with sampled cameras).
   void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
            const SensorModel* sensor = nullptr, uint64_t sensor_seed = 0,
-           BackgroundKind background = BackgroundKind::kNone);
+           BackgroundKind background = BackgroundKind::kNone, ArmKind arm = ArmKind::kAuto);
 
 private:
   SynthesizerOptions options_;
   std::shared_ptr<const HandProfile> profile_;
   SharedTopology topo_; // shared with the evaluator and each call's run context
   std::shared_ptr<const HandPenetrationModel> penetration_; // made at the first call that asks
+  std::shared_ptr<const ArmModel> arm_;                     // made at the first long-arm call
   std::unique_ptr<Evaluator> evaluator_;
   std::string notice_;
   bool opencl_ = false; // evaluator_ is the OpenCL one

@@ -31,7 +31,9 @@ ArmKind resolveArm(ArmKind kind, bool sampled_cameras, bool has_forearm) {
 
 namespace {
 
-bool inSlots(int slot, int first) { return slot >= first && slot < first + 8; }
+bool inSlots(int slot, int first) {
+  return slot >= first && slot < first + 8;
+}
 
 } // namespace
 
@@ -65,7 +67,8 @@ ArmModel makeArmModel(const Topology& topo, const float* positions) {
     ring.insert(ring.end(), sides[best].begin(), sides[best].end());
   }
   if (part < 0)
-    throw Error("--arm long: the profile has no forearm (palm.forearm_length 0 or the tubes' palm)");
+    throw Error(
+        "--arm long: the profile has no forearm (palm.forearm_length 0 or the tubes' palm)");
   // One vertex per position (neighbouring patches share their corners bit for bit), ordered
   // counter-clockwise about +z around the ring's centre.
   std::map<std::tuple<float, float, float>, uint32_t> distinct;
@@ -133,8 +136,8 @@ void armScene(const ArmModel& m, const float* positions, const float* normals,
                                 n0[0] * n1[1] - n0[1] * n1[0]};
   const auto dome = at(positions, m.dome_vertex), r0 = at(positions, m.ring[0]);
   const double len = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
-  const double toward = axis[0] * (dome[0] - r0[0]) + axis[1] * (dome[1] - r0[1]) +
-                        axis[2] * (dome[2] - r0[2]);
+  const double toward =
+      axis[0] * (dome[0] - r0[0]) + axis[1] * (dome[1] - r0[1]) + axis[2] * (dome[2] - r0[2]);
   for (double& c : axis) c *= (toward < 0 ? -1 : 1) / len;
   float* arm_p = scene_positions.data() + mesh;
   float* arm_n = scene_normals.data() + mesh;
@@ -150,8 +153,8 @@ void armScene(const ArmModel& m, const float* positions, const float* normals,
       float* out_n = arm_n + (size_t(r) * n + k) * 3;
       for (size_t c = 0; c < 3; ++c) {
         // The first ring is the forearm's own, bit for bit.
-        out[c] = r == 0 ? positions[size_t(m.ring[k]) * 3 + c]
-                        : float(p[c] + kArmRingMm[r] * axis[c]);
+        out[c] =
+            r == 0 ? positions[size_t(m.ring[k]) * 3 + c] : float(p[c] + kArmRingMm[r] * axis[c]);
         out_n[c] = float(ql > 0 ? q[c] / ql : 0);
       }
     }

@@ -35,7 +35,7 @@ constexpr double kArmLengthMm = 4000;
 // so that no triangle both shows beside the hand and reaches far past it (the rasterizer's
 // plane equations of such a triangle, clipped at the camera, lose the precision of its normals).
 constexpr int kArmRings = 13;
-constexpr double kArmRingMm[kArmRings] = {0,   25,  50,   100,  150,  250, 400,
+constexpr double kArmRingMm[kArmRings] = {0,   25,  50,   100,  150,  250,         400,
                                           600, 900, 1400, 2000, 2800, kArmLengthMm};
 
 // A run's scene with the long arm: the hand's mesh without the end dome, then the arm. Vertex

@@ -104,6 +104,11 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units, cons
       lo[size_t(c)] = std::min(lo[size_t(c)], double(kp[j * 3 + c])),
       hi[size_t(c)] = std::max(hi[size_t(c)], double(kp[j * 3 + c]));
   const V3 centre = scale({lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]}, 0.5);
+  // The forearm's axis (the hand frame's +z after the global motion) from the wrist: a camera
+  // within kArmConeDeg of it would look along the arm, which hides the hand.
+  const V3 wrist = {sk.origin.x, sk.origin.y, sk.origin.z};
+  const V3 arm_axis = normalized({sk.axis_z.x, sk.axis_z.y, sk.axis_z.z});
+  const double cone_cos = std::cos(kArmConeDeg * kPi / 180);
   // Image "up": from the wrist toward the middle finger's MCP.
   const V3 up = normalized(sub({kp[9 * 3], kp[9 * 3 + 1], kp[9 * 3 + 2]}, {kp[0], kp[1], kp[2]}));
   const double side = double(std::min(o.width, o.height));
@@ -111,7 +116,7 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units, cons
   for (size_t v = 0; v < o.views; ++v) {
     Camera cam, best; // best: the in-frame draw with the largest box so far (min_pixels)
     double best_px = -1;
-    bool passed = o.fit > 0;
+    bool passed = false;
     for (int draw = 0; draw < kMaxDraws; ++draw) {
       auto u = [&](uint64_t purpose) { return uniform01(o.seed, index, stream(draw, v, purpose)); };
       const Sector& s = sector_;
@@ -124,6 +129,10 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units, cons
                        centre[2] + kLookJitterMm * (2 * u(6) - 1)};
       const V3 dir = {std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)};
       const V3 pos = {look[0] + dist * dir[0], look[1] + dist * dir[1], look[2] + dist * dir[2]};
+      const V3 to_cam = sub(pos, wrist);
+      // Drawn again when behind the arm (the last draw is kept whatever it is).
+      if (dot(to_cam, arm_axis) > cone_cos * std::sqrt(dot(to_cam, to_cam)) && draw + 1 < kMaxDraws)
+        continue;
       const V3 z = normalized(sub(look, pos));
       V3 down = sub(scale(z, dot(up, z)), up); // -up, orthogonal to z
       if (dot(down, down) < 1e-8) down = sub(scale(z, z[1]), V3{0, 1, 0});
@@ -159,6 +168,7 @@ void SampledCameras::camerasFor(size_t index, const float* pose_file_units, cons
         cam.fx = cam.fy = o.fit * side / std::max(extent, 1e-9);
         cam.cx = 0.5 * o.width - cam.fx * 0.5 * (nx0 + nx1);
         cam.cy = 0.5 * o.height - cam.fy * 0.5 * (ny0 + ny1);
+        passed = true;
         break;
       }
       cam.fx = cam.fy = side * (s.focal_lo + (s.focal_hi - s.focal_lo) * u(7));

@@ -9,7 +9,8 @@
 // smaller than min_pixels along both axes, is drawn again, up to 64 times; when none passes, the
 // in-frame draw with the largest box is kept (else the last). `fit` > 0 instead frames every view
 // so that the keypoints' bounding box spans that fraction of min(W, H) (training crops): focal
-// length from the box, centred.
+// length from the box, centred. A camera within kArmConeDeg of the forearm's axis behind the
+// wrist (looking along the arm, which would hide the hand) is drawn again, whatever `fit`.
 #pragma once
 
 #include "host/model/profile.h"
@@ -20,6 +21,8 @@
 #include <vector>
 
 namespace hs {
+
+constexpr double kArmConeDeg = 30;
 
 struct CameraSampling {
   std::string setup = "sphere"; // sphere, egocentric, desk, third-person

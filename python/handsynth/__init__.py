@@ -211,7 +211,8 @@ class Synthesizer(_handsynth.Synthesizer):
                camera_seed=None, first_index=_RENDER["first_index"],
                side_seed=_RENDER["side_seed"], meshes=_RENDER["meshes"], *, height=None,
                width=None, penetration=_RENDER["penetration"], sensor=None,
-               sensor_seed=_RENDER["sensor_seed"], background=_RENDER["background"]):
+               sensor_seed=_RENDER["sensor_seed"], background=_RENDER["background"],
+               arm=_RENDER["arm"]):
         """Rendered views: depth (N, K, H, W) float32 mm (+inf background), normals
         (N, K, H, W, 3), part (N, K, H, W) uint8, keypoints_2d (N, K, 21, 2), keypoints_camera
         (N, K, 21, 3), keypoints_3d (N, 21, 3), visible (N, K, 21), intrinsics (N, K, 3, 3),
@@ -223,7 +224,9 @@ class Synthesizer(_handsynth.Synthesizer):
         (N, K, H, W) bool, as ``generate --sensor NAME --sensor-seed sensor_seed`` writes;
         background= "plane", "wall" or "table" draws a surface behind or under the hand in
         every view (its part id one past part_names(); placed from sensor_seed), as
-        ``generate --background``.
+        ``generate --background``; arm= "long" (the forearm continued out of the frame),
+        "stub" (the profile's forearm and its end dome) or "auto" (long with views=), as
+        ``generate --arm``.
 
         poses, shapes, ids, first_index, side_seed: as in meshes(). Cameras: `cameras` (a
         preset, "all", a comma list or a camera file; None: the library's default), or views=K
@@ -241,7 +244,8 @@ class Synthesizer(_handsynth.Synthesizer):
             None if camera_seed is None else _integer("camera_seed", camera_seed),
             _integer("first_index", first_index), _integer("side_seed", side_seed),
             bool(meshes), bool(penetration), _text("sensor", sensor, optional=True),
-            _integer("sensor_seed", sensor_seed), _text("background", background))
+            _integer("sensor_seed", sensor_seed), _text("background", background),
+            _text("arm", arm))
 
 
 def sample(count, mode=_SAMPLE["mode"], seed=_SAMPLE["seed"], first=_SAMPLE["first"], **options):

@@ -104,4 +104,5 @@ class Synthesizer:
         sensor: Optional[str] = None,
         sensor_seed: int = 0,
         background: str = "none",
+        arm: str = "auto",
     ) -> Dict[str, Any]: ...

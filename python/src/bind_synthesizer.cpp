@@ -9,6 +9,7 @@
 #include "host/job/synthesizer.h"
 #include "host/model/dofs.h"
 #include "host/model/shape.h"
+#include "host/render/arm.h"
 #include "host/render/background.h"
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
@@ -195,9 +196,10 @@ public:
                   std::optional<double> min_pixels, std::optional<uint64_t> camera_seed,
                   size_t first_index, uint64_t side_seed, bool meshes, bool penetration,
                   const std::optional<std::string>& sensor_spec, uint64_t sensor_seed,
-                  const std::string& background_name) {
+                  const std::string& background_name, const std::string& arm_name) {
     ViewOptions v;
     const BackgroundKind background = parseBackground(background_name);
+    const ArmKind arm = parseArm(arm_name);
     // The sensor (a name or a sensor file), read before anything is rendered.
     const SensorModel sensor = loadSensor(sensor_spec.value_or("ideal"));
     if (views > 0 && cameras)
@@ -272,7 +274,7 @@ public:
     Penetrations pen(N, penetration, t);
     {
       py::gil_scoped_release release;
-      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background);
+      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background, arm);
     }
     warnIfForkedToTbb();
     py::dict d;
@@ -383,6 +385,7 @@ py::dict renderDefaults() {
   d["sensor"] = RunSpec().sensor.name;
   d["sensor_seed"] = RunSpec().sensor_seed;
   d["background"] = backgroundNames()[size_t(RunSpec().background)];
+  d["arm"] = armNames()[size_t(RunSpec().arm)];
   return d;
 }
 
@@ -448,7 +451,7 @@ void registerSynthesizer(py::module_& m) {
            py::arg("min_pixels") = py::none(), py::arg("camera_seed") = py::none(),
            argFrom(r, "first_index"), argFrom(r, "side_seed"), argFrom(r, "meshes"),
            argFrom(r, "penetration"), py::arg("sensor") = py::none(), argFrom(r, "sensor_seed"),
-           argFrom(r, "background"),
+           argFrom(r, "background"), argFrom(r, "arm"),
            docstring(
                "Rendered views of the poses: fixed cameras, or views= sampled ones per pose.",
                {kPosesDoc,
@@ -482,7 +485,11 @@ void registerSynthesizer(py::module_& m) {
                 {"background", "a surface behind or under the hand in every view: \"none\", "
                                "\"plane\", \"wall\" or \"table\" (its pixels part id "
                                "part_names() has none for: one past the last), as generate "
-                               "--background"}},
+                               "--background"},
+                {"arm", "the arm in the views: \"long\" (the forearm continued out of the "
+                        "frame), \"stub\" (the profile's forearm and its end dome) or "
+                        "\"auto\" (long with views=, stub with fixed cameras), as generate "
+                        "--arm"}},
                "a dict: depth (N, K, H, W) float32 mm (+inf background), normals (N, K, H, "
                "W, 3), part (N, K, H, W) uint8, keypoints_3d (N, 21, 3), keypoints_camera (N, "
                "K, 21, 3), keypoints_2d (N, K, 21, 2), visible (N, K, 21), intrinsics (N, K, "

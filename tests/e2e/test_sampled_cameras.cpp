@@ -2,10 +2,12 @@
 // only on (seed, pose, view); they are rigid; every keypoint of every pose lands in the image
 // with the margin, in every setup; `--fit` frames the keypoints to the asked fraction; the
 // manifest's per-view hand box holds the visible keypoints.
+#include "host/eval/posed_mesh.h"
 #include "host/model/dofs.h"
 #include "host/model/layout.h"
 #include "host/model/profile.h"
 #include "host/model/shape.h"
+#include "host/model/topology.h"
 #include "host/poses/random_poses.h"
 #include "host/render/keypoints.h"
 #include "host/render/sampled_cameras.h"
@@ -103,6 +105,79 @@ TEST(SampledCameras, EverySetupKeepsTheKeypointsInFrame) {
   }
   EXPECT_THROW(hs::SampledCameras({"nope", 4, 1, 64, 64, 0}), hs::Error);
   EXPECT_THROW(hs::SampledCameras({"desk", 0, 1, 64, 64, 0}), hs::Error);
+}
+
+TEST(SampledCameras, NoCameraLooksAlongTheForearm) {
+  // The forearm's axis and the wrist in each pose from its mesh (independent of the camera
+  // code, which reads the skeleton's frame): the forearm is rigid, so three of its vertices at
+  // rest and posed give the pose's rotation R and the wrist (rest origin) R 0 + t; the axis is
+  // R (0, 0, 1). No camera centre lies within kArmConeDeg of it, seen from the wrist.
+  const size_t n = 100;
+  hs::RandomPoseRange range;
+  range.max_rotation_deg = 180;
+  range.max_translation_mm = 50;
+  const std::vector<float> p = hs::randomPoses(prof(), 78, n, range);
+  const hs::Topology topo = hs::buildTopology(2, prof().rig);
+  const size_t g = size_t(topo.grid);
+  const uint32_t base = uint32_t(size_t(topo.patchOfSlot(HS_FOREARM)) * g * g);
+  const uint32_t picks[3] = {base, base + uint32_t(g - 1), base + uint32_t(g * (g - 1))};
+  using V = std::array<double, 3>;
+  auto sub = [](V a, V b) { return V{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
+  auto dotv = [](V a, V b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  auto cross = [](V a, V b) {
+    return V{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  };
+  auto unit = [&](V a) {
+    const double l = std::sqrt(dotv(a, a));
+    return V{a[0] / l, a[1] / l, a[2] / l};
+  };
+  // Orthonormal frame (columns e1, e2, e3) of three points.
+  auto frame = [&](const V* q) {
+    const V e1 = unit(sub(q[1], q[0])), e3 = unit(cross(e1, sub(q[2], q[0])));
+    return std::array<V, 3>{e1, cross(e3, e1), e3};
+  };
+  const hs::PosedBatch rest = hs::posedMesh(prof(), topo, prof().rest.data());
+  V r[3];
+  for (int k = 0; k < 3; ++k)
+    for (int c = 0; c < 3; ++c) r[k][size_t(c)] = rest.positions[size_t(picks[k]) * 3 + size_t(c)];
+  const auto fr = frame(r);
+  double closest = 180;
+  for (const std::string& setup : hs::SampledCameras::setupNames())
+    for (const double fit : {0.0, 0.6}) {
+      const hs::SampledCameras cams({setup, 4, 3, 256, 256, fit});
+      for (size_t i = 0; i < n; ++i) {
+        const hs::PosedBatch posed = hs::posedMesh(prof(), topo, &p[i * hs::kNumDofs]);
+        V q[3];
+        for (int k = 0; k < 3; ++k)
+          for (int c = 0; c < 3; ++c)
+            q[k][size_t(c)] = posed.positions[size_t(picks[k]) * 3 + size_t(c)];
+        const auto fq = frame(q);
+        // R = Fq Fr^T; axis = R z; wrist = q0 - R r0.
+        V axis{0, 0, 0}, wrist = q[0];
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) {
+            double rab = 0;
+            for (int k = 0; k < 3; ++k) rab += fq[size_t(k)][size_t(a)] * fr[size_t(k)][size_t(b)];
+            if (b == 2) axis[size_t(a)] = rab;
+            wrist[size_t(a)] -= rab * r[0][size_t(b)];
+          }
+        std::vector<hs::Camera> views;
+        cams.camerasFor(i, &p[i * hs::kNumDofs], prof().rig, views);
+        for (const hs::Camera& cam : views) {
+          const auto& m = cam.camera_from_hand; // centre = -R^T t
+          V centre{0, 0, 0};
+          for (int a = 0; a < 3; ++a)
+            for (int k = 0; k < 3; ++k)
+              centre[size_t(a)] -= m[size_t(k * 4 + a)] * m[size_t(k * 4 + 3)];
+          const V to = sub(centre, wrist);
+          const double deg =
+              std::acos(std::min(1.0, dotv(to, axis) / std::sqrt(dotv(to, to)))) * 180 / M_PI;
+          closest = std::min(closest, deg);
+          EXPECT_GE(deg, hs::kArmConeDeg - 1e-6) << setup << " fit " << fit << " pose " << i;
+        }
+      }
+    }
+  std::printf("  closest camera to the forearm's axis: %.2f deg\n", closest);
 }
 
 TEST(SampledCameras, FitFramesTheKeypointsToTheAskedFraction) {

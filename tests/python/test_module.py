@@ -410,3 +410,29 @@ def test_render_with_a_sensor_equals_generate_with_it(cli, source_dir, tmp_path)
         "cameras": camera, "height": 80, "width": 96, "sensor": "nguyen", "sensor_seed": 1})))
     assert streamed["depth_sensor"].shape == streamed["depth"].shape == (1, 80, 96)
     assert streamed["valid"].dtype == torch.bool and streamed["valid"].any()
+
+
+def test_render_arm_equals_generate_arm(cli, source_dir, tmp_path):
+    """render(arm=...) gives generate --arm's maps; with sampled cameras the default is the long
+    arm, which differs from the stub at forearm pixels only."""
+    poses_csv = os.path.join(source_dir, "data", "gestures.csv")
+    out_dir = tmp_path / "run"
+    cli("generate", "--poses", poses_csv, "--out", out_dir, "--views", "1", "--camera-setup",
+        "egocentric", "--size", "96x80", "--mesh", "none", "--maps", "exr", "--backend", "tbb",
+        "--tess", "6", "--arm", "stub", "--quiet")
+    records = handsynth.read_manifest(out_dir)
+    dofs = handsynth.dofs()
+    poses = np.array([[r["dofs"][d] for d in dofs] for r in records], dtype=np.float32)
+    synth = handsynth.Synthesizer(tess=6, backend="tbb")
+    kw = dict(views=1, camera_setup="egocentric", camera_seed=0, height=80, width=96)
+    stub = synth.render(poses, arm="stub", **kw)
+    for i, record in enumerate(records):
+        maps = handsynth.read_maps(os.path.join(out_dir, record["views"][0]["file"]))
+        assert stub["depth"][i, 0].tobytes() == maps["depth"].tobytes()
+    longer = synth.render(poses, **kw)
+    forearm = handsynth.part_names().index("forearm")
+    differ = (stub["part"] != longer["part"]) | (stub["depth"] != longer["depth"])
+    assert differ.any()
+    assert ((stub["part"] == forearm) | (longer["part"] == forearm))[differ].all()
+    with pytest.raises(ValueError, match="unknown arm 'elbow'"):
+        synth.render(poses[:1], arm="elbow", **kw)
