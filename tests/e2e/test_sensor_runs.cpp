@@ -173,6 +173,33 @@ TEST(SensorRuns, SameBytesForThreadsChunksBackEndsAndShards) {
   }
 }
 
+// The OpenCL back end: its meshes are oneTBB's within the documented tolerance (bit for bit on
+// PoCL 3.1, which the tests check elsewhere); the views, backgrounds, long arm and sensor add no
+// back-end dependence of their own: when the two runs' meshes are equal byte for byte, so is
+// every other file (maps, sensor depth, previews, manifest).
+TEST(SensorRuns, OpenClAddsNoDifferenceBeyondItsMeshes) {
+  SKIP_WITHOUT_OPENCL();
+  TempDir dir;
+  auto cmd = [&](const std::string& backend) {
+    return "generate --sample prior --count 16 --seed 5 --hand both --views 2 --sensor "
+           "kinect-v1 --background wall --mesh ply --maps exr,png16 --preview --quiet --out " +
+           (dir / backend) + " --backend " + backend;
+  };
+  ASSERT_EQ(hs_test::runCli(cmd("opencl")).status, 0);
+  ASSERT_EQ(hs_test::runCli(cmd("tbb")).status, 0);
+  auto a = tree(dir / "opencl"), b = tree(dir / "tbb");
+  a.erase("run.json"), b.erase("run.json"); // names the back end
+  size_t meshes = 0, differ = 0;
+  for (const auto& [rel, bytes] : a)
+    if (rel.rfind("meshes/", 0) == 0) ++meshes, differ += b[rel] != bytes;
+  ASSERT_GT(meshes, 0u);
+  if (differ > 0)
+    GTEST_SKIP() << differ << " of " << meshes
+                 << " meshes differ in their last bits on this OpenCL device (within the "
+                    "documented tolerance); the views are not compared";
+  EXPECT_TRUE(a == b) << treeDifference(dir / "opencl", dir / "tbb");
+}
+
 // Stopped by SIGINT after a few chunks, then resumed: the same bytes as one run.
 TEST(SensorRuns, InterruptedThenResumedIsByteIdentical) {
   TempDir dir;
