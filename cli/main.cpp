@@ -415,11 +415,10 @@ int main(int argc, char** argv) {
                        "--seed, or 0)")
           ->transform(wholeNumber(0, kAnySeed));
   std::string background = "none";
-  generate
-      ->add_option("--background", background,
-                   "A surface behind or under the hand in every view: none (default), plane, "
-                   "wall or table (docs/sensors.md)")
-      ->check(oneOf(hs::backgroundNames()));
+  generate->add_option("--background", background,
+                       "A surface behind or under the hand in every view: none (default), plane, "
+                       "wall, table, or a background JSON file (a rule and its ranges; "
+                       "docs/sensors.md)");
   std::string arm = "auto";
   generate
       ->add_option("--arm", arm,
@@ -622,7 +621,7 @@ int main(int argc, char** argv) {
       gen.view.height = wh[1];
       gen.outputs.exr_codec = hs::parseExrCodec(codec);
       gen.sensor = hs::loadSensor(sensor);
-      gen.background = hs::parseBackground(background);
+      gen.background = hs::loadBackground(background);
       gen.arm = hs::parseArm(arm);
       gen.outputs.sensor_depth = !gen.sensor.ideal();
       if (sensor_seed_opt->count() == 0) gen.sensor_seed = gen_sampler.opt.seed;

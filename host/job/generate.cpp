@@ -52,9 +52,12 @@ PipelineStats runAndFinish(PipelineInput& input, RunParts& parts, SinkTotals& to
 // the poses.
 // dataset.json's "background" (empty without one).
 std::string backgroundRecord(const RunSpec& spec) {
-  if (spec.background == BackgroundKind::kNone) return "";
-  return ",\"background\":{\"kind\":\"" + backgroundNames()[size_t(spec.background)] +
-         "\",\"seed\":" + std::to_string(spec.sensor_seed) +
+  if (spec.background.kind == BackgroundKind::kNone) return "";
+  // A file's spec follows its rule's name (its name and ranges).
+  const std::string file =
+      spec.background.origin.empty() ? "" : ",\"file\":" + spec.background.json();
+  return ",\"background\":{\"kind\":\"" + backgroundNames()[size_t(spec.background.kind)] + "\"" +
+         file + ",\"seed\":" + std::to_string(spec.sensor_seed) +
          ",\"part_id\":" + std::to_string(backgroundPartId()) +
          ",\"description\":\"a plane drawn behind or under the hand in every view, its pixels "
          "part part_id; each view record's background gives it (kind, normal, offset_mm: the "

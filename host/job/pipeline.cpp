@@ -212,7 +212,7 @@ PipelineStats runPipeline(PipelineInput& in) {
       // The background behind or under the final view's hand (a left hand's own mesh and
       // mirrored camera), then the sensor, which sees both (its second viewpoint rasterizes the
       // left hand's own mesh).
-      const bool background = in.background != BackgroundKind::kNone;
+      const bool background = in.background.kind != BackgroundKind::kNone;
       if (background) {
         vs.backgrounds.resize(n);
         for (size_t v = 0; v < n; ++v) {

@@ -66,7 +66,7 @@ struct PipelineInput {
   uint64_t sensor_seed = 0;
   // A background surface drawn into every view (host/render/background.h), placed from
   // (background_seed, pose index, view).
-  BackgroundKind background = BackgroundKind::kNone;
+  BackgroundSpec background;
   uint64_t background_seed = 0;
   // The long arm of every view (host/render/arm.h; built on the evaluator's topology), or null:
   // the views see the hand's mesh as it is.

@@ -81,8 +81,11 @@ std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
   }
   if (!opt.sensor.ideal())
     r["sensor"] = {{"model", nlohmann::json::parse(opt.sensor.json())}, {"seed", opt.sensor_seed}};
-  if (opt.background != BackgroundKind::kNone)
-    r["background"] = {{"kind", backgroundNames()[size_t(opt.background)]},
+  if (!opt.background.origin.empty())
+    r["background"] = {{"file", nlohmann::json::parse(opt.background.json())},
+                       {"seed", opt.sensor_seed}};
+  else if (opt.background.kind != BackgroundKind::kNone)
+    r["background"] = {{"kind", backgroundNames()[size_t(opt.background.kind)]},
                        {"seed", opt.sensor_seed}};
   if (runArm(opt, profile) == ArmKind::kLong)
     r["arm"] = {{"kind", "long"}, {"length_mm", kArmLengthMm}};

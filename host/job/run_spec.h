@@ -42,7 +42,7 @@ struct RunSpec {
   SensorModel sensor;
   uint64_t sensor_seed = 0;
   // A background surface in every view (host/render/background.h), placed from sensor_seed.
-  BackgroundKind background = BackgroundKind::kNone;
+  BackgroundSpec background;
   // The arm of the views (host/render/arm.h): auto is long with sampled cameras.
   ArmKind arm = ArmKind::kAuto;
   // The run directory: created if missing; this shard's slice of the poses; continue the run

@@ -40,8 +40,8 @@ size_t Synthesizer::viewCount(const ViewOptions& views) const {
 }
 
 void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
-                      const SensorModel* sensor, uint64_t sensor_seed, BackgroundKind background,
-                      ArmKind arm) {
+                      const SensorModel* sensor, uint64_t sensor_seed,
+                      const BackgroundSpec& background, ArmKind arm) {
   if (targets.first != poses.first_index || targets.count != poses.count)
     throw std::logic_error("synthesizer: targets do not match the poses");
   std::unique_ptr<CameraProvider> cameras;

@@ -72,7 +72,7 @@ public:
   // arm, as `generate --arm` (auto: long with sampled cameras).
   void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
            const SensorModel* sensor = nullptr, uint64_t sensor_seed = 0,
-           BackgroundKind background = BackgroundKind::kNone, ArmKind arm = ArmKind::kAuto);
+           const BackgroundSpec& background = BackgroundSpec(), ArmKind arm = ArmKind::kAuto);
 
 private:
   SynthesizerOptions options_;

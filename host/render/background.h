@@ -8,9 +8,11 @@
 // the camera, tilted by t in [0, 30] deg about an image-plane axis at a uniform angle, g in
 // [50, 400] mm behind the hand; table: under the hand as the image shows it (its normal toward
 // the camera and up the image, the camera e in [25, 65] deg above it), g in [0, 60] mm below
-// the hand. "Behind" and "below" are along the plane's normal from the hand's last vertex, so
-// the hand (forearm included) and the camera are always in front of the plane. Sampled from
-// counters of (seed, pose index, view): the same plane whatever the threads, chunks or shards.
+// the hand. A background file (JSON, read strictly: every key checked, errors name the file and
+// key) gives one of the three rules its own ranges of g, t and e (docs/sensors.md). "Behind" and
+// "below" are along the plane's normal from the hand's last vertex, so the hand (forearm included)
+// and the camera are always in front of the plane. Sampled from counters of (seed, pose index,
+// view): the same plane whatever the threads, chunks or shards.
 #pragma once
 
 #include "host/render/camera.h"
@@ -29,6 +31,25 @@ enum class BackgroundKind { kNone, kPlane, kWall, kTable };
 const std::vector<std::string>& backgroundNames();
 BackgroundKind parseBackground(const std::string& name);
 
+// A background: its rule and the ranges its placement draws from (uniform in [lo, hi]).
+struct BackgroundSpec {
+  std::string name = "none"; // a built-in kind's name, or the file's "name"
+  BackgroundKind kind = BackgroundKind::kNone;
+  double gap_mm[2] = {0, 0};        // behind (plane, wall) or below (table) the hand
+  double tilt_deg[2] = {0, 0};      // wall: about an image-plane axis at a uniform angle
+  double elevation_deg[2] = {0, 0}; // table: the camera above it
+  std::string origin;               // the file read ("" for a built-in kind)
+  // The spec as JSON, for the run record and dataset.json (name, rule, ranges).
+  std::string json() const;
+};
+
+// The built-in kinds' specs (the ranges above).
+BackgroundSpec builtinBackground(BackgroundKind kind);
+// A built-in kind's name, or a background .json file (a name with '/' or ending in .json):
+// hs::Error naming the value (and the kinds) or the file and key.
+BackgroundSpec loadBackground(const std::string& name_or_file);
+BackgroundSpec parseBackgroundJson(const std::string& text, const std::string& origin);
+
 // The plane n . p = offset_mm in camera space (p in mm; n unit, toward the camera: offset < 0).
 struct BackgroundPlane {
   BackgroundKind kind = BackgroundKind::kNone;
@@ -45,6 +66,9 @@ uint32_t backgroundPartId();
 // The plane of `kind` for view `view` of pose `pose`, placed against the hand's vertices
 // (hand space, 3 per vertex) as `camera` sees them; kind kNone when `kind` is, or when the
 // camera would not be in front of it.
+BackgroundPlane placeBackground(const BackgroundSpec& spec, uint64_t seed, size_t pose, size_t view,
+                                const Camera& camera, const float* positions, size_t vertex_count);
+// The built-in kind's placement (builtinBackground(kind)).
 BackgroundPlane placeBackground(BackgroundKind kind, uint64_t seed, size_t pose, size_t view,
                                 const Camera& camera, const float* positions, size_t vertex_count);
 

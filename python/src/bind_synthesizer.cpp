@@ -198,7 +198,7 @@ public:
                   const std::optional<std::string>& sensor_spec, uint64_t sensor_seed,
                   const std::string& background_name, const std::string& arm_name) {
     ViewOptions v;
-    const BackgroundKind background = parseBackground(background_name);
+    const BackgroundSpec background = loadBackground(background_name);
     const ArmKind arm = parseArm(arm_name);
     // The sensor (a name or a sensor file), read before anything is rendered.
     const SensorModel sensor = loadSensor(sensor_spec.value_or("ideal"));
@@ -384,7 +384,7 @@ py::dict renderDefaults() {
   // None in the signature: no sensor (RunSpec's default model); the seed as generate's.
   d["sensor"] = RunSpec().sensor.name;
   d["sensor_seed"] = RunSpec().sensor_seed;
-  d["background"] = backgroundNames()[size_t(RunSpec().background)];
+  d["background"] = RunSpec().background.name;
   d["arm"] = armNames()[size_t(RunSpec().arm)];
   return d;
 }

@@ -287,6 +287,49 @@ TEST(SensorRuns, BackgroundsKeepTheHandsAnnotations) {
   }
 }
 
+TEST(SensorRuns, ABackgroundFileIsItsRuleWithItsRanges) {
+  TempDir dir;
+  const std::string poses = posesHead(dir, 6), cam = nearCamera(dir);
+  // A file with the wall's own ranges: the same maps as --background wall.
+  const std::string same = dir / "same.json", far = dir / "far.json";
+  hs_test::writeBytes(same, R"({"name": "my-wall", "rule": "wall", "gap_mm": [50, 400],
+    "tilt_deg": [0, 30]})");
+  ASSERT_EQ(
+      hs_test::runCli(run(poses, cam, dir / "builtin", "--sensor nguyen --background wall")).status,
+      0);
+  ASSERT_EQ(
+      hs_test::runCli(run(poses, cam, dir / "file", "--sensor nguyen --background " + same)).status,
+      0);
+  EXPECT_EQ(treeDifference(dir / "builtin/maps", dir / "file/maps"), "");
+  const nlohmann::json ds = nlohmann::json::parse(hs_test::readBytes(dir / "file/dataset.json"));
+  EXPECT_EQ(ds["background"]["kind"], "wall");
+  EXPECT_EQ(ds["background"]["file"]["name"], "my-wall");
+  EXPECT_EQ(ds["background"]["file"]["gap_mm"], nlohmann::json::parse("[50.0, 400.0]"));
+  // Its own ranges, measured in the manifest's planes: every view's wall 600-700 mm behind the
+  // hand's nearest depth along the normal, so farther than the hand's farthest pixel.
+  hs_test::writeBytes(far, R"({"name": "far", "rule": "wall", "gap_mm": [600, 700],
+    "tilt_deg": [0, 5]})");
+  ASSERT_EQ(hs_test::runCli(run(poses, cam, dir / "far", "--background " + far)).status, 0);
+  for (const nlohmann::json& r : hs_test::readManifestRecords(dir / "far")) {
+    const nlohmann::json& b = r["views"][0]["background"];
+    EXPECT_EQ(b["kind"], "wall");
+    EXPECT_LE(double(b["offset_mm"]), -600 - 300); // the hand is ~300+ mm from the camera
+    EXPECT_GE(-double(b["normal"][2]), std::cos(5.0 * M_PI / 180) - 1e-12);
+  }
+  // A changed file is another run: a resume with it is refused.
+  hs_test::writeBytes(same, R"({"name": "my-wall", "rule": "wall", "gap_mm": [50, 410],
+    "tilt_deg": [0, 30]})");
+  const hs_test::CliRun again = hs_test::runCli(
+      run(poses, cam, dir / "file", "--sensor nguyen --resume --background " + same));
+  EXPECT_NE(again.status, 0) << again.output;
+  // A bad file: refused before anything is written, naming the file and key.
+  hs_test::writeBytes(same, R"({"name": "my-wall", "rule": "wall", "gap_mm": [50, 40]})");
+  const hs_test::CliRun bad = hs_test::runCli(run(poses, cam, dir / "bad", "--background " + same));
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find(same + ": gap_mm: expected [lo, hi]"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
 TEST(SensorRuns, ResumeRefusesAnotherSensor) {
   TempDir dir;
   const std::string poses = posesHead(dir, 4), cam = nearCamera(dir);

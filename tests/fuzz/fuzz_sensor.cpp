@@ -1,6 +1,7 @@
-// libFuzzer target: the sensor JSON reader (host/sensor/sensor.cpp), and what it accepts applied
-// to a small rendered view (a tilted plane in front of a farther one: every stage has an edge,
-// a slope and background to work on).
+// libFuzzer target: the sensor and background JSON readers (host/sensor/sensor.cpp,
+// host/render/background.cpp), and what they accept applied to a small rendered view (a tilted
+// plane in front of a farther one: every stage has an edge, a slope and background to work on).
+#include "host/render/background.h"
 #include "host/render/raster.h"
 #include "host/sensor/sensor.h"
 #include "tests/fuzz/fuzz_support.h"
@@ -22,8 +23,9 @@ struct View {
     cam.width = 24, cam.height = 16;
     cam.camera_from_hand = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     // Two quads facing the camera: a far one and a nearer, tilted one over its right half.
-    const float quads[2][4][3] = {{{-900, -900, 900}, {-900, 900, 900}, {900, 900, 900}, {900, -900, 900}},
-                                  {{0, -300, 400}, {0, 300, 400}, {300, 300, 520}, {300, -300, 520}}};
+    const float quads[2][4][3] = {
+        {{-900, -900, 900}, {-900, 900, 900}, {900, 900, 900}, {900, -900, 900}},
+        {{0, -300, 400}, {0, 300, 400}, {300, 300, 520}, {300, -300, 520}}};
     for (const auto& q : quads) {
       const uint32_t base = uint32_t(part.size());
       for (const auto& p : q) {
@@ -48,10 +50,20 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const hs::SensorModel m = hs::parseSensorJson(text, "fuzz.json");
     hs::SensorScratch scratch;
     std::vector<float> out;
-    const hs::SensorScene scene{view.pos.data(), view.nrm.data(), view.part.size(),
+    const hs::SensorScene scene{view.pos.data(), view.nrm.data(),     view.part.size(),
                                 view.idx.data(), view.idx.size() / 3, view.part.data()};
     hs::applySensor(m, 1, 2, 3, view.cam, view.maps, scene, scratch, out);
     (void)hs::parseSensorJson(m.json(), "json()");
+  });
+  // The same text as a background file (the same strict JSON reading, other keys), and what it
+  // accepts placed and drawn into the view.
+  hs_fuzz::expectOnlyHsErrors([&] {
+    const hs::BackgroundSpec b = hs::parseBackgroundJson(text, "fuzz.json");
+    const hs::BackgroundPlane plane =
+        hs::placeBackground(b, 1, 2, 3, view.cam, view.pos.data(), view.part.size());
+    hs::RasterMaps maps = view.maps;
+    hs::drawBackground(plane, view.cam, maps);
+    (void)hs::parseBackgroundJson(b.json(), "json()");
   });
   return 0;
 }

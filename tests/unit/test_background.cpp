@@ -149,3 +149,112 @@ TEST(Background, CountedFromSeedPoseAndView) {
 }
 
 } // namespace
+
+namespace {
+
+hs::BackgroundPlane placeSpec(const hs::BackgroundSpec& spec, uint64_t seed, size_t pose) {
+  const View& v = handView();
+  return hs::placeBackground(spec, seed, pose, 0, v.cam, v.posed.positions.data(),
+                             v.topo.vertex_count);
+}
+
+std::string errorOf(const std::string& text) {
+  try {
+    hs::parseBackgroundJson(text, "bg.json");
+  } catch (const hs::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Background, AFileGivesItsRuleItsOwnRanges) {
+  // A file with a built-in kind's ranges places the same planes, bit for bit.
+  const hs::BackgroundSpec wall = hs::parseBackgroundJson(
+      R"({"name": "w", "rule": "wall", "gap_mm": [50, 400], "tilt_deg": [0, 30]})", "w.json");
+  const hs::BackgroundSpec table = hs::parseBackgroundJson(
+      R"({"name": "t", "rule": "table", "gap_mm": [0, 60], "elevation_deg": [25, 65]})", "t.json");
+  for (size_t pose = 0; pose < 20; ++pose) {
+    const hs::BackgroundPlane a = placeSpec(wall, 5, pose),
+                              b = place(hs::BackgroundKind::kWall, 5, pose, 0);
+    EXPECT_EQ(a.offset_mm, b.offset_mm);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(a.normal[k], b.normal[k]);
+    EXPECT_EQ(placeSpec(table, 5, pose).offset_mm,
+              place(hs::BackgroundKind::kTable, 5, pose, 0).offset_mm);
+  }
+  // Its own ranges: a far, nearly square-on wall; a table seen steeply from above. Measured on
+  // the planes themselves (the gap from the hand's nearest vertex, the tilt and elevation from
+  // the normal).
+  const hs::BackgroundSpec far_wall = hs::parseBackgroundJson(
+      R"({"name": "far", "description": "x", "rule": "wall", "gap_mm": [600, 700], "tilt_deg": [2, 4]})",
+      "far.json");
+  const hs::BackgroundSpec steep = hs::parseBackgroundJson(
+      R"({"name": "steep", "rule": "table", "gap_mm": [10, 10], "elevation_deg": [80, 85]})",
+      "steep.json");
+  const View& v = handView();
+  for (size_t pose = 0; pose < 100; ++pose)
+    for (const hs::BackgroundSpec* spec : {&far_wall, &steep}) {
+      const hs::BackgroundPlane plane = placeSpec(*spec, 8, pose);
+      ASSERT_EQ(plane.kind, spec->kind);
+      const double* n = plane.normal;
+      double nearest = 1e300;
+      for (size_t k = 0; k < v.topo.vertex_count; ++k) {
+        const double p[3] = {v.posed.positions[k * 3], v.posed.positions[k * 3 + 1],
+                             v.posed.positions[k * 3 + 2]};
+        const std::array<double, 3> c = v.cam.toCamera(p);
+        nearest = std::min(nearest, n[0] * c[0] + n[1] * c[1] + n[2] * c[2] - plane.offset_mm);
+      }
+      EXPECT_GE(nearest, spec->gap_mm[0] - 1e-6);
+      EXPECT_LE(nearest, spec->gap_mm[1] + 1e-6);
+      if (spec == &far_wall) {
+        const double tilt = std::acos(-n[2]) * 180 / kPi;
+        EXPECT_GE(tilt, 2 - 1e-9);
+        EXPECT_LE(tilt, 4 + 1e-9);
+      } else {
+        const double e = std::asin(-n[2]) * 180 / kPi;
+        EXPECT_GE(e, 80 - 1e-9);
+        EXPECT_LE(e, 85 + 1e-9);
+      }
+    }
+  // The built-in kind by name has the same ranges (the JSON differs in the name only).
+  hs::BackgroundSpec named = wall;
+  named.name = "wall";
+  EXPECT_EQ(hs::loadBackground("wall").json(), named.json());
+  EXPECT_EQ(hs::loadBackground("wall").origin, "");
+}
+
+TEST(Background, BadFilesNameTheFileAndKey) {
+  const std::pair<const char*, const char*> cases[] = {
+      {R"([1])", "bg.json: (top level): expected an object"},
+      {R"({"rule": "wall", "gap_mm": [1, 2], "tilt_deg": [0, 1]})", "bg.json: name:"},
+      {R"({"name": "x", "gap_mm": [1, 2]})", "bg.json: rule:"},
+      {R"({"name": "x", "rule": "none", "gap_mm": [1, 2]})", "bg.json: rule:"},
+      {R"({"name": "x", "rule": "floor", "gap_mm": [1, 2]})", "bg.json: rule:"},
+      {R"({"name": "x", "rule": "plane"})", "bg.json: gap_mm: missing"},
+      {R"({"name": "x", "rule": "plane", "gap_mm": [2, 1]})", "bg.json: gap_mm: expected [lo, hi]"},
+      {R"({"name": "x", "rule": "plane", "gap_mm": [1, 9000]})", "bg.json: gap_mm: expected"},
+      {R"({"name": "x", "rule": "plane", "gap_mm": [1, "2"]})", "bg.json: gap_mm: expected"},
+      {R"({"name": "x", "rule": "wall", "gap_mm": [1, 2]})", "bg.json: tilt_deg: missing"},
+      {R"({"name": "x", "rule": "wall", "gap_mm": [1, 2], "tilt_deg": [0, 90]})",
+       "bg.json: tilt_deg: expected"},
+      {R"({"name": "x", "rule": "plane", "gap_mm": [1, 2], "tilt_deg": [0, 1]})",
+       "bg.json: tilt_deg: only for the wall rule"},
+      {R"({"name": "x", "rule": "table", "gap_mm": [1, 2], "elevation_deg": [0, 10]})",
+       "bg.json: elevation_deg: expected"},
+      {R"({"name": "x", "rule": "table", "gap_mm": [1, 2], "elevation_deg": [10, 20], "size": 1})",
+       "bg.json: size: unknown key"},
+      {R"({"name": "x", "name": "y", "rule": "plane", "gap_mm": [1, 2]})", "bg.json"},
+      {R"({"name": "x", "rule": "plane", "gap_mm": [1, 1e999]})", "bg.json"},
+  };
+  for (const auto& [text, want] : cases) {
+    const std::string e = errorOf(text);
+    EXPECT_EQ(e.rfind(want, 0), 0u) << text << " -> " << e;
+  }
+  try {
+    hs::loadBackground("/nonexistent/bg.json");
+    FAIL();
+  } catch (const hs::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/bg.json"), std::string::npos);
+  }
+}
+
+} // namespace
