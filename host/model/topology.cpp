@@ -138,6 +138,10 @@ std::vector<PatchInfo> patchTable(const HsRig& rig) {
 
 } // namespace
 
+uint32_t forearmPartId() {
+  return uint32_t(kPartForearm);
+}
+
 Topology buildTopology(int tess, const HsRig& rig) {
   assert(tess >= kMinTess && tess <= kMaxTess);
   Topology topo;

@@ -40,6 +40,8 @@ constexpr int kNumBodies = HS_NUM_CHAINS + 1;
 // Part ids: 0 background, 1 palm, then one per movable bone (2-16), then 17 forearm, 18 thenar,
 // 19 hypothenar (the palm sheet's regions). Index = id.
 const std::vector<std::string>& partNames();
+// The forearm's part id (17): the boxes and the previews' depth ramp leave it out.
+uint32_t forearmPartId();
 
 struct Topology {
   int tess = 0;            // T: quads per patch side

@@ -1,5 +1,6 @@
 #include "host/render/preview.h"
 
+#include "host/model/topology.h"
 #include "host/render/background.h"
 #include "host/util/error.h"
 #include "host/util/file_util.h"
@@ -147,12 +148,14 @@ Rgb8Image previewImage(const RasterMaps& maps, const std::vector<float>* sensor)
   image.height = h;
   image.pixels.resize(size_t(image.width) * size_t(h) * 3);
 
-  // The ramp spans the hand's own depth range, so any hand distance uses all colours (a
-  // background surface, host/render/background.h, takes the colours at the ramp's ends).
+  // The ramp spans the hand's own depth range, so any hand distance uses all colours (the
+  // forearm, which can run out of the frame (host/render/arm.h), and a background surface
+  // (host/render/background.h) take the colours at the ramp's ends).
   float near = std::numeric_limits<float>::infinity(), far = -near;
-  const uint32_t background_part = backgroundPartId();
+  const uint32_t background_part = backgroundPartId(), forearm_part = forearmPartId();
   for (size_t p = 0; p < maps.depth.size(); ++p)
-    if (std::isfinite(maps.depth[p]) && maps.part[p] != background_part) {
+    if (std::isfinite(maps.depth[p]) && maps.part[p] != background_part &&
+        maps.part[p] != forearm_part) {
       near = std::min(near, maps.depth[p]);
       far = std::max(far, maps.depth[p]);
     }

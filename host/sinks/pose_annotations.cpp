@@ -36,9 +36,7 @@ ViewKeypoints viewKeypoints(const PoseKeypoints& keypoints, const PoseResult& po
 }
 
 bool handBox(const RasterMaps& m, std::array<int, 4>& box) {
-  static const uint32_t forearm =
-      uint32_t(std::find(partNames().begin(), partNames().end(), std::string("forearm")) -
-               partNames().begin());
+  const uint32_t forearm = forearmPartId();
   int x0 = m.width, y0 = m.height, x1 = -1, y1 = -1;
   for (int y = 0; y < m.height; ++y)
     for (int x = 0; x < m.width; ++x)

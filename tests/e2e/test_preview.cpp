@@ -1,5 +1,6 @@
 #include "host/io/exr_io.h"
 #include "host/io/png.h"
+#include "host/model/topology.h"
 #include "host/render/background.h"
 #include "host/render/preview.h"
 #include "host/render/raster.h"
@@ -131,6 +132,27 @@ TEST(Preview, TheRampIsTheHandsWithABackgroundSurface) {
     for (int x = 0; x < kW / 2; ++x)
       EXPECT_EQ(pixel(img, kW + x, y), y < kH / 2 ? kNearColour : kFarColour) << x << "," << y;
   }
+}
+
+TEST(Preview, TheRampLeavesOutTheForearm) {
+  // The forearm (the long arm runs 4 m out of the frame) takes the ramp's end colours like a
+  // background surface; the hand's pixels keep the colours they have without it.
+  const hs::Rgb8Image plain = hs::previewImage(planeMaps(0));
+  hs::RasterMaps maps = planeMaps(0);
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW / 2; ++x) {
+      const size_t i = size_t(y) * kW + size_t(x);
+      maps.depth[i] = y < kH / 2 ? 100.0f : 4000.0f;
+      maps.normal[3 * i + 2] = -1;
+      maps.part[i] = hs::forearmPartId();
+    }
+  const hs::Rgb8Image img = hs::previewImage(maps);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = kW / 2; x < kW; ++x) EXPECT_EQ(pixel(img, kW + x, y), pixel(plain, kW + x, y));
+    for (int x = 0; x < kW / 2; ++x)
+      EXPECT_EQ(pixel(img, kW + x, y), y < kH / 2 ? kNearColour : kFarColour) << x << "," << y;
+  }
+  EXPECT_EQ(hs::partNames()[hs::forearmPartId()], "forearm");
 }
 
 TEST(Preview, FlatDepthAndEmptyMaps) {
