@@ -148,9 +148,11 @@ Rgb8Image previewImage(const RasterMaps& maps, const std::vector<float>* sensor)
   image.height = h;
   image.pixels.resize(size_t(image.width) * size_t(h) * 3);
 
-  // The ramp spans the hand's own depth range, so any hand distance uses all colours (the
-  // forearm, which can run out of the frame (host/render/arm.h), and a background surface
-  // (host/render/background.h) take the colours at the ramp's ends).
+  // The ramp spans the hand's own depth range, so any hand distance uses all colours, widened
+  // to the forearm's pixels within kForearmReachMm of it (the profile's forearm always is); the
+  // rest of a long arm (host/render/arm.h, 4 m out of the frame) and a background surface
+  // (host/render/background.h) take the colours at the ramp's ends.
+  constexpr float kForearmReachMm = 250;
   float near = std::numeric_limits<float>::infinity(), far = -near;
   const uint32_t background_part = backgroundPartId(), forearm_part = forearmPartId();
   for (size_t p = 0; p < maps.depth.size(); ++p)
@@ -158,6 +160,17 @@ Rgb8Image previewImage(const RasterMaps& maps, const std::vector<float>* sensor)
         maps.part[p] != forearm_part) {
       near = std::min(near, maps.depth[p]);
       far = std::max(far, maps.depth[p]);
+    }
+  const float hand_near = near, hand_far = far;
+  for (size_t p = 0; p < maps.depth.size(); ++p)
+    if (maps.part[p] == forearm_part) {
+      const float d = maps.depth[p];
+      if (!(hand_near <= hand_far)) { // no hand pixel: the forearm's own range
+        near = std::min(near, d), far = std::max(far, d);
+        continue;
+      }
+      if (d >= hand_near - kForearmReachMm) near = std::min(near, d);
+      if (d <= hand_far + kForearmReachMm) far = std::max(far, d);
     }
   const float range = far > near ? far - near : 1.0f;
 

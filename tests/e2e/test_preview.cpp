@@ -134,24 +134,38 @@ TEST(Preview, TheRampIsTheHandsWithABackgroundSurface) {
   }
 }
 
-TEST(Preview, TheRampLeavesOutTheForearm) {
-  // The forearm (the long arm runs 4 m out of the frame) takes the ramp's end colours like a
-  // background surface; the hand's pixels keep the colours they have without it.
+TEST(Preview, TheRampTakesTheForearmWithinReachOfTheHand) {
+  // The hand's plane spans 500 + 10 x + y mm (x in the right half). Forearm pixels more than
+  // 250 mm beyond the hand's range (the long arm runs 4 m out of the frame) take the ramp's end
+  // colours like a background surface, and the hand keeps its colours; forearm pixels within
+  // 250 mm (the profile's forearm) widen the ramp, as the hand's own pixels would.
   const hs::Rgb8Image plain = hs::previewImage(planeMaps(0));
-  hs::RasterMaps maps = planeMaps(0);
-  for (int y = 0; y < kH; ++y)
-    for (int x = 0; x < kW / 2; ++x) {
-      const size_t i = size_t(y) * kW + size_t(x);
-      maps.depth[i] = y < kH / 2 ? 100.0f : 4000.0f;
-      maps.normal[3 * i + 2] = -1;
-      maps.part[i] = hs::forearmPartId();
-    }
-  const hs::Rgb8Image img = hs::previewImage(maps);
+  auto withForearm = [](float near_mm, float far_mm) {
+    hs::RasterMaps maps = planeMaps(0);
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW / 2; ++x) {
+        const size_t i = size_t(y) * kW + size_t(x);
+        maps.depth[i] = y < kH / 2 ? near_mm : far_mm;
+        maps.normal[3 * i + 2] = -1;
+        maps.part[i] = hs::forearmPartId();
+      }
+    return hs::previewImage(maps);
+  };
+  const hs::Rgb8Image beyond = withForearm(100.0f, 4000.0f);
   for (int y = 0; y < kH; ++y) {
-    for (int x = kW / 2; x < kW; ++x) EXPECT_EQ(pixel(img, kW + x, y), pixel(plain, kW + x, y));
+    for (int x = kW / 2; x < kW; ++x) EXPECT_EQ(pixel(beyond, kW + x, y), pixel(plain, kW + x, y));
     for (int x = 0; x < kW / 2; ++x)
-      EXPECT_EQ(pixel(img, kW + x, y), y < kH / 2 ? kNearColour : kFarColour) << x << "," << y;
+      EXPECT_EQ(pixel(beyond, kW + x, y), y < kH / 2 ? kNearColour : kFarColour) << x << "," << y;
   }
+  // Within reach: the ramp runs from the forearm's near pixels to its far ones, so the hand's
+  // nearest pixel is no longer the near colour.
+  const float hand_near = 500.0f + 10.0f * float(kW / 2),
+              hand_far = 500.0f + 10.0f * float(kW - 1) + float(kH - 1);
+  const hs::Rgb8Image within = withForearm(hand_near - 200.0f, hand_far + 200.0f);
+  EXPECT_EQ(pixel(within, kW, 0), kNearColour);
+  EXPECT_EQ(pixel(within, kW, kH - 1), kFarColour);
+  EXPECT_NE(pixel(within, kW + kW / 2, 0), kNearColour);
+  EXPECT_EQ(pixel(plain, kW + kW / 2, 0), kNearColour);
   EXPECT_EQ(hs::partNames()[hs::forearmPartId()], "forearm");
 }
 
