@@ -110,6 +110,16 @@ inline std::string readBytes(const std::string& path) {
   return ss.str();
 }
 
+// The complete (newline-terminated) lines of a file a run may be appending to; 0 if it does
+// not exist. What polls a running program's manifest counts these (a record being written is
+// not yet a line).
+inline size_t manifestLines(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return 0;
+  const std::string text = readBytes(path);
+  return size_t(std::count(text.begin(), text.end(), '\n'));
+}
+
 // The message of the hs::Error that `fn` throws ("" and a test failure if none).
 template <class Fn> std::string errorOf(Fn&& fn) {
   try {

@@ -139,11 +139,6 @@ size_t bigPoseCount(int times) {
   return rows * size_t(times);
 }
 
-size_t countNewlines(const std::string& path) {
-  const std::string bytes = readBytes(path);
-  return size_t(std::count(bytes.begin(), bytes.end(), '\n'));
-}
-
 // The manifest's records; a failure if a line is not complete JSON or the file does not end
 // with a newline (an empty file is fine).
 // The manifest's records: its complete lines. A process killed (SIGKILL, power cut) while
@@ -341,7 +336,7 @@ void killMidRun(const TempDir& tmp, const std::vector<std::string>& extra, size_
   bool ready = false, exited = false;
   Exit early;
   while (std::chrono::steady_clock::now() < deadline) {
-    if (countNewlines(manifest) >= min_lines) {
+    if (hs_test::manifestLines(manifest) >= min_lines) {
       ready = true;
       break;
     }

@@ -32,12 +32,7 @@ using hs_test::TempDir;
 using hs_test::tree;
 using hs_test::treeDifference;
 
-size_t manifestLines(const std::string& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return 0;
-  const std::string text = hs_test::readBytes(path);
-  return size_t(std::count(text.begin(), text.end(), '\n'));
-}
+using hs_test::manifestLines;
 
 // The run every test repeats: 120 poses, meshes as batched npy, EXR maps of two cameras, PNG
 // previews (the contact sheet), small chunks so a signal lands mid-run.

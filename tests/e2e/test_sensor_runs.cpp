@@ -215,7 +215,7 @@ TEST(SensorRuns, InterruptedThenResumedIsByteIdentical) {
   }
   const pid_t pid = hs_test::spawn(argv, dir / "log.txt");
   const auto deadline = std::chrono::steady_clock::now() + hs_test::waitLimit(30);
-  while (hs_test::readManifestRecords(dir / "out").size() < 16 &&
+  while (hs_test::manifestLines(dir / "out/manifest.jsonl") < 16 &&
          std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   ::kill(pid, SIGINT);
