@@ -140,7 +140,6 @@ set(HANDSYNTH_HOST_SOURCES
   host/sinks/npy_batch_sink.cpp
   host/sinks/controlnet_sink.cpp
   host/sinks/exr_sinks.cpp
-  host/sinks/sensor_png16_sink.cpp
   host/sinks/preview_sink.cpp
   host/sinks/png16_sink.cpp
   host/sinks/manifest_sink.cpp
