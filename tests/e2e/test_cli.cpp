@@ -391,6 +391,14 @@ TEST(CliBackend, SecondRunReusesPoclKernelCache) {
   TempDir tmp;
   fs::create_directories(tmp / "cache");
   std::string env = "POCL_CACHE_DIR=" + (tmp / "cache") + " ";
+#if defined(__SANITIZE_ADDRESS__)
+  // LeakSanitizer's stop-the-world tracer can crash (its own fatal error, "Tracer caught signal
+  // 11", not a leak report) at the exit of a process that has just compiled the PoCL program
+  // into a fresh cache, which only this test's first run does. The leak check of OpenCL runs is
+  // left to the other tests' children; this test is about the cache.
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  env += "ASAN_OPTIONS=" + std::string(asan ? asan : "") + ":detect_leaks=0 ";
+#endif
   auto snapshot = [&] {
     std::vector<std::string> files;
     for (const auto& e : fs::recursive_directory_iterator(tmp / "cache"))
@@ -402,7 +410,8 @@ TEST(CliBackend, SecondRunReusesPoclKernelCache) {
   };
   std::string cmd =
       "generate --poses " + data("gestures.csv") + " --backend opencl --tess 5 --out ";
-  ASSERT_EQ(run_env(env, cmd + (tmp / "a")).status, 0);
+  const RunResult first_run = run_env(env, cmd + (tmp / "a"));
+  ASSERT_EQ(first_run.status, 0) << first_run.output;
   std::vector<std::string> first = snapshot();
   EXPECT_FALSE(first.empty()) << "PoCL wrote nothing to its cache";
   // A different batch size (one pose) must not need another compiled kernel either.
