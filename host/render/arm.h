@@ -32,8 +32,8 @@ ArmKind resolveArm(ArmKind kind, bool sampled_cameras, bool has_forearm);
 // (docs/sampling-and-cameras.md) and the range of every sensor model.
 constexpr double kArmLengthMm = 4000;
 // The arm's rings, mm past the forearm's end: short segments near the hand, longer away from it,
-// so that no triangle both shows beside the hand and reaches far past it (the rasterizer's
-// plane equations of such a triangle, clipped at the camera, lose the precision of its normals).
+// so that the triangles that show beside the hand stay small (a rasterizer's plane equations of
+// one 4 m triangle clipped at the camera would be set up from vertices far outside the image).
 constexpr int kArmRings = 13;
 constexpr double kArmRingMm[kArmRings] = {0,   25,  50,   100,  150,  250,         400,
                                           600, 900, 1400, 2000, 2800, kArmLengthMm};
