@@ -118,7 +118,12 @@ BackgroundSpec parseBackgroundJson(const std::string& text, const std::string& o
 BackgroundSpec loadBackground(const std::string& spec) {
   const bool file = spec.find('/') != std::string::npos ||
                     (spec.size() > 5 && spec.compare(spec.size() - 5, 5, ".json") == 0);
-  if (!file) return builtinBackground(parseBackground(spec));
+  if (!file) {
+    if (findName(backgroundNames(), spec) < 0)
+      throw Error("unknown background '" + spec + "' (" + joinNames(backgroundNames()) +
+                  ", or a background .json file)");
+    return builtinBackground(parseBackground(spec));
+  }
   return parseBackgroundJson(readFile(spec), spec);
 }
 
