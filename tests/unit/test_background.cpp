@@ -48,6 +48,20 @@ const View& handView() {
   return v;
 }
 
+// How far the hand's nearest vertex is in front of `plane` (along its normal, mm).
+double gapToHand(const hs::BackgroundPlane& plane) {
+  const View& v = handView();
+  const double* n = plane.normal;
+  double nearest = 1e300;
+  for (size_t k = 0; k < v.topo.vertex_count; ++k) {
+    const double p[3] = {v.posed.positions[k * 3], v.posed.positions[k * 3 + 1],
+                         v.posed.positions[k * 3 + 2]};
+    const std::array<double, 3> c = v.cam.toCamera(p);
+    nearest = std::min(nearest, n[0] * c[0] + n[1] * c[1] + n[2] * c[2] - plane.offset_mm);
+  }
+  return nearest;
+}
+
 hs::BackgroundPlane place(hs::BackgroundKind kind, uint64_t seed, size_t pose, size_t view) {
   const View& v = handView();
   return hs::placeBackground(kind, seed, pose, view, v.cam, v.posed.positions.data(),
@@ -90,7 +104,6 @@ TEST(Background, DrawnExactlyWhereNothingOfTheHandIsNearer) {
 }
 
 TEST(Background, TheHandAndTheCameraAreInFrontAndPlacementsStayInTheirRanges) {
-  const View& v = handView();
   double gap_lo = 1e9, gap_hi = -1e9, tilt_hi = 0, e_lo = 90, e_hi = 0;
   for (size_t pose = 0; pose < 300; ++pose)
     for (hs::BackgroundKind kind : {hs::BackgroundKind::kWall, hs::BackgroundKind::kTable}) {
@@ -100,13 +113,7 @@ TEST(Background, TheHandAndTheCameraAreInFrontAndPlacementsStayInTheirRanges) {
       EXPECT_NEAR(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1.0, 1e-12);
       EXPECT_LT(plane.offset_mm, 0); // the camera (the origin) in front: n . 0 > offset
       // Every vertex in front; the nearest exactly the gap away.
-      double nearest = 1e300;
-      for (size_t k = 0; k < v.topo.vertex_count; ++k) {
-        const double p[3] = {v.posed.positions[k * 3], v.posed.positions[k * 3 + 1],
-                             v.posed.positions[k * 3 + 2]};
-        const std::array<double, 3> c = v.cam.toCamera(p);
-        nearest = std::min(nearest, n[0] * c[0] + n[1] * c[1] + n[2] * c[2] - plane.offset_mm);
-      }
+      const double nearest = gapToHand(plane);
       EXPECT_GE(nearest, 0);
       if (kind == hs::BackgroundKind::kWall) {
         gap_lo = std::min(gap_lo, nearest), gap_hi = std::max(gap_hi, nearest);
@@ -190,19 +197,12 @@ TEST(Background, AFileGivesItsRuleItsOwnRanges) {
   const hs::BackgroundSpec steep = hs::parseBackgroundJson(
       R"({"name": "steep", "rule": "table", "gap_mm": [10, 10], "elevation_deg": [80, 85]})",
       "steep.json");
-  const View& v = handView();
   for (size_t pose = 0; pose < 100; ++pose)
     for (const hs::BackgroundSpec* spec : {&far_wall, &steep}) {
       const hs::BackgroundPlane plane = placeSpec(*spec, 8, pose);
       ASSERT_EQ(plane.kind, spec->kind);
       const double* n = plane.normal;
-      double nearest = 1e300;
-      for (size_t k = 0; k < v.topo.vertex_count; ++k) {
-        const double p[3] = {v.posed.positions[k * 3], v.posed.positions[k * 3 + 1],
-                             v.posed.positions[k * 3 + 2]};
-        const std::array<double, 3> c = v.cam.toCamera(p);
-        nearest = std::min(nearest, n[0] * c[0] + n[1] * c[1] + n[2] * c[2] - plane.offset_mm);
-      }
+      const double nearest = gapToHand(plane);
       EXPECT_GE(nearest, spec->gap_mm[0] - 1e-6);
       EXPECT_LE(nearest, spec->gap_mm[1] + 1e-6);
       if (spec == &far_wall) {
