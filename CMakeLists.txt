@@ -124,6 +124,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/render/penetration.cpp
   host/render/raster.cpp
   host/render/background.cpp
+  host/render/scene_object.cpp
   host/render/arm.cpp
   host/sensor/sensor.cpp
   host/sensor/sensor_apply.cpp

@@ -17,6 +17,7 @@
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
 #include "host/render/sampled_cameras.h"
+#include "host/render/scene_object.h"
 #include "host/render/section.h"
 #include "host/sensor/sensor.h"
 #include "host/util/data_dir.h"
@@ -77,6 +78,8 @@ int printInfo(int tess, const std::string& profile_name) {
   std::printf("\npart id table (0 = background):\n");
   const auto& parts = hs::partNames();
   for (size_t i = 0; i < parts.size(); ++i) std::printf("%3zu  %s\n", i, parts[i].c_str());
+  std::printf("%3u  background surface (generate --background)\n", hs::backgroundPartId());
+  std::printf("%3u  object (generate --object)\n", hs::objectPartId());
   std::printf("\npatch table:\n%3s  %-20s %-6s %4s %4s %4s %4s\n", "#", "bone", "side", "from",
               "to", "part", "slot");
   for (size_t p = 0; p < topo.patches.size(); ++p) {
@@ -411,14 +414,21 @@ int main(int argc, char** argv) {
   CLI::Option* sensor_seed_opt =
       generate
           ->add_option("--sensor-seed", gen.sensor_seed,
-                       "Seed of the sensor's noise and the background's placement (default: "
-                       "--seed, or 0)")
+                       "Seed of the sensor's noise and the background's and object's "
+                       "placement (default: --seed, or 0)")
           ->transform(wholeNumber(0, kAnySeed));
   std::string background = "none";
   generate->add_option("--background", background,
                        "A surface behind or under the hand in every view: none (default), plane, "
                        "wall, table, or a background JSON file (a rule and its ranges; "
                        "docs/sensors.md)");
+  std::string object = "none";
+  generate
+      ->add_option("--object", object,
+                   "An object in every pose's scene: none (default), sphere, cylinder, box, "
+                   "capsule or mixed (one drawn per pose), of sampled size, against the palm, "
+                   "in front of it or beside the hand (docs/scenes.md); the views see it")
+      ->check(oneOf(hs::objectKindNames()));
   std::string arm = "auto";
   generate
       ->add_option("--arm", arm,
@@ -623,6 +633,7 @@ int main(int argc, char** argv) {
       gen.sensor = hs::loadSensor(sensor);
       gen.background = hs::loadBackground(background);
       gen.arm = hs::parseArm(arm);
+      gen.object = hs::parseObjectKind(object);
       gen.outputs.sensor_depth = !gen.sensor.ideal();
       if (sensor_seed_opt->count() == 0) gen.sensor_seed = gen_sampler.opt.seed;
       if (shard_opt->count()) gen.shard = hs::parseShard(shard); // '' too: an error

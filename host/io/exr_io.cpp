@@ -202,7 +202,7 @@ Imf::Header viewHeader(const std::string& path, int w, int h, const Camera& came
 
 void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
                   const ExrPoseInfo& info, ExrCodec codec, bool float_normals, int zip_level,
-                  const float* sensor_depth) {
+                  const float* sensor_depth, const uint32_t* amodal_part) {
   checkZipLevel(zip_level);
   const int w = maps.width, h = maps.height;
   assert(w > 0 && h > 0);
@@ -223,6 +223,7 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
   channels.insert("N.Z", Imf::Channel(normal_type));
   channels.insert("part", Imf::Channel(Imf::UINT));
   if (sensor_depth) channels.insert("Z.sensor", Imf::Channel(Imf::FLOAT));
+  if (amodal_part) channels.insert("part.amodal", Imf::Channel(Imf::UINT));
 
   // Z, part and FLOAT normals are read straight from the maps; HALF normals need a converted copy.
   Imf::FrameBuffer fb;
@@ -233,6 +234,9 @@ void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera&
   if (sensor_depth)
     fb.insert("Z.sensor",
               Imf::Slice(Imf::FLOAT, base(sensor_depth), sizeof(float), sizeof(float) * size_t(w)));
+  if (amodal_part)
+    fb.insert("part.amodal", Imf::Slice(Imf::UINT, base(amodal_part), sizeof(uint32_t),
+                                        sizeof(uint32_t) * size_t(w)));
   static const char* const kNormalNames[3] = {"N.X", "N.Y", "N.Z"};
   thread_local std::vector<Imath::half> half_normals; // reused: see MemoryOStream
   if (float_normals) {

@@ -48,9 +48,12 @@ struct ExrPoseInfo {
 // zip_level: zlib's level (1..9) for zip and zips.
 // sensor_depth (width x height, or null): a sensor's depth (host/sensor/sensor.h), written as
 // one more FLOAT channel Z.sensor (mm, 0 = invalid).
+// amodal_part (width x height, or null): the part map of the hand alone in a scene with an
+// object (host/render/scene_object.h), one more UINT channel part.amodal.
 void writeMapsExr(const std::string& path, const RasterMaps& maps, const Camera& camera,
                   const ExrPoseInfo& info, ExrCodec codec, bool float_normals,
-                  int zip_level = kDefaultExrZipLevel, const float* sensor_depth = nullptr);
+                  int zip_level = kDefaultExrZipLevel, const float* sensor_depth = nullptr,
+                  const uint32_t* amodal_part = nullptr);
 
 // The depth alone, for readers that know only colour and grey channels (OpenCV's imread keeps
 // R, G, B, A and Y and leaves others out): one FLOAT channel Y holding the maps' Z bit for bit

@@ -65,6 +65,20 @@ std::string backgroundRecord(const RunSpec& spec) {
          "the hand's\"}";
 }
 
+// dataset.json's "object" (empty without one).
+std::string objectRecord(const RunSpec& spec) {
+  if (spec.object == ObjectKind::kNone) return "";
+  return ",\"object\":{\"kind\":\"" + objectKindNames()[size_t(spec.object)] +
+         "\",\"seed\":" + std::to_string(spec.sensor_seed) +
+         ",\"part_id\":" + std::to_string(objectPartId()) +
+         ",\"description\":\"a rigid primitive in every pose's scene, its pixels part part_id in "
+         "the part map; each pose record's object gives it (kind, placement, size_mm, centre_mm "
+         "and rotation in the hand's frame, clearance_mm from the hand's surface); the maps' "
+         "part.amodal channel is the hand's part map with nothing occluding it; visibility "
+         "counts the object as an occluder; boxes and framing are the hand's; the meshes are the "
+         "hand's\"}";
+}
+
 // dataset.json's "arm" (empty with the stub).
 std::string armRecord(const RunParts& parts) {
   if (!parts.arm) return "";
@@ -84,7 +98,7 @@ void writeDatasetRecord(const RunSpec& spec, const RunParts& parts, const RunPos
       (spec.sensor.ideal() ? std::string()
                            : ",\"sensor\":{\"model\":" + spec.sensor.json() +
                                  ",\"seed\":" + std::to_string(spec.sensor_seed) + "}") +
-      backgroundRecord(spec) + armRecord(parts);
+      backgroundRecord(spec) + objectRecord(spec) + armRecord(parts);
   AtomicFile record(dir.dir() + "/" + dir.names().dataset(), /*sync=*/true);
   if (poses.sampler()) {
     record.write(samplerRecordJson(*poses.sampler(), poses.totals(), extra));
@@ -160,6 +174,8 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   input.background = spec.background;
   input.background_seed = spec.sensor_seed;
   input.arm = parts.arm.get();
+  input.object = spec.object;
+  input.object_seed = spec.sensor_seed;
   SinkTotals totals;
   const PipelineStats stats = runAndFinish(input, parts, totals);
   progress.update(stats.poses, true);

@@ -44,6 +44,27 @@ struct Chunk {
   std::vector<size_t> file_counts;
 };
 
+// A scene's mesh with an object appended (its vertices after the scene's, part objectPartId()).
+struct SceneBuffers {
+  std::vector<float> positions, normals;
+  std::vector<uint32_t> indices;
+  std::vector<uint8_t> part_ids;
+};
+
+SensorScene withObject(const SensorScene& base, const ObjectMesh& object, SceneBuffers& out) {
+  const size_t n = base.vertex_count, t = base.triangle_count;
+  out.positions.assign(base.positions, base.positions + 3 * n);
+  out.positions.insert(out.positions.end(), object.positions.begin(), object.positions.end());
+  out.normals.assign(base.normals, base.normals + 3 * n);
+  out.normals.insert(out.normals.end(), object.normals.begin(), object.normals.end());
+  out.indices.assign(base.indices, base.indices + 3 * t);
+  for (uint32_t i : object.indices) out.indices.push_back(uint32_t(n) + i);
+  out.part_ids.assign(base.part_ids, base.part_ids + n);
+  out.part_ids.resize(n + object.positions.size() / 3, uint8_t(objectPartId()));
+  return {out.positions.data(), out.normals.data(),     out.positions.size() / 3,
+          out.indices.data(),   out.indices.size() / 3, out.part_ids.data()};
+}
+
 // Per-thread rasterization state, reused across poses (nothing allocated once warm).
 struct ViewScratch {
   std::vector<Camera> cameras;
@@ -56,6 +77,12 @@ struct ViewScratch {
   // The scene with the long arm (host/render/arm.h): the views' (a right hand's frame) and, for
   // a left hand, its own frame's (the sensor's second viewpoint).
   std::vector<float> arm_positions, arm_normals, arm_own_positions, arm_own_normals;
+  // With an object: its mesh in the views' frame and in the hand's own frame, the scenes with
+  // it, the hand's mesh at the placement's tessellation, and the hand alone per view (amodal).
+  ObjectMesh object_mesh, object_own_mesh;
+  SceneBuffers scene, own_scene;
+  std::vector<RasterMaps> amodal;
+  std::vector<float> background_points; // the hand's and the object's vertices, own frame
 };
 
 // x -> -x of n values `stride` floats apart, in place.
@@ -121,6 +148,12 @@ PipelineStats runPipeline(PipelineInput& in) {
   for (OutputSink* sink : in.sinks)
     if (sink->wantsPenetration() && !penetration)
       penetration = in.penetration ? in.penetration : handPenetrationModel(*in.profile);
+  // An object is placed against the hand's mesh at kPenetrationTess (the penetration model's).
+  std::shared_ptr<const HandPenetrationModel> object_model;
+  if (in.object != ObjectKind::kNone)
+    object_model = penetration      ? penetration
+                   : in.penetration ? in.penetration
+                                    : handPenetrationModel(*in.profile);
 
   std::vector<std::unique_ptr<Chunk>> pool;
   tbb::concurrent_bounded_queue<Chunk*> free_chunks;
@@ -159,7 +192,7 @@ PipelineStats runPipeline(PipelineInput& in) {
     // hands"): the mirrored mesh mirrored back, with the right hand's winding.
     ViewScratch& vs = view_scratch.local();
     const float* right_positions = pose.mesh.positions;
-    if (pose.left && (need != ViewNeed::kNone || penetration)) {
+    if (pose.left && (need != ViewNeed::kNone || penetration || object_model)) {
       const size_t floats = pose.mesh.vertex_count * 3;
       vs.right_positions.assign(pose.mesh.positions, pose.mesh.positions + floats);
       negateEvery(vs.right_positions.data(), pose.mesh.vertex_count, 3);
@@ -170,6 +203,17 @@ PipelineStats runPipeline(PipelineInput& in) {
       depth =
           measureHandPenetration(*penetration, *pose.rig, pose.dofs_file, topo, right_positions);
       pose.penetration = &depth;
+    }
+    // The object, placed in the right hand's frame against its mesh and keypoints at the model's
+    // tessellation, evaluated again on the serial evaluator (the same bits for any --tess and back
+    // end); the sinks get it in the hand's own frame.
+    SceneObject object, own_object;
+    if (object_model) {
+      const PosedBatch hand16 = posedMesh(*pose.rig, *object_model->topo, pose.dofs_file);
+      object = placeObject(in.object, in.object_seed, pose.index, hand16.positions.data(),
+                           object_model->topo->vertex_count, hand16.jointsOf(0));
+      own_object = pose.left ? object.mirrored() : object;
+      pose.object = &own_object;
     }
     if (need != ViewNeed::kNone) {
       in.cameras->camerasFor(pose.index, pose.dofs_file, *pose.rig, vs.cameras);
@@ -202,10 +246,23 @@ PipelineStats runPipeline(PipelineInput& in) {
         scene = {vs.arm_positions.data(), vs.arm_normals.data(),   in.arm->vertexCount(),
                  in.arm->indices.data(),  in.arm->triangleCount(), in.arm->part_ids.data()};
       }
+      // With an object: the scene with it, and the hand alone for the amodal part map.
+      const SensorScene hand_scene = scene;
+      if (pose.object) {
+        objectMesh(object, vs.object_mesh);
+        scene = withObject(scene, vs.object_mesh, vs.scene);
+        if (vs.amodal.size() < n) vs.amodal.resize(n);
+      }
       for (size_t v = 0; v < n; ++v) {
         rasterize(vs.maps[v], vs.raster, vs.cameras[v], scene.positions, scene.normals,
                   scene.vertex_count, scene.indices, scene.triangle_count, scene.part_ids);
         if (pose.left) mirrorMaps(vs.maps[v]);
+        if (pose.object) {
+          rasterize(vs.amodal[v], vs.raster, vs.cameras[v], hand_scene.positions,
+                    hand_scene.normals, hand_scene.vertex_count, hand_scene.indices,
+                    hand_scene.triangle_count, hand_scene.part_ids);
+          if (pose.left) mirrorMaps(vs.amodal[v]);
+        }
       }
       if (pose.left)
         for (Camera& cam : vs.cameras) cam = mirroredCamera(cam);
@@ -213,23 +270,15 @@ PipelineStats runPipeline(PipelineInput& in) {
       // mirrored camera), then the sensor, which sees both (its second viewpoint rasterizes the
       // left hand's own mesh).
       const bool background = in.background.kind != BackgroundKind::kNone;
-      if (background) {
-        vs.backgrounds.resize(n);
-        for (size_t v = 0; v < n; ++v) {
-          vs.backgrounds[v] =
-              placeBackground(in.background, in.background_seed, pose.index, v, vs.cameras[v],
-                              pose.mesh.positions, pose.mesh.vertex_count);
-          drawBackground(vs.backgrounds[v], vs.cameras[v], vs.maps[v]);
-        }
-      }
       const bool sensor = in.sensor != nullptr;
-      if (sensor) {
-        if (vs.sensor_depth.size() < n) vs.sensor_depth.resize(n);
-        // The hand in its own frame (a left hand's own mesh, as its cameras are now mirrored).
-        SensorScene own{pose.mesh.positions, pose.mesh.normals,        pose.mesh.vertex_count,
-                        pose.mesh.indices,   pose.mesh.triangle_count, pose.mesh.part_ids};
+      // The scene in the hand's own frame (a left hand's own mesh, as its cameras are now
+      // mirrored), for the sensor's second viewpoint and the background's placement (against
+      // the hand and its object).
+      SensorScene own{pose.mesh.positions, pose.mesh.normals,        pose.mesh.vertex_count,
+                      pose.mesh.indices,   pose.mesh.triangle_count, pose.mesh.part_ids};
+      if (sensor || (background && pose.object)) {
         if (in.arm && !pose.left) {
-          own = scene;
+          own = hand_scene;
         } else if (in.arm) {
           armScene(*in.arm, pose.mesh.positions, pose.mesh.normals, vs.arm_own_positions,
                    vs.arm_own_normals);
@@ -237,6 +286,36 @@ PipelineStats runPipeline(PipelineInput& in) {
                  in.arm->vertexCount(),       in.arm->indices_mirrored.data(),
                  in.arm->triangleCount(),     in.arm->part_ids.data()};
         }
+        if (pose.object && !pose.left) {
+          own = scene;
+        } else if (pose.object) {
+          objectMesh(own_object, vs.object_own_mesh);
+          own = withObject(own, vs.object_own_mesh, vs.own_scene);
+        }
+      }
+      if (background) {
+        vs.backgrounds.resize(n);
+        // Placed against the hand's own mesh (and its object's, when it has one; the long arm's
+        // extension is not counted, as without an object).
+        const float* against = pose.mesh.positions;
+        size_t against_count = pose.mesh.vertex_count;
+        if (pose.object) {
+          const ObjectMesh& own_mesh = pose.left ? vs.object_own_mesh : vs.object_mesh;
+          vs.background_points.assign(pose.mesh.positions,
+                                      pose.mesh.positions + 3 * pose.mesh.vertex_count);
+          vs.background_points.insert(vs.background_points.end(), own_mesh.positions.begin(),
+                                      own_mesh.positions.end());
+          against = vs.background_points.data();
+          against_count = vs.background_points.size() / 3;
+        }
+        for (size_t v = 0; v < n; ++v) {
+          vs.backgrounds[v] = placeBackground(in.background, in.background_seed, pose.index, v,
+                                              vs.cameras[v], against, against_count);
+          drawBackground(vs.backgrounds[v], vs.cameras[v], vs.maps[v]);
+        }
+      }
+      if (sensor) {
+        if (vs.sensor_depth.size() < n) vs.sensor_depth.resize(n);
         for (size_t v = 0; v < n; ++v)
           applySensor(*in.sensor, in.sensor_seed, pose.index, v, vs.cameras[v], vs.maps[v], own,
                       vs.sensor, vs.sensor_depth[v]);
@@ -245,7 +324,8 @@ PipelineStats runPipeline(PipelineInput& in) {
         pose.views.push_back({&vs.cameras[v], &vs.maps[v], sensor ? &vs.sensor_depth[v] : nullptr,
                               background && vs.backgrounds[v].kind != BackgroundKind::kNone
                                   ? &vs.backgrounds[v]
-                                  : nullptr});
+                                  : nullptr,
+                              pose.object ? &vs.amodal[v].part : nullptr});
     }
     PoseFiles& files = ch.files[i];
     files = PoseFiles();

@@ -13,6 +13,7 @@
 #include "host/render/background.h"
 #include "host/render/camera_provider.h"
 #include "host/render/penetration.h"
+#include "host/render/scene_object.h"
 #include "host/sensor/sensor.h"
 #include "host/sinks/output_sink.h"
 
@@ -71,6 +72,10 @@ struct PipelineInput {
   // The long arm of every view (host/render/arm.h; built on the evaluator's topology), or null:
   // the views see the hand's mesh as it is.
   const ArmModel* arm = nullptr;
+  // An object in every pose's scene (host/render/scene_object.h), placed from (object_seed, pose
+  // index) against the hand's mesh at kPenetrationTess; kNone: the hand alone.
+  ObjectKind object = ObjectKind::kNone;
+  uint64_t object_seed = 0;
 };
 
 struct PipelineStats {

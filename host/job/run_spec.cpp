@@ -87,6 +87,8 @@ std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
   else if (opt.background.kind != BackgroundKind::kNone)
     r["background"] = {{"kind", backgroundNames()[size_t(opt.background.kind)]},
                        {"seed", opt.sensor_seed}};
+  if (opt.object != ObjectKind::kNone)
+    r["object"] = {{"kind", objectKindNames()[size_t(opt.object)]}, {"seed", opt.sensor_seed}};
   if (runArm(opt, profile) == ArmKind::kLong)
     r["arm"] = {{"kind", "long"}, {"length_mm", kArmLengthMm}};
   r["joint_order"] = opt.joint_order;

@@ -12,6 +12,7 @@
 #include "host/render/arm.h"
 #include "host/render/background.h"
 #include "host/render/camera_provider.h"
+#include "host/render/scene_object.h"
 #include "host/sensor/sensor.h"
 #include "host/sinks/output_records.h"
 #include "host/sinks/sinks.h"
@@ -45,6 +46,8 @@ struct RunSpec {
   BackgroundSpec background;
   // The arm of the views (host/render/arm.h): auto is long with sampled cameras.
   ArmKind arm = ArmKind::kAuto;
+  // An object in every pose's scene (host/render/scene_object.h), placed from sensor_seed.
+  ObjectKind object = ObjectKind::kNone;
   // The run directory: created if missing; this shard's slice of the poses; continue the run
   // it holds after its last complete pose, or replace the run it holds (host/job/run_dir.h).
   std::string out_dir;

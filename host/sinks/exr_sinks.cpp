@@ -73,7 +73,8 @@ public:
 private:
   void writeView(const std::string& path, const PoseView& view, const ExrPoseInfo& info) override {
     writeMapsExr(path, *view.maps, *view.camera, info, codec_, float_normals_, zip_level_,
-                 view.sensor ? view.sensor->data() : nullptr);
+                 view.sensor ? view.sensor->data() : nullptr,
+                 view.amodal_part ? view.amodal_part->data() : nullptr);
   }
 
   ExrCodec codec_;

@@ -134,6 +134,32 @@ void appendPenetration(std::string& out, const Penetration& p) {
   out += ']';
 }
 
+// "object": kind, placement, size_mm, centre_mm, rotation (object -> hand, row-major; its axis
+// is its z) and clearance_mm, in the hand's own frame.
+void appendObject(std::string& out, const SceneObject& o) {
+  out += ",\"object\":{\"kind\":";
+  appendJsonString(out, objectKindNames()[size_t(o.kind)]);
+  out += ",\"placement\":";
+  appendJsonString(out, objectPlacementNames()[size_t(o.placement)]);
+  const int sizes = o.kind == ObjectKind::kSphere ? 1 : o.kind == ObjectKind::kBox ? 3 : 2;
+  auto list = [&](const char* key, const double* v, int n) {
+    out += ",\"";
+    out += key;
+    out += "\":[";
+    for (int k = 0; k < n; ++k) {
+      if (k) out += ',';
+      appendDouble(out, v[k]);
+    }
+    out += ']';
+  };
+  list("size_mm", o.size, sizes);
+  list("centre_mm", o.centre, 3);
+  list("rotation", o.rotation, 9);
+  out += ",\"clearance_mm\":";
+  appendDouble(out, o.clearance_mm);
+  out += '}';
+}
+
 class ManifestSink final : public OutputSink {
 public:
   // Every view's camera, keypoints, visibility (against its depth map) and box are recorded
@@ -201,6 +227,7 @@ public:
     rec += ']';
     if (!pose.penetration) throw std::logic_error("manifest: the pipeline measured no penetration");
     appendPenetration(rec, *pose.penetration);
+    if (pose.object) appendObject(rec, *pose.object);
     if (run_.hand != HandSide::kRight)
       rec += pose.left ? ",\"side\":\"left\"" : ",\"side\":\"right\"";
     if (!pose.views.empty()) {

@@ -12,6 +12,7 @@
 #include "host/render/camera.h"
 #include "host/render/penetration.h"
 #include "host/render/raster.h"
+#include "host/render/scene_object.h"
 
 #include <cstddef>
 #include <memory>
@@ -72,6 +73,9 @@ struct PoseView {
   const std::vector<float>* sensor = nullptr;
   // The background surface drawn into the maps (host/render/background.h), or null.
   const BackgroundPlane* background = nullptr;
+  // With an object in the scene: the part map of the hand alone (nothing occluding it), the
+  // same size as maps->part; else null.
+  const std::vector<uint32_t>* amodal_part = nullptr;
 };
 
 // One evaluated pose, as the sinks see it (valid during writePose only).
@@ -94,6 +98,9 @@ struct PoseResult {
   // once per pose when a sink wantsPenetration(), else null. A left hand's is its right
   // hand's (the mirror image has the same depths).
   const Penetration* penetration = nullptr;
+  // The object in the pose's scene (host/render/scene_object.h) in the hand's own frame (a left
+  // hand's: mirrored), or null when the run has none.
+  const SceneObject* object = nullptr;
 };
 
 // What the sinks wrote for one pose, in sink order; the manifest sink lists it.
