@@ -213,6 +213,14 @@ TEST(ObjectRuns, SameObjectsForEveryBackEndThreadCountAndTessellation) {
   ASSERT_EQ(hs_test::runCli(base + "--backend tbb --threads 2 --out " + (dir / "t2")).status, 0);
   ASSERT_EQ(hs_test::runCli(base + "--backend serial --tess 16 --out " + (dir / "t16")).status, 0);
   EXPECT_EQ(hs_test::treeDifference(dir / "t1", dir / "t2"), "");
+  // Small chunks, and shards merged: the same bytes.
+  ASSERT_EQ(hs_test::runCli(base + "--backend tbb --chunk 3 --out " + (dir / "c3")).status, 0);
+  EXPECT_EQ(hs_test::treeDifference(dir / "t2", dir / "c3"), "");
+  for (const char* k : {"0/2", "1/2"})
+    ASSERT_EQ(
+        hs_test::runCli(base + "--backend tbb --shard " + k + " --out " + (dir / "sh")).status, 0);
+  ASSERT_EQ(hs_test::runCli("merge " + (dir / "sh")).status, 0);
+  EXPECT_EQ(hs_test::treeDifference(dir / "t2", dir / "sh"), "");
   const std::vector<nlohmann::json> a = hs_test::readManifestRecords(dir / "t1");
   const std::vector<nlohmann::json> c = hs_test::readManifestRecords(dir / "t16");
   ASSERT_EQ(a.size(), c.size());
@@ -225,6 +233,33 @@ TEST(ObjectRuns, SameObjectsForEveryBackEndThreadCountAndTessellation) {
     ASSERT_EQ(a.size(), d.size());
     for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i]["object"], d[i]["object"]) << i;
   }
+}
+
+// The sensor sees the object: on the object's pixels its depth is mostly valid and near the
+// clean depth (a time-of-flight model: noise of a few mm, invalid edges).
+TEST(ObjectRuns, TheSensorSeesTheObject) {
+  TempDir dir;
+  ASSERT_EQ(hs_test::runCli(gestures(dir / "s", "--object sphere --sensor kinect-azure")).status,
+            0);
+  size_t on_object = 0, near = 0;
+  for (const auto& entry : fs::directory_iterator((dir / "s") + "/maps")) {
+    if (entry.path().extension() != ".exr") continue;
+    const Maps m = readMaps(entry.path().string());
+    Imf::InputFile file(entry.path().c_str());
+    std::vector<float> sensor(m.z.size());
+    Imf::FrameBuffer fb;
+    fb.insert("Z.sensor", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(sensor.data()),
+                                     sizeof(float), sizeof(float) * size_t(m.w)));
+    file.setFrameBuffer(fb);
+    file.readPixels(file.header().dataWindow().min.y, file.header().dataWindow().max.y);
+    for (size_t p = 0; p < m.z.size(); ++p) {
+      if (m.part[p] != hs::objectPartId()) continue;
+      ++on_object;
+      near += sensor[p] > 0 && std::fabs(sensor[p] - m.z[p]) < 20;
+    }
+  }
+  ASSERT_GT(on_object, 1000u);
+  EXPECT_GT(near, on_object * 8 / 10) << near << " of " << on_object;
 }
 
 TEST(ObjectRuns, LeftHandsGetTheMirrorImage) {
