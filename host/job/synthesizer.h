@@ -11,6 +11,7 @@
 #include "host/render/background.h"
 #include "host/render/camera_provider.h"
 #include "host/render/penetration.h"
+#include "host/render/scene_object.h"
 #include "host/sensor/sensor.h"
 #include "host/sinks/array_sink.h"
 #include "host/sinks/output_sink.h"
@@ -69,10 +70,12 @@ public:
   // (notice() says so), an explicit "opencl" one throws hs::Error naming the fix; never hangs.
   // `background` is drawn into every view and `sensor` (null or ideal: none) applied to it, both
   // from sensor_seed, as `generate --background --sensor --sensor-seed` do; `arm` is the views'
-  // arm, as `generate --arm` (auto: long with sampled cameras).
+  // arm, as `generate --arm` (auto: long with sampled cameras); `object` is put into every
+  // pose's scene from sensor_seed, as `generate --object` (host/render/scene_object.h).
   void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
            const SensorModel* sensor = nullptr, uint64_t sensor_seed = 0,
-           const BackgroundSpec& background = BackgroundSpec(), ArmKind arm = ArmKind::kAuto);
+           const BackgroundSpec& background = BackgroundSpec(), ArmKind arm = ArmKind::kAuto,
+           ObjectKind object = ObjectKind::kNone);
 
 private:
   SynthesizerOptions options_;

@@ -43,6 +43,16 @@ public:
       for (size_t j = 0; j < J; ++j)
         std::memcpy(t_.keypoints_hand + (row * J + j) * 3, keypoints.hand + size_t(t_.order[j]) * 3,
                     3 * sizeof(float));
+    if (pose.object) {
+      const SceneObject& o = *pose.object;
+      if (t_.object_kind) t_.object_kind[row] = int8_t(o.kind);
+      if (t_.object_placement) t_.object_placement[row] = int8_t(o.placement);
+      if (t_.object_size) std::memcpy(t_.object_size + row * 3, o.size, sizeof o.size);
+      if (t_.object_centre) std::memcpy(t_.object_centre + row * 3, o.centre, sizeof o.centre);
+      if (t_.object_rotation)
+        std::memcpy(t_.object_rotation + row * 9, o.rotation, sizeof o.rotation);
+      if (t_.object_clearance) t_.object_clearance[row] = o.clearance_mm;
+    }
     if (t_.views == 0) return;
     if (pose.views.size() != t_.views)
       throw std::logic_error("array sink: pose has " + std::to_string(pose.views.size()) +
@@ -62,6 +72,11 @@ public:
       if (t_.part) {
         uint8_t* out = t_.part + rv * pixels;
         for (size_t p = 0; p < pixels; ++p) out[p] = uint8_t(maps.part[p]);
+      }
+      if (t_.part_amodal && pose.views[v].amodal_part) {
+        uint8_t* out = t_.part_amodal + rv * pixels;
+        const std::vector<uint32_t>& amodal = *pose.views[v].amodal_part;
+        for (size_t p = 0; p < pixels; ++p) out[p] = uint8_t(amodal[p]);
       }
       if (t_.camera_names) (*t_.camera_names)[rv] = cam.name;
       if (t_.intrinsics) {

@@ -34,6 +34,8 @@ struct ArrayTargets {
                                       // when the run has a sensor model)
   float* normal_maps = nullptr;       // count x K x H x W x 3, camera space (EXR N.X N.Y N.Z)
   uint8_t* part = nullptr;            // count x K x H x W, part ids (EXR part), 0 background
+  uint8_t* part_amodal = nullptr;     // count x K x H x W, the hand alone (EXR part.amodal;
+                                      // filled when the run has an object)
   double* keypoints_camera = nullptr; // count x K x J x 3, mm
   double* keypoints_2d = nullptr;     // count x K x J x 2, pixels; NaN when not in front
   uint8_t* visible = nullptr;         // count x K x J
@@ -41,6 +43,15 @@ struct ArrayTargets {
   double* extrinsics = nullptr;       // count x K x 4 x 4: camera_from_hand
   int32_t* bbox = nullptr;            // count x K x 4: x0 y0 x1 y1, or -1 x 4 (not in view)
   std::vector<std::string>* camera_names = nullptr; // count x K names, filled when not null
+  // The pose's object (host/render/scene_object.h; filled when the run has one), as the
+  // manifest's: kind and placement (objectKindNames(), objectPlacementNames() indices), size (3,
+  // unused 0), centre (3), rotation (3 x 3, object -> hand), clearance.
+  int8_t* object_kind = nullptr;      // count
+  int8_t* object_placement = nullptr; // count
+  double* object_size = nullptr;      // count x 3
+  double* object_centre = nullptr;    // count x 3
+  double* object_rotation = nullptr;  // count x 9
+  double* object_clearance = nullptr; // count
 };
 
 // The sink (ViewNeed::kAll when targets.views > 0). Writes only into `targets` (which must

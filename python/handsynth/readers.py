@@ -73,7 +73,9 @@ def read_maps(path):
     (H, W) uint32 (part_names(), 0 background), fx, fy, cx, cy, camera_from_hand (4, 4),
     pose_index, pose_id, profile, view, and `attributes` (every header attribute by name);
     from a run with a depth sensor (``generate --sensor``) also depth_sensor (H, W) float32 mm,
-    0 where the sensor measured nothing (channel Z.sensor).
+    0 where the sensor measured nothing (channel Z.sensor); from a run with an object
+    (``generate --object``) also part_amodal (H, W) uint32, the hand's part map with nothing
+    occluding it (channel part.amodal).
     """
     image = _handsynth.read_exr(os.fspath(path))
     ch = image["channels"]
@@ -86,6 +88,8 @@ def read_maps(path):
     }
     if "Z.sensor" in ch:
         out["depth_sensor"] = ch["Z.sensor"]
+    if "part.amodal" in ch:
+        out["part_amodal"] = ch["part.amodal"]
     for key, value in attrs.items():
         # handsynth:depth and handsynth:normals describe the maps in words: they stay in
         # `attributes` only.

@@ -23,6 +23,12 @@ and, from a run or a render with a depth sensor (``generate --sensor``, render={
                       nothing (holes, shadows, range, background)
     valid             (1, H, W) bool: depth_sensor > 0
 
+and, with an object in the scene (``generate --object``, render={"object": ...}):
+
+    part_amodal       (H, W) int64: the hand's part ids with nothing occluding it (the
+                      object's pixels in `part` have their own id, one past the background
+                      surface's)
+
 `transform`: a callable applied to each item (the dict) before it is yielded / returned.
 
 HandDataset serves what the directory holds: every key above from EXR maps; from depth files
@@ -74,7 +80,7 @@ def split_of(index, splits=None, seed=0):
 
 
 def _item(depth, normals, part, kp2, kpc, kp3, visible, intrinsics, extrinsics, bbox, index,
-          view, background_depth, left, pose, shape, depth_sensor=None):
+          view, background_depth, left, pose, shape, depth_sensor=None, part_amodal=None):
     item = {}
     if depth is not None:
         depth = np.array(depth, dtype=np.float32, copy=True)
@@ -89,6 +95,8 @@ def _item(depth, normals, part, kp2, kpc, kp3, visible, intrinsics, extrinsics, 
             np.moveaxis(np.asarray(normals, dtype=np.float32), -1, 0)))
     if part is not None:
         item["part"] = torch.from_numpy(np.asarray(part, dtype=np.int64))
+    if part_amodal is not None:
+        item["part_amodal"] = torch.from_numpy(np.asarray(part_amodal, dtype=np.int64))
     item.update({
         "keypoints_2d": torch.from_numpy(np.asarray(kp2, dtype=np.float32)),
         "keypoints_camera": torch.from_numpy(np.asarray(kpc, dtype=np.float32)),
@@ -166,11 +174,12 @@ class HandDataset(Dataset):
         index, v = self.items[i]
         record = self.records[index]
         view = record["views"][v]
-        depth = normals = part = depth_sensor = None
+        depth = normals = part = depth_sensor = part_amodal = None
         if self.maps == "exr":
             maps = readers.read_maps(f"{self.out_dir}/{view['file']}")
             depth, normals, part = maps["depth"], maps["normals"], maps["part"]
             depth_sensor = maps.get("depth_sensor")
+            part_amodal = maps.get("part_amodal")
         if depth_sensor is None and "depth_sensor_png16" in view:  # in 1 mm steps
             depth_sensor = readers.read_depth_png16(
                 f"{self.out_dir}/{view['depth_sensor_png16']}").astype(np.float32)
@@ -191,12 +200,13 @@ class HandDataset(Dataset):
         item = _item(depth, normals, part, kp2, view["keypoints_camera"],
                      record["keypoints_hand"], view["visible"], intrinsics, extrinsics, bbox,
                      index, v, self.background_depth, record.get("side", "right") == "left",
-                     pose, factors, depth_sensor)
+                     pose, factors, depth_sensor, part_amodal)
         return item if self.transform is None else self.transform(item)
 
 
 _RENDER_KEYS = {"cameras", "size", "height", "width", "views", "camera_setup", "fit",
-                "min_pixels", "camera_seed", "sensor", "sensor_seed", "background"}
+                "min_pixels", "camera_seed", "sensor", "sensor_seed", "background", "arm",
+                "object"}
 _MODES = ("uniform", "prior", "gestures", "sequence")
 
 
@@ -208,7 +218,8 @@ class SynthesizedDataset(IterableDataset):
     by a Synthesizer (its keyword arguments in `synthesizer`: profile, tess, backend, hand,
     joint_order; the back end defaults to "tbb", which works in any worker whatever the start
     method) with Synthesizer.render's camera options in `render` (cameras, height, width,
-    views, camera_setup, fit, min_pixels, camera_seed). Pose k is sample k of `seed`, the pose
+    views, camera_setup, fit, min_pixels, camera_seed; sensor, sensor_seed, background, arm,
+    object as Synthesizer.render takes them). Pose k is sample k of `seed`, the pose
     of global index k (its sampled cameras and side depend on k), and camera_seed defaults to
     `seed` as in generate, so with the same options an item equals what
     ``generate --sample MODE --seed SEED`` writes for pose k.
@@ -355,5 +366,6 @@ class SynthesizedDataset(IterableDataset):
                                  out["bbox"][i, v], first + i, v, self.background_depth,
                                  bool(out["left"][i]), drawn["poses"][i],
                                  np.ones(len(shape_factors())) if shapes is None else shapes[i],
-                                 out["depth_sensor"][i, v] if "depth_sensor" in out else None)
+                                 out["depth_sensor"][i, v] if "depth_sensor" in out else None,
+                                 out["part_amodal"][i, v] if "part_amodal" in out else None)
                     yield item if self.transform is None else self.transform(item)

@@ -14,6 +14,7 @@
 #include "host/render/camera.h"
 #include "host/render/keypoints.h"
 #include "host/render/penetration.h"
+#include "host/render/scene_object.h"
 #include "host/sensor/sensor.h"
 #include "host/util/error.h"
 
@@ -196,8 +197,10 @@ public:
                   std::optional<double> min_pixels, std::optional<uint64_t> camera_seed,
                   size_t first_index, uint64_t side_seed, bool meshes, bool penetration,
                   const std::optional<std::string>& sensor_spec, uint64_t sensor_seed,
-                  const std::string& background_name, const std::string& arm_name) {
+                  const std::string& background_name, const std::string& arm_name,
+                  const std::string& object_name) {
     ViewOptions v;
+    const ObjectKind object = parseObjectKind(object_name);
     const BackgroundSpec background = loadBackground(background_name);
     const ArmKind arm = parseArm(arm_name);
     // The sensor (a name or a sensor file), read before anything is rendered.
@@ -236,6 +239,19 @@ public:
     if (!sensor.ideal()) depth_sensor = newArray<float>({N, K, H, W});
     auto normal_maps = newArray<float>({N, K, H, W, 3});
     auto part = newArray<uint8_t>({N, K, H, W});
+    const bool with_object = object != ObjectKind::kNone;
+    py::array_t<uint8_t> part_amodal;
+    py::array_t<int8_t> object_kind, object_placement;
+    py::array_t<double> object_size, object_centre, object_rotation, object_clearance;
+    if (with_object) {
+      part_amodal = newArray<uint8_t>({N, K, H, W});
+      object_kind = newArray<int8_t>({N});
+      object_placement = newArray<int8_t>({N});
+      object_size = newArray<double>({N, 3});
+      object_centre = newArray<double>({N, 3});
+      object_rotation = newArray<double>({N, 3, 3});
+      object_clearance = newArray<double>({N});
+    }
     auto kp3 = newArray<float>({N, J, 3});
     auto kpc = newArray<double>({N, K, J, 3});
     auto kp2 = newArray<double>({N, K, J, 2});
@@ -256,6 +272,15 @@ public:
     if (!sensor.ideal()) t.depth_sensor = depth_sensor.mutable_data();
     t.normal_maps = normal_maps.mutable_data();
     t.part = part.mutable_data();
+    if (with_object) {
+      t.part_amodal = part_amodal.mutable_data();
+      t.object_kind = object_kind.mutable_data();
+      t.object_placement = object_placement.mutable_data();
+      t.object_size = object_size.mutable_data();
+      t.object_centre = object_centre.mutable_data();
+      t.object_rotation = object_rotation.mutable_data();
+      t.object_clearance = object_clearance.mutable_data();
+    }
     t.keypoints_hand = kp3.mutable_data();
     t.keypoints_camera = kpc.mutable_data();
     t.keypoints_2d = kp2.mutable_data();
@@ -274,7 +299,7 @@ public:
     Penetrations pen(N, penetration, t);
     {
       py::gil_scoped_release release;
-      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background, arm);
+      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background, arm, object);
     }
     warnIfForkedToTbb();
     py::dict d;
@@ -285,6 +310,20 @@ public:
     }
     d["normals"] = normal_maps;
     d["part"] = part;
+    if (with_object) {
+      d["part_amodal"] = part_amodal;
+      py::list kinds, placements;
+      for (py::ssize_t i = 0; i < N; ++i) {
+        kinds.append(objectKindNames()[size_t(object_kind.at(i))]);
+        placements.append(objectPlacementNames()[size_t(object_placement.at(i))]);
+      }
+      d["object_kind"] = kinds;
+      d["object_placement"] = placements;
+      d["object_size"] = object_size;
+      d["object_centre"] = object_centre;
+      d["object_rotation"] = object_rotation;
+      d["object_clearance"] = object_clearance;
+    }
     d["keypoints_3d"] = kp3;
     d["keypoints_camera"] = kpc;
     d["keypoints_2d"] = kp2;
@@ -386,6 +425,7 @@ py::dict renderDefaults() {
   d["sensor_seed"] = RunSpec().sensor_seed;
   d["background"] = RunSpec().background.name;
   d["arm"] = armNames()[size_t(RunSpec().arm)];
+  d["object"] = objectKindNames()[size_t(RunSpec().object)];
   return d;
 }
 
@@ -451,7 +491,7 @@ void registerSynthesizer(py::module_& m) {
            py::arg("min_pixels") = py::none(), py::arg("camera_seed") = py::none(),
            argFrom(r, "first_index"), argFrom(r, "side_seed"), argFrom(r, "meshes"),
            argFrom(r, "penetration"), py::arg("sensor") = py::none(), argFrom(r, "sensor_seed"),
-           argFrom(r, "background"), argFrom(r, "arm"),
+           argFrom(r, "background"), argFrom(r, "arm"), argFrom(r, "object"),
            docstring(
                "Rendered views of the poses: fixed cameras, or views= sampled ones per pose.",
                {kPosesDoc,
@@ -489,14 +529,20 @@ void registerSynthesizer(py::module_& m) {
                 {"arm", "the arm in the views: \"long\" (the forearm continued out of the "
                         "frame), \"stub\" (the profile's forearm and its end dome) or "
                         "\"auto\" (long with views=, stub with fixed cameras), as generate "
-                        "--arm"}},
+                        "--arm"},
+                {"object", "an object in every pose's scene: \"none\", \"sphere\", "
+                           "\"cylinder\", \"box\", \"capsule\" or \"mixed\", placed from "
+                           "sensor_seed, as generate --object"}},
                "a dict: depth (N, K, H, W) float32 mm (+inf background), normals (N, K, H, "
                "W, 3), part (N, K, H, W) uint8, keypoints_3d (N, 21, 3), keypoints_camera (N, "
                "K, 21, 3), keypoints_2d (N, K, 21, 2), visible (N, K, 21), intrinsics (N, K, "
                "3, 3), extrinsics (N, K, 4, 4), bbox (N, K, 4) int32, left (N,), camera_names "
                "(N lists of K), with a sensor depth_sensor (N, K, H, W) float32 mm (0 "
                "invalid) and valid (N, K, H, W) bool, with meshes=True vertices and "
-               "mesh_normals, with penetration=True " +
+               "mesh_normals, with an object part_amodal (N, K, H, W) uint8 (the hand alone), "
+               "object_kind and object_placement (N names), object_size (N, 3), "
+               "object_centre (N, 3), object_rotation (N, 3, 3), object_clearance (N,), with "
+               "penetration=True " +
                    std::string(kPenetrationResult))
                .c_str());
   m.def(

@@ -412,6 +412,49 @@ def test_render_with_a_sensor_equals_generate_with_it(cli, source_dir, tmp_path)
     assert streamed["valid"].dtype == torch.bool and streamed["valid"].any()
 
 
+def test_render_object_equals_generate_object(cli, source_dir, tmp_path):
+    """render(object=...) gives generate --object's maps, amodal part maps and object records;
+    HandDataset's and SynthesizedDataset's items carry part_amodal."""
+    poses_csv = os.path.join(source_dir, "data", "gestures.csv")
+    out_dir = tmp_path / "run"
+    cli("generate", "--poses", poses_csv, "--out", out_dir, "--camera", "palm", "--size",
+        "96x80", "--mesh", "none", "--maps", "exr", "--backend", "tbb", "--object", "mixed",
+        "--sensor-seed", "4", "--quiet")
+    records = handsynth.read_manifest(out_dir)
+    dofs = handsynth.dofs()
+    poses = np.array([[r["dofs"][d] for d in dofs] for r in records], dtype=np.float32)
+    synth = handsynth.Synthesizer(backend="tbb")
+    out = synth.render(poses, cameras="palm", height=80, width=96, object="mixed", sensor_seed=4)
+    plain = synth.render(poses, cameras="palm", height=80, width=96)
+    assert "part_amodal" not in plain
+    object_id = handsynth.part_names().__len__() + 1
+    assert (out["part"] == object_id).any()
+    assert np.array_equal(out["part_amodal"], plain["part"])
+    for i, record in enumerate(records):
+        maps = handsynth.read_maps(os.path.join(out_dir, record["views"][0]["file"]))
+        assert out["depth"][i, 0].tobytes() == maps["depth"].tobytes()
+        assert np.array_equal(out["part"][i, 0], maps["part"])
+        assert np.array_equal(out["part_amodal"][i, 0], maps["part_amodal"])
+        o = record["object"]
+        assert out["object_kind"][i] == o["kind"]
+        assert out["object_placement"][i] == o["placement"]
+        size = np.zeros(3)
+        size[:len(o["size_mm"])] = o["size_mm"]
+        assert np.array_equal(out["object_size"][i], size)
+        assert np.array_equal(out["object_centre"][i], o["centre_mm"])
+        assert np.array_equal(out["object_rotation"][i].ravel(), o["rotation"])
+        assert out["object_clearance"][i] == o["clearance_mm"]
+    from handsynth.torch import HandDataset, SynthesizedDataset
+    item = HandDataset(out_dir)[0]
+    assert np.array_equal(item["part_amodal"].numpy(), plain["part"][0, 0])
+    synthesized = SynthesizedDataset(2, seed=3, render={"cameras": "palm", "height": 64,
+                                                        "width": 64, "object": "sphere"})
+    for item in synthesized:
+        assert item["part_amodal"].shape == (64, 64)
+    with pytest.raises(ValueError, match="unknown object 'teapot'"):
+        synth.render(poses[:1], cameras="palm", object="teapot")
+
+
 def test_render_arm_equals_generate_arm(cli, source_dir, tmp_path):
     """render(arm=...) gives generate --arm's maps; with sampled cameras the default is the long
     arm, which differs from the stub at forearm pixels only."""
