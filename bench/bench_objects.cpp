@@ -1,10 +1,12 @@
 // The object stage (host/render/scene_object.h) per kind, against what a view costs without
 // it: placing one object against the hand (the hand evaluated again at T = 16, then the
 // placement's walk) and rasterizing the view with the object and the hand alone again (the
-// amodal part map), against rasterizing the default hand (T = 8) at 256 x 256 alone. One pose
+// amodal part map), and a grasp (the fingers closed onto the object), against rasterizing the
+// default hand (T = 8) at 256 x 256 alone. One pose
 // per iteration, one thread, a palm-side camera. Compare within one run: Object/<stage>/<kind>
 // over Object/RasterHand.
 #include "host/eval/posed_mesh.h"
+#include "host/job/grasp.h"
 #include "host/job/pipeline.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
@@ -108,6 +110,22 @@ void BM_ObjectRasterScene(benchmark::State& state) {
   state.SetLabel(hs::objectKindNames()[size_t(kind)]);
 }
 
+// A grasp (host/job/grasp.h): the hand opened, the object placed, the fingers closed onto it.
+void BM_ObjectGrasp(benchmark::State& state) {
+  const Scene& s = scene();
+  static const std::shared_ptr<const hs::HandPenetrationModel> pen =
+      hs::handPenetrationModel(s.prof);
+  static const hs::GraspModel model = hs::makeGraspModel(s.prof, pen->topo);
+  const hs::ObjectKind kind = hs::ObjectKind(state.range(0));
+  size_t pose = 0;
+  for (auto _ : state) {
+    std::vector<float> p(s.prof.rest.begin(), s.prof.rest.end());
+    const hs::SceneObject o = hs::graspObject(kind, 1, pose++, s.prof, s.prof.rig, model, p.data());
+    benchmark::DoNotOptimize(o.gap_mm[0]);
+  }
+  state.SetLabel(hs::objectKindNames()[size_t(kind)]);
+}
+
 void kinds(benchmark::internal::Benchmark* b) {
   for (hs::ObjectKind k : {hs::ObjectKind::kSphere, hs::ObjectKind::kCylinder, hs::ObjectKind::kBox,
                            hs::ObjectKind::kCapsule})
@@ -116,5 +134,6 @@ void kinds(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_ObjectPlace)->Name("Object/Place")->Apply(kinds);
 BENCHMARK(BM_ObjectRasterScene)->Name("Object/RasterScene")->Apply(kinds);
+BENCHMARK(BM_ObjectGrasp)->Name("Object/Grasp")->Apply(kinds);
 
 } // namespace

@@ -429,6 +429,10 @@ int main(int argc, char** argv) {
                    "capsule or mixed (one drawn per pose), of sampled size, against the palm, "
                    "in front of it or beside the hand (docs/scenes.md); the views see it")
       ->check(oneOf(hs::objectKindNames()));
+  generate->add_flag("--grasp", gen.grasp,
+                     "With --object: open each pose's fingers, put the object against the palm "
+                     "and close every finger until it touches it (docs/scenes.md); the manifest's "
+                     "dofs are the closed poses");
   std::string arm = "auto";
   generate
       ->add_option("--arm", arm,

@@ -1,4 +1,5 @@
 #include "host/job/generate.h"
+#include "host/job/grasp.h"
 
 #include "host/job/assembly.h"
 #include "host/job/interrupt.h"
@@ -68,15 +69,21 @@ std::string backgroundRecord(const RunSpec& spec) {
 // dataset.json's "object" (empty without one).
 std::string objectRecord(const RunSpec& spec) {
   if (spec.object == ObjectKind::kNone) return "";
+  char tolerance[32];
+  std::snprintf(tolerance, sizeof tolerance, "%g", kGraspToleranceMm);
   return ",\"object\":{\"kind\":\"" + objectKindNames()[size_t(spec.object)] +
          "\",\"seed\":" + std::to_string(spec.sensor_seed) +
+         ",\"grasp\":" + (spec.grasp ? "true" : "false") +
          ",\"part_id\":" + std::to_string(objectPartId()) +
          ",\"description\":\"a rigid primitive in every pose's scene, its pixels part part_id in "
          "the part map; each pose record's object gives it (kind, placement, size_mm, centre_mm "
          "and rotation in the hand's frame, clearance_mm from the hand's surface); the maps' "
          "part.amodal channel is the hand's part map with nothing occluding it; visibility "
          "counts the object as an occluder; boxes and framing are the hand's; the meshes are the "
-         "hand's\"}";
+         "hand's; with grasp the fingers were closed onto it: the pose records' dofs are the "
+         "closed poses and object.contacts gives each finger's (thumb .. little) nearest point "
+         "and its gap_mm to the surface, touching within tolerance_mm\",\"tolerance_mm\":" +
+         tolerance + "}";
 }
 
 // dataset.json's "arm" (empty with the stub).
@@ -176,6 +183,7 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   input.arm = parts.arm.get();
   input.object = spec.object;
   input.object_seed = spec.sensor_seed;
+  input.grasp = spec.grasp;
   SinkTotals totals;
   const PipelineStats stats = runAndFinish(input, parts, totals);
   progress.update(stats.poses, true);

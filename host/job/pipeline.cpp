@@ -1,6 +1,7 @@
 #include "host/job/pipeline.h"
 
 #include "host/eval/posed_mesh.h"
+#include "host/job/grasp.h"
 #include "host/job/interrupt.h"
 #include "host/poses/random_poses.h"
 #include "host/render/penetration.h"
@@ -37,7 +38,8 @@ constexpr size_t kChunksInFlight = 3;
 struct Chunk {
   size_t first = 0; // global index of the first pose
   PoseBatch poses;
-  std::vector<HsRig> rigs; // per pose when the poses carry shapes, else empty
+  std::vector<HsRig> rigs;          // per pose when the poses carry shapes, else empty
+  std::vector<SceneObject> objects; // per pose when grasping (the right hand's frame), else empty
   PosedBatch posed;
   std::vector<PoseFiles> files; // per pose, filled by the sinks
   std::vector<unsigned long long> bytes;
@@ -154,6 +156,10 @@ PipelineStats runPipeline(PipelineInput& in) {
     object_model = penetration      ? penetration
                    : in.penetration ? in.penetration
                                     : handPenetrationModel(*in.profile);
+  std::unique_ptr<const GraspModel> grasp_model;
+  if (in.grasp && object_model)
+    grasp_model =
+        std::make_unique<const GraspModel>(makeGraspModel(*in.profile, object_model->topo));
 
   std::vector<std::unique_ptr<Chunk>> pool;
   tbb::concurrent_bounded_queue<Chunk*> free_chunks;
@@ -208,7 +214,11 @@ PipelineStats runPipeline(PipelineInput& in) {
     // tessellation, evaluated again on the serial evaluator (the same bits for any --tess and back
     // end); the sinks get it in the hand's own frame.
     SceneObject object, own_object;
-    if (object_model) {
+    if (!ch.objects.empty()) {
+      object = ch.objects[i];
+      own_object = pose.left ? object.mirrored() : object;
+      pose.object = &own_object;
+    } else if (object_model) {
       const PosedBatch hand16 = posedMesh(*pose.rig, *object_model->topo, pose.dofs_file);
       object = placeObject(in.object, in.object_seed, pose.index, hand16.positions.data(),
                            object_model->topo->vertex_count, hand16.jointsOf(0));
@@ -387,6 +397,16 @@ PipelineStats runPipeline(PipelineInput& in) {
           ch->rigs.resize(n);
           tbb::parallel_for(size_t(0), n, [&](size_t i) {
             ch->rigs[i] = shapedRig(*in.profile, ch->poses.shape(i));
+          });
+        }
+        ch->objects.clear();
+        if (grasp_model) {
+          // Each pose's fingers closed onto its object (the pose changed in place).
+          ch->objects.resize(n);
+          tbb::parallel_for(size_t(0), n, [&](size_t i) {
+            ch->objects[i] = graspObject(in.object, in.object_seed, ch->first + i, *in.profile,
+                                         ch->rigs.empty() ? in.profile->rig : ch->rigs[i],
+                                         *grasp_model, ch->poses.pose(i));
           });
         }
         const RigSpan rigs =

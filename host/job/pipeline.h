@@ -76,6 +76,9 @@ struct PipelineInput {
   // index) against the hand's mesh at kPenetrationTess; kNone: the hand alone.
   ObjectKind object = ObjectKind::kNone;
   uint64_t object_seed = 0;
+  // With an object: close each pose's fingers onto it (host/job/grasp.h); the poses the sinks
+  // see are the closed ones.
+  bool grasp = false;
 };
 
 struct PipelineStats {

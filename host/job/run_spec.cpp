@@ -34,6 +34,8 @@ void RunSpec::validate() const {
   if (opt.outputs.sensor_depth != !opt.sensor.ideal())
     throw std::logic_error("RunSpec: outputs.sensor_depth must be set exactly when the sensor is "
                            "not ideal");
+  if (opt.grasp && opt.object == ObjectKind::kNone)
+    throw Error("--grasp closes the fingers onto an object: give --object too");
   if (opt.resume && opt.overwrite)
     throw Error("--resume and --overwrite: continue the run, or replace it, not both");
   if (!opt.sample && !isRegularFile(opt.poses_path) && (opt.resume || opt.shard.sharded()))
@@ -88,7 +90,9 @@ std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
     r["background"] = {{"kind", backgroundNames()[size_t(opt.background.kind)]},
                        {"seed", opt.sensor_seed}};
   if (opt.object != ObjectKind::kNone)
-    r["object"] = {{"kind", objectKindNames()[size_t(opt.object)]}, {"seed", opt.sensor_seed}};
+    r["object"] = {{"kind", objectKindNames()[size_t(opt.object)]},
+                   {"seed", opt.sensor_seed},
+                   {"grasp", opt.grasp}};
   if (runArm(opt, profile) == ArmKind::kLong)
     r["arm"] = {{"kind", "long"}, {"length_mm", kArmLengthMm}};
   r["joint_order"] = opt.joint_order;

@@ -41,7 +41,10 @@ size_t Synthesizer::viewCount(const ViewOptions& views) const {
 
 void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
                       const SensorModel* sensor, uint64_t sensor_seed,
-                      const BackgroundSpec& background, ArmKind arm, ObjectKind object) {
+                      const BackgroundSpec& background, ArmKind arm, ObjectKind object,
+                      bool grasp) {
+  if (grasp && object == ObjectKind::kNone)
+    throw Error("grasp= closes the fingers onto an object: give object= too");
   if (targets.first != poses.first_index || targets.count != poses.count)
     throw std::logic_error("synthesizer: targets do not match the poses");
   std::unique_ptr<CameraProvider> cameras;
@@ -88,6 +91,7 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
   input.background_seed = sensor_seed;
   input.object = object;
   input.object_seed = sensor_seed;
+  input.grasp = grasp;
   if (views && resolveArm(arm, views->views > 0, hasForearm(*profile_)) == ArmKind::kLong) {
     if (!arm_) {
       const PosedBatch rest = posedMesh(*profile_, *topo_, profile_->rest.data());

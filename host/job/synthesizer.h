@@ -71,11 +71,12 @@ public:
   // `background` is drawn into every view and `sensor` (null or ideal: none) applied to it, both
   // from sensor_seed, as `generate --background --sensor --sensor-seed` do; `arm` is the views'
   // arm, as `generate --arm` (auto: long with sampled cameras); `object` is put into every
-  // pose's scene from sensor_seed, as `generate --object` (host/render/scene_object.h).
+  // pose's scene from sensor_seed, as `generate --object` (host/render/scene_object.h), and with
+  // `grasp` the fingers closed onto it, as `generate --grasp` (host/job/grasp.h).
   void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
            const SensorModel* sensor = nullptr, uint64_t sensor_seed = 0,
            const BackgroundSpec& background = BackgroundSpec(), ArmKind arm = ArmKind::kAuto,
-           ObjectKind object = ObjectKind::kNone);
+           ObjectKind object = ObjectKind::kNone, bool grasp = false);
 
 private:
   SynthesizerOptions options_;

@@ -239,6 +239,7 @@ SceneObject SceneObject::mirrored() const {
   // x mirrored too (every primitive is symmetric in its x): R' = M R M keeps det R' = +1.
   SceneObject m = *this;
   m.centre[0] = -centre[0];
+  for (int c = 0; c < 5; ++c) m.contact[c][0] = -contact[c][0];
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       m.rotation[3 * i + j] = rotation[3 * i + j] * ((i == 0) != (j == 0) ? -1.0 : 1.0);
@@ -246,7 +247,7 @@ SceneObject SceneObject::mirrored() const {
 }
 
 SceneObject placeObject(ObjectKind kind, uint64_t seed, size_t pose, const float* hand,
-                        size_t vertex_count, const float* joints) {
+                        size_t vertex_count, const float* joints, bool grasp) {
   SceneObject o;
   if (kind == ObjectKind::kNone) return o;
   const uint64_t key = objectKey(seed, pose);
@@ -270,7 +271,7 @@ SceneObject placeObject(ObjectKind kind, uint64_t seed, size_t pose, const float
     break;
   }
   uniformRotation(u(kRot0), u(kRot0 + 1), u(kRot0 + 2), o.rotation);
-  o.placement = ObjectPlacement(std::min(2, int(u(kPlace) * 3)));
+  o.placement = grasp ? ObjectPlacement::kPalm : ObjectPlacement(std::min(2, int(u(kPlace) * 3)));
 
   // The palm's frame from the keypoints (MediaPipe: 0 wrist, 5 index MCP, 9 middle MCP, 13 ring
   // MCP, 17 little MCP): its centre, its palmar normal (the back of a right hand at rest is +y),
@@ -281,7 +282,7 @@ SceneObject placeObject(ObjectKind kind, uint64_t seed, size_t pose, const float
   const V3 palmar = normalized(cross(i5 - w, l17 - w));
   const V3 radial = normalized(i5 - l17);
   V3 dir = palmar;
-  double lo = 0, hi = 2;
+  double lo = 0, hi = grasp ? 1 : 2;
   if (o.placement == ObjectPlacement::kFront) lo = 10, hi = 60;
   if (o.placement == ObjectPlacement::kSide) {
     lo = 5, hi = 40;

@@ -36,6 +36,13 @@ struct SceneObject {
   double centre[3] = {0, 0, 0}; // hand space, mm
   double rotation[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}; // object -> hand, row-major; axis: its z
   double clearance_mm = 0; // the drawn distance from the hand's surface (its vertices)
+  // A grasp (host/job/grasp.h): the fingers were closed onto the object. Per chain (thumb,
+  // index, middle, ring, little): whether it touches (its nearest vertex within kGraspToleranceMm
+  // of the object's surface), that vertex (hand space) and its distance to the surface (mm).
+  bool grasp = false;
+  bool touching[5] = {false, false, false, false, false};
+  double contact[5][3] = {};
+  double gap_mm[5] = {0, 0, 0, 0, 0};
 
   // Signed distance (mm) from a hand-space point to the primitive's surface: negative inside.
   // Exact (the closed-form distance of each primitive), 1-Lipschitz.
@@ -48,8 +55,10 @@ struct SceneObject {
 // vertices are `hand` (hand space, 3 floats per vertex, the right hand's frame) with the 21
 // keypoints `joints` (MediaPipe order, same frame), from counters seeded by (seed, pose).
 // The object's surface ends `clearance_mm` from the nearest hand vertex (to 0.01 mm).
+// grasp: placed against the palm (placement palm) at a clearance of 0-1 mm, for the fingers to
+// close onto.
 SceneObject placeObject(ObjectKind kind, uint64_t seed, size_t pose, const float* hand,
-                        size_t vertex_count, const float* joints);
+                        size_t vertex_count, const float* joints, bool grasp = false);
 
 // The object's triangle mesh (hand space): positions and outward unit normals (3 floats per
 // vertex each), triangles counter-clockwise seen from outside; flat faces have their own

@@ -52,6 +52,16 @@ public:
       if (t_.object_rotation)
         std::memcpy(t_.object_rotation + row * 9, o.rotation, sizeof o.rotation);
       if (t_.object_clearance) t_.object_clearance[row] = o.clearance_mm;
+      for (size_t c = 0; c < 5; ++c) {
+        if (t_.object_contacts)
+          for (size_t x = 0; x < 3; ++x)
+            t_.object_contacts[(row * 5 + c) * 3 + x] = o.contact[c][x];
+        if (t_.object_gaps) t_.object_gaps[row * 5 + c] = o.gap_mm[c];
+        if (t_.object_touching) t_.object_touching[row * 5 + c] = o.touching[c] ? 1 : 0;
+      }
+      if (t_.grasp_dofs)
+        std::memcpy(t_.grasp_dofs + row * size_t(kNumDofs), pose.dofs_file,
+                    size_t(kNumDofs) * sizeof(float));
     }
     if (t_.views == 0) return;
     if (pose.views.size() != t_.views)

@@ -52,6 +52,12 @@ struct ArrayTargets {
   double* object_centre = nullptr;    // count x 3
   double* object_rotation = nullptr;  // count x 9
   double* object_clearance = nullptr; // count
+  // A grasp's (SceneObject::grasp): per chain, thumb .. little, the contact point (hand space),
+  // its gap (mm) and whether it touches; and the closed pose (file units).
+  double* object_contacts = nullptr;  // count x 5 x 3
+  double* object_gaps = nullptr;      // count x 5
+  uint8_t* object_touching = nullptr; // count x 5
+  float* grasp_dofs = nullptr;        // count x kNumDofs
 };
 
 // The sink (ViewNeed::kAll when targets.views > 0). Writes only into `targets` (which must

@@ -157,6 +157,22 @@ void appendObject(std::string& out, const SceneObject& o) {
   list("rotation", o.rotation, 9);
   out += ",\"clearance_mm\":";
   appendDouble(out, o.clearance_mm);
+  if (o.grasp) {
+    // Per chain, thumb .. little: the nearest vertex, its gap and whether it touches.
+    out += ",\"contacts\":[";
+    for (int c = 0; c < 5; ++c) {
+      if (c) out += ',';
+      out += "{\"point_mm\":[";
+      for (int x = 0; x < 3; ++x) {
+        if (x) out += ',';
+        appendDouble(out, o.contact[c][x]);
+      }
+      out += "],\"gap_mm\":";
+      appendDouble(out, o.gap_mm[c]);
+      out += o.touching[c] ? ",\"touching\":true}" : ",\"touching\":false}";
+    }
+    out += ']';
+  }
   out += '}';
 }
 

@@ -105,4 +105,6 @@ class Synthesizer:
         sensor_seed: int = 0,
         background: str = "none",
         arm: str = "auto",
+        object: str = "none",
+        grasp: bool = False,
     ) -> Dict[str, Any]: ...

@@ -206,7 +206,7 @@ class HandDataset(Dataset):
 
 _RENDER_KEYS = {"cameras", "size", "height", "width", "views", "camera_setup", "fit",
                 "min_pixels", "camera_seed", "sensor", "sensor_seed", "background", "arm",
-                "object"}
+                "object", "grasp"}
 _MODES = ("uniform", "prior", "gestures", "sequence")
 
 
@@ -219,7 +219,8 @@ class SynthesizedDataset(IterableDataset):
     joint_order; the back end defaults to "tbb", which works in any worker whatever the start
     method) with Synthesizer.render's camera options in `render` (cameras, height, width,
     views, camera_setup, fit, min_pixels, camera_seed; sensor, sensor_seed, background, arm,
-    object as Synthesizer.render takes them). Pose k is sample k of `seed`, the pose
+    object, grasp as Synthesizer.render takes them; with grasp an item's dofs are the closed
+    pose). Pose k is sample k of `seed`, the pose
     of global index k (its sampled cameras and side depend on k), and camera_seed defaults to
     `seed` as in generate, so with the same options an item equals what
     ``generate --sample MODE --seed SEED`` writes for pose k.
@@ -364,7 +365,8 @@ class SynthesizedDataset(IterableDataset):
                                  out["keypoints_3d"][i], out["visible"][i, v],
                                  out["intrinsics"][i, v], out["extrinsics"][i, v],
                                  out["bbox"][i, v], first + i, v, self.background_depth,
-                                 bool(out["left"][i]), drawn["poses"][i],
+                                 bool(out["left"][i]),
+                                 out["poses"][i] if "poses" in out else drawn["poses"][i],
                                  np.ones(len(shape_factors())) if shapes is None else shapes[i],
                                  out["depth_sensor"][i, v] if "depth_sensor" in out else None,
                                  out["part_amodal"][i, v] if "part_amodal" in out else None)

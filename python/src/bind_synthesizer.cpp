@@ -198,7 +198,7 @@ public:
                   size_t first_index, uint64_t side_seed, bool meshes, bool penetration,
                   const std::optional<std::string>& sensor_spec, uint64_t sensor_seed,
                   const std::string& background_name, const std::string& arm_name,
-                  const std::string& object_name) {
+                  const std::string& object_name, bool grasp) {
     ViewOptions v;
     const ObjectKind object = parseObjectKind(object_name);
     const BackgroundSpec background = loadBackground(background_name);
@@ -243,6 +243,9 @@ public:
     py::array_t<uint8_t> part_amodal;
     py::array_t<int8_t> object_kind, object_placement;
     py::array_t<double> object_size, object_centre, object_rotation, object_clearance;
+    py::array_t<double> object_contacts, object_gaps;
+    py::array_t<bool> object_touching;
+    py::array_t<float> grasp_dofs;
     if (with_object) {
       part_amodal = newArray<uint8_t>({N, K, H, W});
       object_kind = newArray<int8_t>({N});
@@ -251,6 +254,12 @@ public:
       object_centre = newArray<double>({N, 3});
       object_rotation = newArray<double>({N, 3, 3});
       object_clearance = newArray<double>({N});
+      if (grasp) {
+        object_contacts = newArray<double>({N, 5, 3});
+        object_gaps = newArray<double>({N, 5});
+        object_touching = newArray<bool>({N, 5});
+        grasp_dofs = newArray<float>({N, py::ssize_t(kNumDofs)});
+      }
     }
     auto kp3 = newArray<float>({N, J, 3});
     auto kpc = newArray<double>({N, K, J, 3});
@@ -280,6 +289,12 @@ public:
       t.object_centre = object_centre.mutable_data();
       t.object_rotation = object_rotation.mutable_data();
       t.object_clearance = object_clearance.mutable_data();
+      if (grasp) {
+        t.object_contacts = object_contacts.mutable_data();
+        t.object_gaps = object_gaps.mutable_data();
+        t.object_touching = reinterpret_cast<uint8_t*>(object_touching.mutable_data());
+        t.grasp_dofs = grasp_dofs.mutable_data();
+      }
     }
     t.keypoints_hand = kp3.mutable_data();
     t.keypoints_camera = kpc.mutable_data();
@@ -299,7 +314,7 @@ public:
     Penetrations pen(N, penetration, t);
     {
       py::gil_scoped_release release;
-      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background, arm, object);
+      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background, arm, object, grasp);
     }
     warnIfForkedToTbb();
     py::dict d;
@@ -323,6 +338,12 @@ public:
       d["object_centre"] = object_centre;
       d["object_rotation"] = object_rotation;
       d["object_clearance"] = object_clearance;
+      if (grasp) {
+        d["poses"] = grasp_dofs;
+        d["contacts"] = object_contacts;
+        d["contact_gaps"] = object_gaps;
+        d["touching"] = object_touching;
+      }
     }
     d["keypoints_3d"] = kp3;
     d["keypoints_camera"] = kpc;
@@ -426,6 +447,7 @@ py::dict renderDefaults() {
   d["background"] = RunSpec().background.name;
   d["arm"] = armNames()[size_t(RunSpec().arm)];
   d["object"] = objectKindNames()[size_t(RunSpec().object)];
+  d["grasp"] = RunSpec().grasp;
   return d;
 }
 
@@ -491,7 +513,7 @@ void registerSynthesizer(py::module_& m) {
            py::arg("min_pixels") = py::none(), py::arg("camera_seed") = py::none(),
            argFrom(r, "first_index"), argFrom(r, "side_seed"), argFrom(r, "meshes"),
            argFrom(r, "penetration"), py::arg("sensor") = py::none(), argFrom(r, "sensor_seed"),
-           argFrom(r, "background"), argFrom(r, "arm"), argFrom(r, "object"),
+           argFrom(r, "background"), argFrom(r, "arm"), argFrom(r, "object"), argFrom(r, "grasp"),
            docstring(
                "Rendered views of the poses: fixed cameras, or views= sampled ones per pose.",
                {kPosesDoc,
@@ -532,7 +554,8 @@ void registerSynthesizer(py::module_& m) {
                         "--arm"},
                 {"object", "an object in every pose's scene: \"none\", \"sphere\", "
                            "\"cylinder\", \"box\", \"capsule\" or \"mixed\", placed from "
-                           "sensor_seed, as generate --object"}},
+                           "sensor_seed, as generate --object"},
+                {"grasp", "with object=: close the fingers onto it, as generate --grasp"}},
                "a dict: depth (N, K, H, W) float32 mm (+inf background), normals (N, K, H, "
                "W, 3), part (N, K, H, W) uint8, keypoints_3d (N, 21, 3), keypoints_camera (N, "
                "K, 21, 3), keypoints_2d (N, K, 21, 2), visible (N, K, 21), intrinsics (N, K, "
@@ -542,6 +565,8 @@ void registerSynthesizer(py::module_& m) {
                "mesh_normals, with an object part_amodal (N, K, H, W) uint8 (the hand alone), "
                "object_kind and object_placement (N names), object_size (N, 3), "
                "object_centre (N, 3), object_rotation (N, 3, 3), object_clearance (N,), with "
+               "grasp=True poses (N, 26) float32 (the closed poses), contacts (N, 5, 3), "
+               "contact_gaps (N, 5) and touching (N, 5) bool (thumb .. little), with "
                "penetration=True " +
                    std::string(kPenetrationResult))
                .c_str());

@@ -4,6 +4,8 @@
 // same whatever the back end, thread count and tessellation, a left hand gets the mirror image,
 // and the object is recorded (a resume with another is refused).
 #include "host/eval/posed_mesh.h"
+#include "host/model/dofs.h"
+#include "host/poses/pose_io.h"
 #include "host/render/scene_object.h"
 #include "host/sinks/output_sink.h"
 #include "tests/test_support.h"
@@ -285,6 +287,53 @@ TEST(ObjectRuns, LeftHandsGetTheMirrorImage) {
         ASSERT_EQ(x.amodal[p], y.amodal[q]) << name << " " << row << "," << col;
       }
   }
+}
+
+// --grasp: the manifest's dofs are the closed poses (changed from the file's), within limits,
+// its object records the contacts, the same for one or two threads and any back end; without
+// --object it is refused before anything is written.
+TEST(ObjectRuns, GraspRunsRecordTheClosedPosesAndContacts) {
+  TempDir dir;
+  const std::string base = "generate --poses " + hs_test::dataFile("gestures.csv") +
+                           " --object mixed --grasp --camera palm --mesh none --quiet ";
+  ASSERT_EQ(hs_test::runCli(base + "--backend tbb --threads 1 --out " + (dir / "a")).status, 0);
+  ASSERT_EQ(hs_test::runCli(base + "--backend tbb --threads 2 --out " + (dir / "b")).status, 0);
+  EXPECT_EQ(hs_test::treeDifference(dir / "a", dir / "b"), "");
+  const std::vector<nlohmann::json> a = hs_test::readManifestRecords(dir / "a");
+  ASSERT_EQ(a.size(), 13u);
+  const hs::HandProfile& prof = hs_test::defaultProfile();
+  const hs::PoseBatch input = hs::readPoses(hs_test::dataFile("gestures.csv"), prof);
+  size_t changed = 0, touching = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const nlohmann::json& o = a[i]["object"];
+    ASSERT_EQ(o["contacts"].size(), 5u);
+    for (const nlohmann::json& c : o["contacts"]) {
+      EXPECT_EQ(c["point_mm"].size(), 3u);
+      EXPECT_EQ(bool(c["touching"]), double(c["gap_mm"]) <= 0.5);
+      EXPECT_GE(double(c["gap_mm"]), 0.0);
+      touching += bool(c["touching"]);
+    }
+    for (int d = 0; d < hs::kNumDofs; ++d)
+      changed += float(a[i]["dofs"][hs::dofTable()[d].name]) != input.pose(i)[d];
+  }
+  EXPECT_GT(changed, 13u * 5);
+  EXPECT_GT(touching, 13u * 3);
+  EXPECT_EQ(readJson((dir / "a") + "/dataset.json")["object"]["grasp"], true);
+  EXPECT_EQ(readJson((dir / "a") + "/run.json")["object"]["grasp"], true);
+  if (hs_test::openClUsable()) {
+    ASSERT_EQ(hs_test::runCli(base + "--backend opencl --out " + (dir / "cl")).status, 0);
+    const std::vector<nlohmann::json> c = hs_test::readManifestRecords(dir / "cl");
+    ASSERT_EQ(c.size(), a.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i]["dofs"], c[i]["dofs"]) << i;
+      EXPECT_EQ(a[i]["object"], c[i]["object"]) << i;
+    }
+  }
+  const hs_test::CliRun bare = hs_test::runCli(
+      "generate --poses " + hs_test::dataFile("gestures.csv") + " --grasp --out " + (dir / "no"));
+  EXPECT_NE(bare.status, 0);
+  EXPECT_NE(bare.output.find("--object"), std::string::npos) << bare.output;
+  EXPECT_FALSE(fs::exists(dir / "no"));
 }
 
 TEST(ObjectRuns, ResumeWithAnotherObjectIsRefused) {

@@ -455,6 +455,35 @@ def test_render_object_equals_generate_object(cli, source_dir, tmp_path):
         synth.render(poses[:1], cameras="palm", object="teapot")
 
 
+def test_render_grasp_equals_generate_grasp(cli, source_dir, tmp_path):
+    """render(object=..., grasp=True) gives generate --grasp's closed poses, maps and contacts."""
+    poses_csv = os.path.join(source_dir, "data", "gestures.csv")
+    out_dir = tmp_path / "run"
+    cli("generate", "--poses", poses_csv, "--out", out_dir, "--camera", "palm", "--size",
+        "64x64", "--mesh", "none", "--maps", "exr", "--backend", "tbb", "--object", "mixed",
+        "--grasp", "--quiet")
+    records = handsynth.read_manifest(out_dir)
+    dofs = handsynth.dofs()
+    synth = handsynth.Synthesizer(backend="tbb")
+    import csv
+    with open(poses_csv, newline="") as f:
+        rows = list(csv.DictReader(f))
+    poses = np.array([[float(r[d]) for d in dofs] for r in rows], dtype=np.float32)
+    out = synth.render(poses, cameras="palm", height=64, width=64, object="mixed", grasp=True)
+    assert not np.array_equal(out["poses"], poses)  # closed
+    for i, record in enumerate(records):
+        assert out["poses"][i].tolist() == [np.float32(record["dofs"][d]) for d in dofs]
+        maps = handsynth.read_maps(os.path.join(out_dir, record["views"][0]["file"]))
+        assert out["depth"][i, 0].tobytes() == maps["depth"].tobytes()
+        contacts = record["object"]["contacts"]
+        for c in range(5):
+            assert out["contacts"][i, c].tolist() == contacts[c]["point_mm"]
+            assert out["contact_gaps"][i, c] == contacts[c]["gap_mm"]
+            assert bool(out["touching"][i, c]) == contacts[c]["touching"]
+    with pytest.raises(ValueError, match="give object= too"):
+        synth.render(poses[:1], cameras="palm", grasp=True)
+
+
 def test_render_arm_equals_generate_arm(cli, source_dir, tmp_path):
     """render(arm=...) gives generate --arm's maps; with sampled cameras the default is the long
     arm, which differs from the stub at forearm pixels only."""
