@@ -152,6 +152,7 @@ set(HANDSYNTH_HOST_SOURCES
   host/job/assembly.cpp
   host/job/generate.cpp
   host/job/grasp.cpp
+  host/job/two_hands.cpp
   host/job/sample.cpp
   host/job/interrupt.cpp
   host/job/run_dir.cpp

@@ -429,6 +429,11 @@ int main(int argc, char** argv) {
                    "capsule or mixed (one drawn per pose), of sampled size, against the palm, "
                    "in front of it or beside the hand (docs/scenes.md); the views see it")
       ->check(oneOf(hs::objectKindNames()));
+  generate
+      ->add_option("--hands", gen.hands,
+                   "1 (default) or 2: a second hand, a left one, beside every pose's right hand "
+                   "(facing, stacked, side by side or crossing it; docs/scenes.md)")
+      ->check(CLI::Range(1, 2));
   generate->add_flag("--grasp", gen.grasp,
                      "With --object: open each pose's fingers, put the object against the palm "
                      "and close every finger until it touches it (docs/scenes.md); the manifest's "

@@ -68,6 +68,10 @@ RunParts assembleRun(const RunSpec& spec) {
   run = runContext(parts.profile, parts.topo, spec.hand, spec.joint_order, 0);
   run.out_dir = spec.out_dir;
   run.names = runNames(spec.shard);
+  run.hands = spec.hands;
+  if (spec.hands == 2)
+    parts.second_hands = std::make_shared<const SecondHands>(
+        *parts.profile, spec.sensor_seed, makePenetrationCheck(*parts.profile), kPenetrationTess);
   if (parts.cameras) run.view_names = parts.cameras->viewNames();
   RunContext pattern = run;
   pattern.names.suffix = "{shard}";

@@ -9,6 +9,7 @@
 #include "host/eval/evaluator_factory.h"
 #include "host/job/pipeline.h"
 #include "host/job/run_spec.h"
+#include "host/job/two_hands.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
 #include "host/poses/pose_source.h"
@@ -53,8 +54,9 @@ struct RunParts {
   std::vector<std::unique_ptr<OutputSink>> sinks;
   std::unique_ptr<CameraProvider> cameras; // null when no sink wants views
   EvaluatorChoice eval;
-  std::shared_ptr<const SensorModel> sensor; // null: ideal
-  std::shared_ptr<const ArmModel> arm;       // null: the views see the hand's mesh as it is
+  std::shared_ptr<const SensorModel> sensor;       // null: ideal
+  std::shared_ptr<const ArmModel> arm;             // null: the views see the hand's mesh as it is
+  std::shared_ptr<const SecondHands> second_hands; // --hands 2, else null
   // What the sinks know of the run, as far as its description tells (runContext; the run
   // directory's resume state and the poses' shapes and times are the driver's to add).
   RunContext context;

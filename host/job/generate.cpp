@@ -86,6 +86,21 @@ std::string objectRecord(const RunSpec& spec) {
          tolerance + "}";
 }
 
+// dataset.json's "hands" (empty with one).
+std::string handsRecord(const RunSpec& spec) {
+  if (spec.hands != 2) return "";
+  return ",\"hands\":{\"count\":2,\"seed\":" + std::to_string(spec.sensor_seed) +
+         ",\"keypoints\":\"42: the right hand's 21, then the left hand's 21 (InterHand2.6M's "
+         "order of hands), each hand's in the joint order\",\"left_part_offset\":" +
+         std::to_string(kSecondHandPartOffset) +
+         ",\"description\":\"every pose's scene has a second hand, a left one, beside the "
+         "pose's right hand: its record second_hand gives its dofs (of its right-hand mirror "
+         "image), its arrangement (facing, stacked, side, crossing), draws and the two hands' "
+         "penetration_mm; its part ids are the hand's plus left_part_offset; each view's bbox is "
+         "the right hand's, bbox_left the left's; visibility counts both hands as occluders; "
+         "its mesh is meshes/<index>_left.*\"}";
+}
+
 // dataset.json's "arm" (empty with the stub).
 std::string armRecord(const RunParts& parts) {
   if (!parts.arm) return "";
@@ -105,7 +120,7 @@ void writeDatasetRecord(const RunSpec& spec, const RunParts& parts, const RunPos
       (spec.sensor.ideal() ? std::string()
                            : ",\"sensor\":{\"model\":" + spec.sensor.json() +
                                  ",\"seed\":" + std::to_string(spec.sensor_seed) + "}") +
-      backgroundRecord(spec) + objectRecord(spec) + armRecord(parts);
+      backgroundRecord(spec) + objectRecord(spec) + handsRecord(spec) + armRecord(parts);
   AtomicFile record(dir.dir() + "/" + dir.names().dataset(), /*sync=*/true);
   if (poses.sampler()) {
     record.write(samplerRecordJson(*poses.sampler(), poses.totals(), extra));
@@ -184,6 +199,7 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   input.object = spec.object;
   input.object_seed = spec.sensor_seed;
   input.grasp = spec.grasp;
+  input.second_hands = parts.second_hands.get();
   SinkTotals totals;
   const PipelineStats stats = runAndFinish(input, parts, totals);
   progress.update(stats.poses, true);

@@ -40,6 +40,9 @@ struct Chunk {
   PoseBatch poses;
   std::vector<HsRig> rigs;          // per pose when the poses carry shapes, else empty
   std::vector<SceneObject> objects; // per pose when grasping (the right hand's frame), else empty
+  std::vector<SecondHand> second;   // per pose with a second hand, else empty
+  std::vector<float> second_dofs;   // their DOFs, kNumDofs per pose
+  PosedBatch posed2;                // their meshes (mirrored: left hands)
   PosedBatch posed;
   std::vector<PoseFiles> files; // per pose, filled by the sinks
   std::vector<unsigned long long> bytes;
@@ -51,20 +54,32 @@ struct SceneBuffers {
   std::vector<float> positions, normals;
   std::vector<uint32_t> indices;
   std::vector<uint8_t> part_ids;
+  std::vector<uint8_t> object_parts; // withObject's
 };
 
-SensorScene withObject(const SensorScene& base, const ObjectMesh& object, SceneBuffers& out) {
-  const size_t n = base.vertex_count, t = base.triangle_count;
-  out.positions.assign(base.positions, base.positions + 3 * n);
-  out.positions.insert(out.positions.end(), object.positions.begin(), object.positions.end());
-  out.normals.assign(base.normals, base.normals + 3 * n);
-  out.normals.insert(out.normals.end(), object.normals.begin(), object.normals.end());
-  out.indices.assign(base.indices, base.indices + 3 * t);
-  for (uint32_t i : object.indices) out.indices.push_back(uint32_t(n) + i);
-  out.part_ids.assign(base.part_ids, base.part_ids + n);
-  out.part_ids.resize(n + object.positions.size() / 3, uint8_t(objectPartId()));
+// Two scenes as one (b's vertices after a's).
+SensorScene joinScenes(const SensorScene& a, const SensorScene& b, SceneBuffers& out) {
+  const size_t n = a.vertex_count;
+  out.positions.assign(a.positions, a.positions + 3 * n);
+  out.positions.insert(out.positions.end(), b.positions, b.positions + 3 * b.vertex_count);
+  out.normals.assign(a.normals, a.normals + 3 * n);
+  out.normals.insert(out.normals.end(), b.normals, b.normals + 3 * b.vertex_count);
+  out.indices.assign(a.indices, a.indices + 3 * a.triangle_count);
+  for (size_t i = 0; i < 3 * b.triangle_count; ++i)
+    out.indices.push_back(uint32_t(n) + b.indices[i]);
+  out.part_ids.assign(a.part_ids, a.part_ids + n);
+  out.part_ids.insert(out.part_ids.end(), b.part_ids, b.part_ids + b.vertex_count);
   return {out.positions.data(), out.normals.data(),     out.positions.size() / 3,
           out.indices.data(),   out.indices.size() / 3, out.part_ids.data()};
+}
+
+SensorScene withObject(const SensorScene& base, const ObjectMesh& object, SceneBuffers& out) {
+  std::vector<uint8_t>& parts = out.object_parts;
+  parts.assign(object.positions.size() / 3, uint8_t(objectPartId()));
+  const SensorScene o{object.positions.data(),     object.normals.data(),
+                      object.positions.size() / 3, object.indices.data(),
+                      object.indices.size() / 3,   parts.data()};
+  return joinScenes(base, o, out);
 }
 
 // Per-thread rasterization state, reused across poses (nothing allocated once warm).
@@ -82,7 +97,8 @@ struct ViewScratch {
   // With an object: its mesh in the views' frame and in the hand's own frame, the scenes with
   // it, the hand's mesh at the placement's tessellation, and the hand alone per view (amodal).
   ObjectMesh object_mesh, object_own_mesh;
-  SceneBuffers scene, own_scene;
+  SceneBuffers scene, own_scene, two_hands;
+  std::vector<float> second_arm_positions, second_arm_normals; // the second hand's long arm
   std::vector<RasterMaps> amodal;
   std::vector<float> background_points; // the hand's and the object's vertices, own frame
 };
@@ -156,6 +172,14 @@ PipelineStats runPipeline(PipelineInput& in) {
     object_model = penetration      ? penetration
                    : in.penetration ? in.penetration
                                     : handPenetrationModel(*in.profile);
+  // A second hand's part ids (its own + kSecondHandPartOffset), on the mesh and on the long arm.
+  std::vector<uint8_t> second_parts, second_arm_parts;
+  if (in.second_hands) {
+    for (uint8_t p : topo.part_ids) second_parts.push_back(uint8_t(p + kSecondHandPartOffset));
+    if (in.arm)
+      for (uint8_t p : in.arm->part_ids)
+        second_arm_parts.push_back(uint8_t(p + kSecondHandPartOffset));
+  }
   std::unique_ptr<const GraspModel> grasp_model;
   if (in.grasp && object_model)
     grasp_model =
@@ -204,10 +228,27 @@ PipelineStats runPipeline(PipelineInput& in) {
       negateEvery(vs.right_positions.data(), pose.mesh.vertex_count, 3);
       right_positions = vs.right_positions.data();
     }
+    // The second hand: a left hand in the first's (a right hand's) frame.
+    SecondHandView second_view;
+    if (!ch.second.empty()) {
+      const SecondHand& s = ch.second[i];
+      second_view.dofs_file = s.dofs;
+      second_view.dofs_kernel = ch.posed2.dofsOf(i);
+      second_view.rig = &in.profile->rig;
+      second_view.mesh = ch.posed2.mesh(i, topo);
+      second_view.mesh.indices = topo.indices_mirrored.data();
+      second_view.arrangement = handArrangementNames()[size_t(s.arrangement)].c_str();
+      second_view.attempts = s.attempts;
+      second_view.penetration_mm = s.penetration_mm;
+      second_view.unresolved = s.unresolved;
+      pose.second = &second_view;
+    }
     Penetration depth;
     if (penetration) {
-      depth =
-          measureHandPenetration(*penetration, *pose.rig, pose.dofs_file, topo, right_positions);
+      // With a second hand: both hands' parts in each other and in themselves.
+      depth = pose.second ? in.second_hands->measure(pose.dofs_file, pose.second->dofs_file)
+                          : measureHandPenetration(*penetration, *pose.rig, pose.dofs_file, topo,
+                                                   right_positions);
       pose.penetration = &depth;
     }
     // The object, placed in the right hand's frame against its mesh and keypoints at the model's
@@ -256,6 +297,20 @@ PipelineStats runPipeline(PipelineInput& in) {
         scene = {vs.arm_positions.data(), vs.arm_normals.data(),   in.arm->vertexCount(),
                  in.arm->indices.data(),  in.arm->triangleCount(), in.arm->part_ids.data()};
       }
+      // With a second hand: both hands (the second's long arm too).
+      if (pose.second) {
+        const MeshView& m2 = pose.second->mesh;
+        SensorScene second{m2.positions, m2.normals,        m2.vertex_count,
+                           m2.indices,   m2.triangle_count, second_parts.data()};
+        if (in.arm) {
+          armScene(*in.arm, m2.positions, m2.normals, vs.second_arm_positions,
+                   vs.second_arm_normals);
+          second = {vs.second_arm_positions.data(), vs.second_arm_normals.data(),
+                    in.arm->vertexCount(),          in.arm->indices_mirrored.data(),
+                    in.arm->triangleCount(),        second_arm_parts.data()};
+        }
+        scene = joinScenes(scene, second, vs.two_hands);
+      }
       // With an object: the scene with it, and the hand alone for the amodal part map.
       const SensorScene hand_scene = scene;
       if (pose.object) {
@@ -286,7 +341,9 @@ PipelineStats runPipeline(PipelineInput& in) {
       // the hand and its object).
       SensorScene own{pose.mesh.positions, pose.mesh.normals,        pose.mesh.vertex_count,
                       pose.mesh.indices,   pose.mesh.triangle_count, pose.mesh.part_ids};
-      if (sensor || (background && pose.object)) {
+      if (pose.second) {
+        own = scene; // the first hand is a right hand: the scene is in its own frame
+      } else if (sensor || (background && pose.object)) {
         if (in.arm && !pose.left) {
           own = hand_scene;
         } else if (in.arm) {
@@ -309,6 +366,15 @@ PipelineStats runPipeline(PipelineInput& in) {
         // extension is not counted, as without an object).
         const float* against = pose.mesh.positions;
         size_t against_count = pose.mesh.vertex_count;
+        if (pose.second) { // both hands' meshes (the first is a right hand: its own frame)
+          vs.background_points.assign(pose.mesh.positions,
+                                      pose.mesh.positions + 3 * pose.mesh.vertex_count);
+          vs.background_points.insert(vs.background_points.end(), pose.second->mesh.positions,
+                                      pose.second->mesh.positions +
+                                          3 * pose.second->mesh.vertex_count);
+          against = vs.background_points.data();
+          against_count = vs.background_points.size() / 3;
+        }
         if (pose.object) {
           const ObjectMesh& own_mesh = pose.left ? vs.object_own_mesh : vs.object_mesh;
           vs.background_points.assign(pose.mesh.positions,
@@ -412,6 +478,21 @@ PipelineStats runPipeline(PipelineInput& in) {
         const RigSpan rigs =
             ch->rigs.empty() ? RigSpan(in.profile->rig) : RigSpan(ch->rigs.data(), 1);
         evaluatePoses(ch->posed, *in.evaluator, rigs, ch->poses.values.data(), n);
+        ch->second.clear();
+        if (in.second_hands) {
+          // Each pose's second hand, placed against it, evaluated and mirrored (a left hand).
+          ch->second.resize(n);
+          tbb::parallel_for(size_t(0), n, [&](size_t i) {
+            ch->second[i] = in.second_hands->draw(ch->first + i, ch->poses.pose(i));
+          });
+          ch->second_dofs.resize(n * size_t(kNumDofs));
+          for (size_t i = 0; i < n; ++i)
+            std::copy(ch->second[i].dofs, ch->second[i].dofs + kNumDofs,
+                      ch->second_dofs.begin() + std::ptrdiff_t(i * size_t(kNumDofs)));
+          evaluatePoses(ch->posed2, *in.evaluator, RigSpan(in.profile->rig), ch->second_dofs.data(),
+                        n);
+          for (size_t i = 0; i < n; ++i) mirrorPose(ch->posed2, i, topo);
+        }
         for (size_t i = 0; i < ch->poses.count; ++i)
           if (isLeftHand(in.hand, in.side_seed, ch->first + i)) mirrorPose(ch->posed, i, topo);
         stats.compute_s += secondsSince(t0);

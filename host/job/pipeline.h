@@ -8,6 +8,7 @@
 
 #include "host/eval/evaluator.h"
 #include "host/job/progress.h"
+#include "host/job/two_hands.h"
 #include "host/poses/pose_source.h"
 #include "host/render/arm.h"
 #include "host/render/background.h"
@@ -79,6 +80,8 @@ struct PipelineInput {
   // With an object: close each pose's fingers onto it (host/job/grasp.h); the poses the sinks
   // see are the closed ones.
   bool grasp = false;
+  // A second hand in every pose's scene (host/job/two_hands.h), or null: the pose's hand alone.
+  const SecondHands* second_hands = nullptr;
 };
 
 struct PipelineStats {

@@ -34,6 +34,17 @@ void RunSpec::validate() const {
   if (opt.outputs.sensor_depth != !opt.sensor.ideal())
     throw std::logic_error("RunSpec: outputs.sensor_depth must be set exactly when the sensor is "
                            "not ideal");
+  if (opt.hands != 1 && opt.hands != 2) throw Error("--hands: 1 or 2");
+  if (opt.hands == 2) {
+    if (opt.hand != HandSide::kRight)
+      throw Error("--hands 2: the first hand is a right hand and the second a left one (leave "
+                  "out --hand)");
+    if (opt.object != ObjectKind::kNone)
+      throw Error("--hands 2 with --object: not yet (two hands, or one hand with an object)");
+    if (opt.outputs.controlnets) throw Error("--hands 2: --controlnets are not written for it");
+    if (opt.outputs.mesh == MeshFormat::kNpy)
+      throw Error("--hands 2: --mesh npy holds one hand per pose (use ply or obj)");
+  }
   if (opt.grasp && opt.object == ObjectKind::kNone)
     throw Error("--grasp closes the fingers onto an object: give --object too");
   if (opt.resume && opt.overwrite)
@@ -89,6 +100,7 @@ std::string runRecordJson(const RunSpec& opt, const HandProfile& profile,
   else if (opt.background.kind != BackgroundKind::kNone)
     r["background"] = {{"kind", backgroundNames()[size_t(opt.background.kind)]},
                        {"seed", opt.sensor_seed}};
+  if (opt.hands == 2) r["hands"] = {{"count", 2}, {"seed", opt.sensor_seed}};
   if (opt.object != ObjectKind::kNone)
     r["object"] = {{"kind", objectKindNames()[size_t(opt.object)]},
                    {"seed", opt.sensor_seed},

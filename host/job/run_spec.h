@@ -49,6 +49,8 @@ struct RunSpec {
   // An object in every pose's scene (host/render/scene_object.h), placed from sensor_seed.
   ObjectKind object = ObjectKind::kNone;
   bool grasp = false; // close the fingers onto the object (host/job/grasp.h)
+  // 2: a second hand, a left one, in every pose's scene (host/job/two_hands.h), from sensor_seed.
+  int hands = 1;
   // The run directory: created if missing; this shard's slice of the poses; continue the run
   // it holds after its last complete pose, or replace the run it holds (host/job/run_dir.h).
   std::string out_dir;

@@ -42,6 +42,8 @@ constexpr int kNumBodies = HS_NUM_CHAINS + 1;
 const std::vector<std::string>& partNames();
 // The forearm's part id (17): the boxes and the previews' depth ramp leave it out.
 uint32_t forearmPartId();
+// A second hand's part ids in the part maps (`generate --hands 2`): its own plus this.
+constexpr uint32_t kSecondHandPartOffset = 32;
 
 struct Topology {
   int tess = 0;            // T: quads per patch side

@@ -597,11 +597,15 @@ Penetration measurePenetration(const PenetrationModel& model, const float* posit
 }
 
 std::string penetrationPartName(int part) {
-  if (part >= 0 && size_t(part) < partNames().size()) return partNames()[size_t(part)];
+  const int n = int(partNames().size());
+  if (part >= 0 && part < n) return partNames()[size_t(part)];
+  if (part >= n && part < 2 * n) return "left_" + partNames()[size_t(part - n)]; // a second hand
   return "part" + std::to_string(part);
 }
 
 std::string penetrationBodyName(int body) {
+  if (body >= kNumBodies && body < 2 * kNumBodies) // a second hand's
+    return "left_" + penetrationBodyName(body - kNumBodies);
   if (body >= 0 && body < HS_NUM_CHAINS) return chainNames()[size_t(body)];
   return body == kPalmBody ? "palm" : "body" + std::to_string(body);
 }

@@ -106,10 +106,11 @@ int penetrationPart(const PatchInfo& patch);
 // once with one model (it allocates its own scratch).
 Penetration measurePenetration(const PenetrationModel& model, const float* positions);
 
-// "thumb" .. "little" for bodies 0..4, "palm" for kPalmBody.
+// "thumb" .. "little" for bodies 0..4, "palm" for kPalmBody; a second hand's (kNumBodies +
+// those, host/job/two_hands.h) with "left_" in front.
 std::string penetrationBodyName(int body);
 // The hand's part names: partNames()[part] ("index_distal", "palm", "thumb_metacarpal": with the
-// palm sheet, the thumb collar).
+// palm sheet, the thumb collar); a second hand's (partNames().size() + those) with "left_".
 std::string penetrationPartName(int part);
 
 } // namespace hs

@@ -46,9 +46,12 @@ void appendCamera(std::string& out, const Camera& cam) {
   out += "]}";
 }
 
+// A view's record; with a second hand (`second` not null) its keypoints follow the first's (42:
+// right 21 then left 21) and its box is bbox_left.
 void appendView(std::string& out, const PoseView& view, const std::string& file,
                 const std::vector<std::pair<std::string, std::string>>& extra,
-                const ViewKeypoints& k, const JointOrder& order) {
+                const ViewKeypoints& first, const JointOrder& order,
+                const ViewKeypoints* second = nullptr) {
   const Camera& cam = *view.camera;
   out += "{\"camera\":";
   appendCamera(out, cam);
@@ -61,41 +64,51 @@ void appendView(std::string& out, const PoseView& view, const std::string& file,
     appendKey(out, key.c_str());
     appendJsonString(out, path);
   }
-  std::array<int, 4> box;
-  out += ",\"bbox\":";
-  if (!handBox(*view.maps, box))
-    out += "null";
-  else
-    out += "[" + std::to_string(box[0]) + "," + std::to_string(box[1]) + "," +
-           std::to_string(box[2]) + "," + std::to_string(box[3]) + "]";
-  out += ",\"keypoints_camera\":[";
-  for (int j = 0; j < HS_NUM_JOINTS; ++j) {
-    if (j) out += ',';
-    out += '[';
-    for (size_t c = 0; c < 3; ++c) {
-      if (c) out += ',';
-      appendDouble(out, k.camera[size_t(order[size_t(j)])][c]);
-    }
-    out += ']';
-  }
-  out += "],\"keypoints_2d\":[";
-  for (int j = 0; j < HS_NUM_JOINTS; ++j) {
-    if (j) out += ',';
-    if (k.in_front[size_t(order[size_t(j)])]) {
-      out += '[';
-      appendDouble(out, k.pixel[size_t(order[size_t(j)])][0]);
-      out += ',';
-      appendDouble(out, k.pixel[size_t(order[size_t(j)])][1]);
-      out += ']';
-    } else {
+  auto appendBox = [&](const char* key, uint32_t part_offset) {
+    std::array<int, 4> box;
+    out += key;
+    if (!handBox(*view.maps, box, part_offset))
       out += "null";
+    else
+      out += "[" + std::to_string(box[0]) + "," + std::to_string(box[1]) + "," +
+             std::to_string(box[2]) + "," + std::to_string(box[3]) + "]";
+  };
+  appendBox(",\"bbox\":", 0);
+  if (second) appendBox(",\"bbox_left\":", kSecondHandPartOffset);
+  const ViewKeypoints* hands[2] = {&first, second};
+  const int count = second ? 2 : 1;
+  out += ",\"keypoints_camera\":[";
+  for (int h = 0; h < count; ++h)
+    for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+      if (h || j) out += ',';
+      out += '[';
+      for (size_t c = 0; c < 3; ++c) {
+        if (c) out += ',';
+        appendDouble(out, hands[h]->camera[size_t(order[size_t(j)])][c]);
+      }
+      out += ']';
     }
-  }
+  out += "],\"keypoints_2d\":[";
+  for (int h = 0; h < count; ++h)
+    for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+      if (h || j) out += ',';
+      const ViewKeypoints& k = *hands[h];
+      if (k.in_front[size_t(order[size_t(j)])]) {
+        out += '[';
+        appendDouble(out, k.pixel[size_t(order[size_t(j)])][0]);
+        out += ',';
+        appendDouble(out, k.pixel[size_t(order[size_t(j)])][1]);
+        out += ']';
+      } else {
+        out += "null";
+      }
+    }
   out += "],\"visible\":[";
-  for (int j = 0; j < HS_NUM_JOINTS; ++j) {
-    if (j) out += ',';
-    out += k.visible[size_t(order[size_t(j)])] ? "true" : "false";
-  }
+  for (int h = 0; h < count; ++h)
+    for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+      if (h || j) out += ',';
+      out += hands[h]->visible[size_t(order[size_t(j)])] ? "true" : "false";
+    }
   out += ']';
   if (view.background) { // the plane n . p = offset_mm in camera space
     out += ",\"background\":{\"kind\":";
@@ -235,15 +248,40 @@ public:
       appendJsonString(rec, files.files[f].path);
     }
     const PoseKeypoints keypoints = poseKeypoints(pose); // and every view's margins
+    PoseKeypoints second_keypoints{};
+    if (pose.second) second_keypoints = secondHandKeypoints(*pose.second);
     rec += "},\"keypoints_hand\":[";
     for (int j = 0; j < HS_NUM_JOINTS; ++j) {
       if (j) rec += ',';
       appendFloats(rec, keypoints.hand + order_[size_t(j)] * 3, 3);
     }
+    if (pose.second)
+      for (int j = 0; j < HS_NUM_JOINTS; ++j) {
+        rec += ',';
+        appendFloats(rec, second_keypoints.hand + order_[size_t(j)] * 3, 3);
+      }
     rec += ']';
     if (!pose.penetration) throw std::logic_error("manifest: the pipeline measured no penetration");
     appendPenetration(rec, *pose.penetration);
     if (pose.object) appendObject(rec, *pose.object);
+    if (pose.second) {
+      // The second hand: a left hand, the mirror image of the right hand its dofs pose.
+      const SecondHandView& s = *pose.second;
+      rec += ",\"second_hand\":{\"side\":\"left\",\"arrangement\":";
+      appendJsonString(rec, s.arrangement);
+      rec += ",\"dofs\":{";
+      for (int d = 0; d < kNumDofs; ++d) {
+        if (d) rec += ',';
+        appendKey(rec, dofTable()[d].name);
+        appendFloat(rec, s.dofs_file[d]);
+      }
+      rec += "},\"draws\":" + std::to_string(s.attempts) + ",\"penetration_mm\":";
+      char depth[32];
+      std::snprintf(depth, sizeof depth, "%.2f", s.penetration_mm);
+      rec += depth;
+      if (s.unresolved) rec += ",\"unresolved\":true";
+      rec += '}';
+    }
     if (run_.hand != HandSide::kRight)
       rec += pose.left ? ",\"side\":\"left\"" : ",\"side\":\"right\"";
     if (!pose.views.empty()) {
@@ -251,9 +289,12 @@ public:
       for (size_t v = 0; v < pose.views.size(); ++v) {
         if (v) rec += ',';
         const std::string& file = v < files.view_files.size() ? files.view_files[v] : kNoFile;
+        const ViewKeypoints first = viewKeypoints(keypoints, pose, v);
+        ViewKeypoints second{};
+        if (pose.second) second = viewKeypoints(second_keypoints, *pose.second->rig, pose.views[v]);
         appendView(rec, pose.views[v], file,
-                   v < files.view_extra.size() ? files.view_extra[v] : kNoExtra,
-                   viewKeypoints(keypoints, pose, v), order_);
+                   v < files.view_extra.size() ? files.view_extra[v] : kNoExtra, first, order_,
+                   pose.second ? &second : nullptr);
       }
       rec += ']';
     }

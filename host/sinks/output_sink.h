@@ -59,8 +59,9 @@ struct RunContext {
   // (row 0 of its batch arrays); first_index when not sharded.
   size_t resume_poses = 0, resume_manifest_bytes = 0;
   size_t shard_first = 0;
-  std::vector<std::string> view_names;        // the cameras' names, in view order (empty: no views)
-  SharedTopology topo;                        // the run's one topology
+  std::vector<std::string> view_names; // the cameras' names, in view order (empty: no views)
+  int hands = 1;       // 2: every pose has a second hand (PoseResult::second; host/job/two_hands.h)
+  SharedTopology topo; // the run's one topology
   std::shared_ptr<const HandProfile> profile; // its rig (shaped poses: PoseResult::rig)
 };
 
@@ -76,6 +77,18 @@ struct PoseView {
   // With an object in the scene: the part map of the hand alone (nothing occluding it), the
   // same size as maps->part; else null.
   const std::vector<uint32_t>* amodal_part = nullptr;
+};
+
+// A pose's second hand (a left hand beside the first, `generate --hands 2`), as the sinks see it.
+struct SecondHandView {
+  const float* dofs_file = nullptr;   // kNumDofs, file units: its right-hand mirror image's
+  const float* dofs_kernel = nullptr; // kDofFloatsPerPose, kernel units
+  const HsRig* rig = nullptr;
+  MeshView mesh;                // the left hand (mirrored), in the scene's (the first's) frame
+  const char* arrangement = ""; // host/job/two_hands.h handArrangementNames()
+  int attempts = 1;
+  double penetration_mm = 0; // the two hands' parts in each other, deepest
+  bool unresolved = false;
 };
 
 // One evaluated pose, as the sinks see it (valid during writePose only).
@@ -101,6 +114,8 @@ struct PoseResult {
   // The object in the pose's scene (host/render/scene_object.h) in the hand's own frame (a left
   // hand's: mirrored), or null when the run has none.
   const SceneObject* object = nullptr;
+  // The second hand, or null when the run has one hand.
+  const SecondHandView* second = nullptr;
 };
 
 // What the sinks wrote for one pose, in sink order; the manifest sink lists it.

@@ -20,13 +20,18 @@ struct PoseKeypoints {
   HsSkeleton skeleton;
 };
 PoseKeypoints poseKeypoints(const PoseResult& pose);
+// The same of the pose's second hand (a left hand: mirrored).
+PoseKeypoints secondHandKeypoints(const SecondHandView& second);
 
 // Keypoints of view `view` of the pose: projected, with the model's per-keypoint visibility
 // margins (keypointMargins) against the view's depth map.
 ViewKeypoints viewKeypoints(const PoseKeypoints& keypoints, const PoseResult& pose, size_t view);
+// The same for a hand of rig `rig` (the second hand's) in view `view`.
+ViewKeypoints viewKeypoints(const PoseKeypoints& keypoints, const HsRig& rig, const PoseView& view);
 
 // The hand's 2-D box in a view: [x0, y0, x1, y1] pixels covered (x1, y1 exclusive), from the
 // part map without the forearm stub; false (box untouched) when the hand is not in the image.
-bool handBox(const RasterMaps& maps, std::array<int, 4>& box);
+// part_offset: the hand's parts are partNames()' ids plus it (a second hand's: 32).
+bool handBox(const RasterMaps& maps, std::array<int, 4>& box, uint32_t part_offset = 0);
 
 } // namespace hs

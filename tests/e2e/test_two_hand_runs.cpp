@@ -1,0 +1,214 @@
+// `generate --hands 2` (host/job/two_hands.h) through the program: both hands recorded (42
+// keypoints, the second hand's record, its mesh file the mirror image of the hand its DOFs pose),
+// their parts apart in the maps and each hand's box from its own parts, keypoints behind the
+// other hand not visible (rays cast against its mesh), the same bytes for threads and shards and
+// the same hands for every back end, and the combinations it does not take refused.
+#include "host/eval/posed_mesh.h"
+#include "host/io/mesh_io.h"
+#include "host/model/dofs.h"
+#include "host/model/topology.h"
+#include "tests/exr_test_support.h"
+#include "tests/test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using hs_test::D3;
+using hs_test::TempDir;
+
+namespace {
+
+std::vector<uint32_t> readPart(const std::string& path, int& w, int& h) {
+  Imf::InputFile file(path.c_str());
+  const Imath::Box2i dw = file.header().dataWindow();
+  w = dw.max.x - dw.min.x + 1;
+  h = dw.max.y - dw.min.y + 1;
+  std::vector<uint32_t> part(size_t(w) * size_t(h));
+  Imf::FrameBuffer fb;
+  fb.insert("part", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(part.data()), sizeof(uint32_t),
+                               sizeof(uint32_t) * size_t(w)));
+  file.setFrameBuffer(fb);
+  file.readPixels(dw.min.y, dw.max.y);
+  return part;
+}
+
+std::vector<float> dofsOf(const nlohmann::json& dofs) {
+  std::vector<float> pose(hs::kNumDofs);
+  for (int d = 0; d < hs::kNumDofs; ++d) pose[size_t(d)] = dofs[hs::dofTable()[d].name];
+  return pose;
+}
+
+TEST(TwoHandRuns, BothHandsAreRecordedWithTheirPartsBoxesAndMeshes) {
+  TempDir dir;
+  const std::string out = dir / "run";
+  ASSERT_EQ(hs_test::runCli("generate --poses " + hs_test::dataFile("gestures.csv") +
+                            " --hands 2 --camera palm,back --backend tbb --quiet --out " + out)
+                .status,
+            0);
+  const std::vector<nlohmann::json> recs = hs_test::readManifestRecords(out);
+  ASSERT_EQ(recs.size(), 13u);
+  const hs::HandProfile& prof = hs_test::defaultProfile();
+  const hs::Topology topo = hs::buildTopology(hs::kDefaultTess, prof.rig);
+  const uint32_t offset = hs::kSecondHandPartOffset, n = uint32_t(hs::partNames().size());
+  const uint32_t forearm = hs::forearmPartId();
+  size_t left_pixels = 0;
+  for (const nlohmann::json& r : recs) {
+    ASSERT_EQ(r["keypoints_hand"].size(), 42u);
+    ASSERT_TRUE(r.contains("second_hand"));
+    EXPECT_EQ(r["second_hand"]["side"], "left");
+    // Its mesh file: the mirror image of the right hand its DOFs pose, wound the other way.
+    const hs::MeshData left = hs::readPly(out + "/" + std::string(r["files"]["mesh_left"]));
+    const hs::PosedBatch m = hs::posedMesh(prof, topo, dofsOf(r["second_hand"]["dofs"]).data());
+    ASSERT_EQ(left.positions.size(), m.positions.size());
+    for (size_t k = 0; k < left.positions.size(); ++k)
+      ASSERT_EQ(left.positions[k], k % 3 == 0 ? -m.positions[k] : m.positions[k]) << k;
+    EXPECT_EQ(left.indices, topo.indices_mirrored);
+    for (const nlohmann::json& v : r["views"]) {
+      ASSERT_EQ(v["keypoints_2d"].size(), 42u);
+      ASSERT_EQ(v["visible"].size(), 42u);
+      int w = 0, h = 0;
+      const std::vector<uint32_t> part = readPart(out + "/" + std::string(v["file"]), w, h);
+      // Each hand's box is the extent of its own parts (the forearms left out).
+      auto box = [&](uint32_t lo) {
+        int x0 = w, y0 = h, x1 = -1, y1 = -1;
+        for (int y = 0; y < h; ++y)
+          for (int x = 0; x < w; ++x) {
+            const uint32_t p = part[size_t(y) * size_t(w) + size_t(x)];
+            if (p > lo && p < lo + n && p != lo + forearm)
+              x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y),
+              y1 = std::max(y1, y);
+          }
+        return x1 < 0 ? nlohmann::json() : nlohmann::json({x0, y0, x1 + 1, y1 + 1});
+      };
+      EXPECT_EQ(v["bbox"], box(0));
+      EXPECT_EQ(v["bbox_left"], box(offset));
+      for (uint32_t p : part) {
+        ASSERT_TRUE(p < n || (p > offset && p < offset + n)) << p;
+        left_pixels += p > offset;
+      }
+    }
+  }
+  EXPECT_GT(left_pixels, 1000u);
+  const nlohmann::json ds = nlohmann::json::parse(std::ifstream(out + "/dataset.json"));
+  EXPECT_EQ(ds["hands"]["count"], 2);
+  EXPECT_EQ(ds["hands"]["left_part_offset"], offset);
+}
+
+// Ray from the camera centre through pixel (u, v) against triangle abc (camera space): the hit's
+// z, or +inf (Moller-Trumbore; the ray's direction has z = 1).
+double rayZ(double u, double v, const nlohmann::json& cam, D3 a, D3 b, D3 c) {
+  const double fx = cam["fx"], fy = cam["fy"], cx = cam["cx"], cy = cam["cy"];
+  const D3 d = {(u - cx) / fx, (v - cy) / fy, 1.0};
+  const D3 e1 = b - a, e2 = c - a, pv = hs_test::cross(d, e2);
+  const double det = hs_test::dot(e1, pv);
+  if (std::fabs(det) < 1e-12) return INFINITY;
+  const D3 tv = D3{0, 0, 0} - a;
+  const double s = hs_test::dot(tv, pv) / det;
+  if (s < 0 || s > 1) return INFINITY;
+  const D3 qv = hs_test::cross(tv, e1);
+  const double t = hs_test::dot(d, qv) / det;
+  if (t < 0 || s + t > 1) return INFINITY;
+  const double w = hs_test::dot(e2, qv) / det;
+  return w > 0 ? w : INFINITY;
+}
+
+TEST(TwoHandRuns, KeypointsBehindTheOtherHandAreNotVisible) {
+  TempDir dir;
+  const std::string out = dir / "run";
+  ASSERT_EQ(hs_test::runCli("generate --sample prior --count 16 --seed 3 --hands 2 --camera "
+                            "palm,back --maps none --mesh none --quiet --out " +
+                            out)
+                .status,
+            0);
+  const hs::HandProfile& prof = hs_test::defaultProfile();
+  const hs::Topology topo = hs::buildTopology(hs::kDefaultTess, prof.rig);
+  size_t hidden = 0;
+  for (const nlohmann::json& r : hs_test::readManifestRecords(out)) {
+    // Each hand's mesh in the scene: the first as its DOFs pose it, the second mirrored.
+    for (int hand = 0; hand < 2; ++hand) {
+      const std::vector<float> dofs = dofsOf(hand ? r["dofs"] : r["second_hand"]["dofs"]);
+      const bool mirrored = hand == 0; // the occluder of hand `hand`'s keypoints: the other
+      const hs::PosedBatch m = hs::posedMesh(prof, topo, dofs.data());
+      const std::vector<uint32_t>& tri = mirrored ? topo.indices_mirrored : topo.indices;
+      for (const nlohmann::json& view : r["views"]) {
+        const nlohmann::json& cam = view["camera"];
+        const std::vector<double> c = cam["camera_from_hand"];
+        std::vector<D3> p(topo.vertex_count);
+        for (size_t k = 0; k < p.size(); ++k) {
+          const double x = (mirrored ? -1.0 : 1.0) * m.positions[3 * k], y = m.positions[3 * k + 1],
+                       z = m.positions[3 * k + 2];
+          p[k] = {c[0] * x + c[1] * y + c[2] * z + c[3], c[4] * x + c[5] * y + c[6] * z + c[7],
+                  c[8] * x + c[9] * y + c[10] * z + c[11]};
+        }
+        auto occluderZ = [&](double u, double v) {
+          double best = INFINITY;
+          for (size_t t = 0; t < tri.size(); t += 3)
+            best = std::min(best, rayZ(u, v, cam, p[tri[t]], p[tri[t + 1]], p[tri[t + 2]]));
+          return best;
+        };
+        for (int k = 0; k < 21; ++k) {
+          const int j = 21 * hand + k;
+          if (view["keypoints_2d"][j].is_null()) continue;
+          const double u = view["keypoints_2d"][j][0], v = view["keypoints_2d"][j][1];
+          const double z = view["keypoints_camera"][j][2];
+          bool behind = true;
+          for (double du : {-1.5, 0.0, 1.5})
+            for (double dv : {-1.5, 0.0, 1.5})
+              behind = behind && occluderZ(u + du, v + dv) < z - 40;
+          if (!behind) continue;
+          ++hidden;
+          EXPECT_FALSE(bool(view["visible"][j])) << r["id"] << " keypoint " << j;
+        }
+      }
+    }
+  }
+  std::printf("  %zu keypoints behind the other hand: none visible\n", hidden);
+  EXPECT_GT(hidden, 20u);
+}
+
+TEST(TwoHandRuns, SameBytesForThreadsChunksAndShardsSameHandsForBackEnds) {
+  TempDir dir;
+  const std::string base = "generate --sample prior --count 10 --seed 8 --hands 2 --camera palm "
+                           "--quiet --backend tbb ";
+  ASSERT_EQ(hs_test::runCli(base + "--threads 1 --out " + (dir / "a")).status, 0);
+  ASSERT_EQ(hs_test::runCli(base + "--threads 2 --chunk 3 --out " + (dir / "b")).status, 0);
+  EXPECT_EQ(hs_test::treeDifference(dir / "a", dir / "b"), "");
+  for (const char* k : {"0/2", "1/2"})
+    ASSERT_EQ(hs_test::runCli(base + "--shard " + k + " --out " + (dir / "s")).status, 0);
+  ASSERT_EQ(hs_test::runCli("merge " + (dir / "s")).status, 0);
+  EXPECT_EQ(hs_test::treeDifference(dir / "a", dir / "s"), "");
+  if (hs_test::openClUsable()) {
+    std::string cl = base;
+    cl.replace(cl.find("--backend tbb"), 13, "--backend opencl");
+    ASSERT_EQ(hs_test::runCli(cl + "--out " + (dir / "cl")).status, 0);
+    const std::vector<nlohmann::json> a = hs_test::readManifestRecords(dir / "a");
+    const std::vector<nlohmann::json> c = hs_test::readManifestRecords(dir / "cl");
+    ASSERT_EQ(a.size(), c.size());
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i]["second_hand"], c[i]["second_hand"]);
+  }
+}
+
+TEST(TwoHandRuns, CombinationsItDoesNotTakeAreRefused) {
+  TempDir dir;
+  const std::string base =
+      "generate --poses " + hs_test::dataFile("gestures.csv") + " --hands 2 --out " + (dir / "x");
+  for (const char* extra : {"--hand left", "--object sphere", "--mesh npy", "--hands 3"}) {
+    const hs_test::CliRun r = hs_test::runCli(base + " " + extra);
+    EXPECT_NE(r.status, 0) << extra;
+    EXPECT_NE(r.output.find("--hands"), std::string::npos) << extra << ": " << r.output;
+    EXPECT_FALSE(fs::exists(dir / "x")) << extra;
+  }
+}
+
+} // namespace
