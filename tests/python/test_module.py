@@ -484,6 +484,26 @@ def test_render_grasp_equals_generate_grasp(cli, source_dir, tmp_path):
         synth.render(poses[:1], cameras="palm", grasp=True)
 
 
+def test_hand_dataset_over_a_two_hand_run(cli, source_dir, tmp_path):
+    """HandDataset over a generate --hands 2 run: every item has both hands' 42 keypoints, as
+    the manifest (right 21, then left 21)."""
+    from handsynth.torch import HandDataset
+    poses_csv = os.path.join(source_dir, "data", "gestures.csv")
+    out_dir = tmp_path / "run"
+    cli("generate", "--poses", poses_csv, "--out", out_dir, "--camera", "palm", "--size",
+        "48x48", "--mesh", "none", "--backend", "tbb", "--hands", "2", "--quiet")
+    records = handsynth.read_manifest(out_dir)
+    items = HandDataset(out_dir)
+    assert len(items) == len(records)
+    for i, record in enumerate(records):
+        item = items[i]
+        assert tuple(item["keypoints_3d"].shape) == (42, 3)
+        assert tuple(item["keypoints_2d"].shape) == (42, 2)
+        assert item["visible"].tolist() == record["views"][0]["visible"]
+        assert np.allclose(item["keypoints_3d"].numpy(), np.array(record["keypoints_hand"]),
+                           atol=1e-4)
+
+
 def test_render_arm_equals_generate_arm(cli, source_dir, tmp_path):
     """render(arm=...) gives generate --arm's maps; with sampled cameras the default is the long
     arm, which differs from the stub at forearm pixels only."""
