@@ -238,6 +238,7 @@ PipelineStats runPipeline(PipelineInput& in) {
       second_view.mesh = ch.posed2.mesh(i, topo);
       second_view.mesh.indices = topo.indices_mirrored.data();
       second_view.arrangement = handArrangementNames()[size_t(s.arrangement)].c_str();
+      second_view.arrangement_id = int(s.arrangement);
       second_view.attempts = s.attempts;
       second_view.penetration_mm = s.penetration_mm;
       second_view.unresolved = s.unresolved;

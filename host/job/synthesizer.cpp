@@ -4,6 +4,7 @@
 #include "host/eval/posed_mesh.h"
 #include "host/job/assembly.h"
 #include "host/job/pipeline.h"
+#include "host/job/sample.h"
 #include "host/poses/array_pose_source.h"
 #include "host/render/camera_provider.h"
 #include "host/util/error.h"
@@ -41,10 +42,15 @@ size_t Synthesizer::viewCount(const ViewOptions& views) const {
 
 void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
                       const SensorModel* sensor, uint64_t sensor_seed,
-                      const BackgroundSpec& background, ArmKind arm, ObjectKind object,
-                      bool grasp) {
+                      const BackgroundSpec& background, ArmKind arm, ObjectKind object, bool grasp,
+                      int hands) {
   if (grasp && object == ObjectKind::kNone)
     throw Error("grasp= closes the fingers onto an object: give object= too");
+  if (hands != 1 && hands != 2) throw Error("hands= must be 1 or 2");
+  if (hands == 2 && (options_.hand != HandSide::kRight || object != ObjectKind::kNone))
+    throw Error("hands=2: the first hand is a right hand (the Synthesizer's hand=\"right\") and "
+                "takes no object= yet");
+  if (targets.hands != hands) throw std::logic_error("synthesizer: targets.hands != hands");
   if (targets.first != poses.first_index || targets.count != poses.count)
     throw std::logic_error("synthesizer: targets do not match the poses");
   std::unique_ptr<CameraProvider> cameras;
@@ -65,6 +71,7 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
   RunContext run =
       runContext(profile_, topo_, options_.hand, options_.joint_order, poses.first_index);
   run.shapes = poses.shapes != nullptr;
+  run.hands = hands;
 
   std::lock_guard<std::mutex> lock(mutex_);
   if (opencl_ && openClInheritedThroughFork()) {
@@ -92,6 +99,14 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
   input.object = object;
   input.object_seed = sensor_seed;
   input.grasp = grasp;
+  if (hands == 2) {
+    if (!second_hands_ || second_hands_seed_ != sensor_seed) {
+      second_hands_ = std::make_shared<const SecondHands>(
+          *profile_, sensor_seed, makePenetrationCheck(*profile_), kPenetrationTess);
+      second_hands_seed_ = sensor_seed;
+    }
+    input.second_hands = second_hands_.get();
+  }
   if (views && resolveArm(arm, views->views > 0, hasForearm(*profile_)) == ArmKind::kLong) {
     if (!arm_) {
       const PosedBatch rest = posedMesh(*profile_, *topo_, profile_->rest.data());

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "host/eval/evaluator_factory.h"
+#include "host/job/two_hands.h"
 #include "host/model/profile.h"
 #include "host/model/topology.h"
 #include "host/render/arm.h"
@@ -72,11 +73,13 @@ public:
   // from sensor_seed, as `generate --background --sensor --sensor-seed` do; `arm` is the views'
   // arm, as `generate --arm` (auto: long with sampled cameras); `object` is put into every
   // pose's scene from sensor_seed, as `generate --object` (host/render/scene_object.h), and with
-  // `grasp` the fingers closed onto it, as `generate --grasp` (host/job/grasp.h).
+  // `grasp` the fingers closed onto it, as `generate --grasp` (host/job/grasp.h); `hands` 2 puts
+  // a second hand beside each pose's, from sensor_seed, as `generate --hands 2`
+  // (host/job/two_hands.h; targets.hands must be 2).
   void run(const PoseArrays& poses, const ViewOptions* views, ArrayTargets targets,
            const SensorModel* sensor = nullptr, uint64_t sensor_seed = 0,
            const BackgroundSpec& background = BackgroundSpec(), ArmKind arm = ArmKind::kAuto,
-           ObjectKind object = ObjectKind::kNone, bool grasp = false);
+           ObjectKind object = ObjectKind::kNone, bool grasp = false, int hands = 1);
 
 private:
   SynthesizerOptions options_;
@@ -84,6 +87,8 @@ private:
   SharedTopology topo_; // shared with the evaluator and each call's run context
   std::shared_ptr<const HandPenetrationModel> penetration_; // made at the first call that asks
   std::shared_ptr<const ArmModel> arm_;                     // made at the first long-arm call
+  std::shared_ptr<const SecondHands> second_hands_;         // the last two-hand call's (its seed)
+  uint64_t second_hands_seed_ = 0;
   std::unique_ptr<Evaluator> evaluator_;
   std::string notice_;
   bool opencl_ = false; // evaluator_ is the OpenCL one

@@ -37,12 +37,24 @@ public:
       t_.penetration_bodies[row * 2 + 1] = int8_t(pose.penetration->outer);
     }
     const bool annotate = t_.keypoints_hand || t_.keypoints_camera || t_.keypoints_2d || t_.visible;
+    if (t_.hands == 2 && !pose.second)
+      throw std::logic_error("array sink: the pose has no second hand");
     const PoseKeypoints keypoints = annotate ? poseKeypoints(pose) : PoseKeypoints{};
-    constexpr size_t J = HS_NUM_JOINTS;
+    const PoseKeypoints second =
+        annotate && pose.second ? secondHandKeypoints(*pose.second) : PoseKeypoints{};
+    const PoseKeypoints* hands[2] = {&keypoints, &second};
+    constexpr size_t H = HS_NUM_JOINTS;
+    const size_t J = H * size_t(t_.hands);
     if (t_.keypoints_hand)
       for (size_t j = 0; j < J; ++j)
-        std::memcpy(t_.keypoints_hand + (row * J + j) * 3, keypoints.hand + size_t(t_.order[j]) * 3,
-                    3 * sizeof(float));
+        std::memcpy(t_.keypoints_hand + (row * J + j) * 3,
+                    hands[j / H]->hand + size_t(t_.order[j % H]) * 3, 3 * sizeof(float));
+    if (pose.second) {
+      if (t_.second_dofs)
+        std::memcpy(t_.second_dofs + row * size_t(kNumDofs), pose.second->dofs_file,
+                    size_t(kNumDofs) * sizeof(float));
+      if (t_.second_arrangement) t_.second_arrangement[row] = int8_t(pose.second->arrangement_id);
+    }
     if (pose.object) {
       const SceneObject& o = *pose.object;
       if (t_.object_kind) t_.object_kind[row] = int8_t(o.kind);
@@ -100,10 +112,18 @@ public:
         handBox(maps, box);
         for (int c = 0; c < 4; ++c) t_.bbox[rv * 4 + size_t(c)] = box[size_t(c)];
       }
+      if (t_.bbox_left && pose.second) {
+        std::array<int, 4> box = {-1, -1, -1, -1};
+        handBox(maps, box, kSecondHandPartOffset);
+        for (int c = 0; c < 4; ++c) t_.bbox_left[rv * 4 + size_t(c)] = box[size_t(c)];
+      }
       if (!(t_.keypoints_camera || t_.keypoints_2d || t_.visible)) continue;
-      const ViewKeypoints k = viewKeypoints(keypoints, pose, v);
+      ViewKeypoints views[2];
+      views[0] = viewKeypoints(keypoints, pose, v);
+      if (pose.second) views[1] = viewKeypoints(second, *pose.second->rig, pose.views[v]);
       for (size_t j = 0; j < J; ++j) {
-        const size_t src = size_t(t_.order[j]);
+        const ViewKeypoints& k = views[j / H];
+        const size_t src = size_t(t_.order[j % H]);
         if (t_.keypoints_camera)
           for (size_t c = 0; c < 3; ++c)
             t_.keypoints_camera[(rv * J + j) * 3 + c] = k.camera[src][c];

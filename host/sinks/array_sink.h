@@ -16,10 +16,11 @@ namespace hs {
 // Where pose (first + i) of a run goes: row i of every array; a null pointer is not filled.
 // Arrays are row-major; K = views per pose, V = vertices, J = 21 keypoints (in `order`).
 struct ArrayTargets {
-  size_t first = 0, count = 0;     // global index of row 0; rows
-  size_t views = 0;                // K
-  int width = 0, height = 0;       // of every view
-  JointOrder order{};              // the keypoints' order (jointOrder(name))
+  size_t first = 0, count = 0; // global index of row 0; rows
+  size_t views = 0;            // K
+  int width = 0, height = 0;   // of every view
+  JointOrder order{};          // the keypoints' order (jointOrder(name))
+  int hands = 1; // 2: every pose has a second hand: J = 42 (the first's 21, then the second's)
   float* vertices = nullptr;       // count x V x 3, mm (a left hand mirrored, as in the mesh files)
   float* normals = nullptr;        // count x V x 3
   uint8_t* left = nullptr;         // count: 1 for a left hand
@@ -58,6 +59,11 @@ struct ArrayTargets {
   double* object_gaps = nullptr;      // count x 5
   uint8_t* object_touching = nullptr; // count x 5
   float* grasp_dofs = nullptr;        // count x kNumDofs
+  // A second hand's (hands = 2): its DOFs (file units, its right-hand mirror image's), its
+  // arrangement (handArrangementNames() index, host/job/two_hands.h) and box per view.
+  float* second_dofs = nullptr;         // count x kNumDofs
+  int8_t* second_arrangement = nullptr; // count
+  int32_t* bbox_left = nullptr;         // count x K x 4, as bbox
 };
 
 // The sink (ViewNeed::kAll when targets.views > 0). Writes only into `targets` (which must

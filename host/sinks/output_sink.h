@@ -86,6 +86,7 @@ struct SecondHandView {
   const HsRig* rig = nullptr;
   MeshView mesh;                // the left hand (mirrored), in the scene's (the first's) frame
   const char* arrangement = ""; // host/job/two_hands.h handArrangementNames()
+  int arrangement_id = 0;       // its index there
   int attempts = 1;
   double penetration_mm = 0; // the two hands' parts in each other, deepest
   bool unresolved = false;

@@ -212,7 +212,8 @@ class Synthesizer(_handsynth.Synthesizer):
                side_seed=_RENDER["side_seed"], meshes=_RENDER["meshes"], *, height=None,
                width=None, penetration=_RENDER["penetration"], sensor=None,
                sensor_seed=_RENDER["sensor_seed"], background=_RENDER["background"],
-               arm=_RENDER["arm"], object=_RENDER["object"], grasp=_RENDER["grasp"]):
+               arm=_RENDER["arm"], object=_RENDER["object"], grasp=_RENDER["grasp"],
+               hands=_RENDER["hands"]):
         """Rendered views: depth (N, K, H, W) float32 mm (+inf background), normals
         (N, K, H, W, 3), part (N, K, H, W) uint8, keypoints_2d (N, K, 21, 2), keypoints_camera
         (N, K, 21, 3), keypoints_3d (N, 21, 3), visible (N, K, 21), intrinsics (N, K, 3, 3),
@@ -233,7 +234,11 @@ class Synthesizer(_handsynth.Synthesizer):
         and object_rotation (N, 3, 3) in the hand's own frame, and object_clearance (N,);
         grasp=True (with object=) closes the fingers onto it, as ``generate --grasp``, and adds
         poses (N, 26) float32 (the closed poses: what was rendered), contacts (N, 5, 3) mm,
-        contact_gaps (N, 5) mm and touching (N, 5) bool, per chain thumb .. little.
+        contact_gaps (N, 5) mm and touching (N, 5) bool, per chain thumb .. little; hands=2
+        puts a second hand, a left one, beside every pose's (placed from sensor_seed), as
+        ``generate --hands 2``: the keypoint arrays hold 42 (the right hand's 21, then the
+        left's), with bbox_left (N, K, 4), second_poses (N, 26) (of its right-hand mirror image)
+        and second_arrangement (N names).
 
         poses, shapes, ids, first_index, side_seed: as in meshes(). Cameras: `cameras` (a
         preset, "all", a comma list or a camera file; None: the library's default), or views=K
@@ -252,7 +257,8 @@ class Synthesizer(_handsynth.Synthesizer):
             _integer("first_index", first_index), _integer("side_seed", side_seed),
             bool(meshes), bool(penetration), _text("sensor", sensor, optional=True),
             _integer("sensor_seed", sensor_seed), _text("background", background),
-            _text("arm", arm), _text("object", object), bool(grasp))
+            _text("arm", arm), _text("object", object), bool(grasp),
+            _integer("hands", hands, 1, 2))
 
 
 def sample(count, mode=_SAMPLE["mode"], seed=_SAMPLE["seed"], first=_SAMPLE["first"], **options):

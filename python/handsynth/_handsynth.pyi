@@ -107,4 +107,5 @@ class Synthesizer:
         arm: str = "auto",
         object: str = "none",
         grasp: bool = False,
+        hands: int = 1,
     ) -> Dict[str, Any]: ...

@@ -206,7 +206,7 @@ class HandDataset(Dataset):
 
 _RENDER_KEYS = {"cameras", "size", "height", "width", "views", "camera_setup", "fit",
                 "min_pixels", "camera_seed", "sensor", "sensor_seed", "background", "arm",
-                "object", "grasp"}
+                "object", "grasp", "hands"}
 _MODES = ("uniform", "prior", "gestures", "sequence")
 
 
@@ -219,8 +219,8 @@ class SynthesizedDataset(IterableDataset):
     joint_order; the back end defaults to "tbb", which works in any worker whatever the start
     method) with Synthesizer.render's camera options in `render` (cameras, height, width,
     views, camera_setup, fit, min_pixels, camera_seed; sensor, sensor_seed, background, arm,
-    object, grasp as Synthesizer.render takes them; with grasp an item's dofs are the closed
-    pose). Pose k is sample k of `seed`, the pose
+    object, grasp, hands as Synthesizer.render takes them; with grasp an item's dofs are the
+    closed pose, with hands=2 its keypoints are 42). Pose k is sample k of `seed`, the pose
     of global index k (its sampled cameras and side depend on k), and camera_seed defaults to
     `seed` as in generate, so with the same options an item equals what
     ``generate --sample MODE --seed SEED`` writes for pose k.

@@ -198,7 +198,7 @@ public:
                   size_t first_index, uint64_t side_seed, bool meshes, bool penetration,
                   const std::optional<std::string>& sensor_spec, uint64_t sensor_seed,
                   const std::string& background_name, const std::string& arm_name,
-                  const std::string& object_name, bool grasp) {
+                  const std::string& object_name, bool grasp, int hands) {
     ViewOptions v;
     const ObjectKind object = parseObjectKind(object_name);
     const BackgroundSpec background = loadBackground(background_name);
@@ -232,7 +232,7 @@ public:
     PoseInput in = poseInput(poses, shapes, ids, first_index, side_seed);
     const size_t k = synth_->viewCount(v);
     const auto N = py::ssize_t(in.arrays.count), K = py::ssize_t(k), H = py::ssize_t(v.height),
-               W = py::ssize_t(v.width), J = py::ssize_t(HS_NUM_JOINTS),
+               W = py::ssize_t(v.width), J = py::ssize_t(HS_NUM_JOINTS) * (hands == 2 ? 2 : 1),
                V = py::ssize_t(vertexCount());
     auto depth = newArray<float>({N, K, H, W});
     py::array_t<float> depth_sensor;
@@ -268,6 +268,14 @@ public:
     auto intrinsics = newArray<double>({N, K, 3, 3});
     auto extrinsics = newArray<double>({N, K, 4, 4});
     auto bbox = newArray<int32_t>({N, K, 4});
+    py::array_t<int32_t> bbox_left;
+    py::array_t<float> second_dofs;
+    py::array_t<int8_t> second_arrangement;
+    if (hands == 2) {
+      bbox_left = newArray<int32_t>({N, K, 4});
+      second_dofs = newArray<float>({N, py::ssize_t(kNumDofs)});
+      second_arrangement = newArray<int8_t>({N});
+    }
     auto left = newArray<bool>({N});
     py::array_t<float> vertices, normals;
     std::vector<std::string> names;
@@ -303,6 +311,12 @@ public:
     t.intrinsics = intrinsics.mutable_data();
     t.extrinsics = extrinsics.mutable_data();
     t.bbox = bbox.mutable_data();
+    t.hands = hands == 2 ? 2 : 1;
+    if (hands == 2) {
+      t.bbox_left = bbox_left.mutable_data();
+      t.second_dofs = second_dofs.mutable_data();
+      t.second_arrangement = second_arrangement.mutable_data();
+    }
     t.left = reinterpret_cast<uint8_t*>(left.mutable_data());
     t.camera_names = &names;
     if (meshes) {
@@ -314,7 +328,7 @@ public:
     Penetrations pen(N, penetration, t);
     {
       py::gil_scoped_release release;
-      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background, arm, object, grasp);
+      synth_->run(in.arrays, &v, t, &sensor, sensor_seed, background, arm, object, grasp, hands);
     }
     warnIfForkedToTbb();
     py::dict d;
@@ -344,6 +358,14 @@ public:
         d["contact_gaps"] = object_gaps;
         d["touching"] = object_touching;
       }
+    }
+    if (hands == 2) {
+      d["bbox_left"] = bbox_left;
+      d["second_poses"] = second_dofs;
+      py::list arrangements;
+      for (py::ssize_t i = 0; i < N; ++i)
+        arrangements.append(handArrangementNames()[size_t(second_arrangement.at(i))]);
+      d["second_arrangement"] = arrangements;
     }
     d["keypoints_3d"] = kp3;
     d["keypoints_camera"] = kpc;
@@ -448,6 +470,7 @@ py::dict renderDefaults() {
   d["arm"] = armNames()[size_t(RunSpec().arm)];
   d["object"] = objectKindNames()[size_t(RunSpec().object)];
   d["grasp"] = RunSpec().grasp;
+  d["hands"] = RunSpec().hands;
   return d;
 }
 
@@ -514,6 +537,7 @@ void registerSynthesizer(py::module_& m) {
            argFrom(r, "first_index"), argFrom(r, "side_seed"), argFrom(r, "meshes"),
            argFrom(r, "penetration"), py::arg("sensor") = py::none(), argFrom(r, "sensor_seed"),
            argFrom(r, "background"), argFrom(r, "arm"), argFrom(r, "object"), argFrom(r, "grasp"),
+           argFrom(r, "hands"),
            docstring(
                "Rendered views of the poses: fixed cameras, or views= sampled ones per pose.",
                {kPosesDoc,
@@ -555,7 +579,9 @@ void registerSynthesizer(py::module_& m) {
                 {"object", "an object in every pose's scene: \"none\", \"sphere\", "
                            "\"cylinder\", \"box\", \"capsule\" or \"mixed\", placed from "
                            "sensor_seed, as generate --object"},
-                {"grasp", "with object=: close the fingers onto it, as generate --grasp"}},
+                {"grasp", "with object=: close the fingers onto it, as generate --grasp"},
+                {"hands", "2: a second hand, a left one, beside every pose's (placed from "
+                          "sensor_seed), as generate --hands 2"}},
                "a dict: depth (N, K, H, W) float32 mm (+inf background), normals (N, K, H, "
                "W, 3), part (N, K, H, W) uint8, keypoints_3d (N, 21, 3), keypoints_camera (N, "
                "K, 21, 3), keypoints_2d (N, K, 21, 2), visible (N, K, 21), intrinsics (N, K, "
@@ -566,7 +592,9 @@ void registerSynthesizer(py::module_& m) {
                "object_kind and object_placement (N names), object_size (N, 3), "
                "object_centre (N, 3), object_rotation (N, 3, 3), object_clearance (N,), with "
                "grasp=True poses (N, 26) float32 (the closed poses), contacts (N, 5, 3), "
-               "contact_gaps (N, 5) and touching (N, 5) bool (thumb .. little), with "
+               "contact_gaps (N, 5) and touching (N, 5) bool (thumb .. little), with hands=2 "
+               "42 keypoints (the right hand's 21, then the left's), bbox_left (N, K, 4), "
+               "second_poses (N, 26) and second_arrangement (N names), with "
                "penetration=True " +
                    std::string(kPenetrationResult))
                .c_str());

@@ -484,6 +484,34 @@ def test_render_grasp_equals_generate_grasp(cli, source_dir, tmp_path):
         synth.render(poses[:1], cameras="palm", grasp=True)
 
 
+def test_render_two_hands_equals_generate_two_hands(cli, source_dir, tmp_path):
+    """render(hands=2) gives generate --hands 2's maps, 42 keypoints, boxes and second hands."""
+    poses_csv = os.path.join(source_dir, "data", "gestures.csv")
+    out_dir = tmp_path / "run"
+    cli("generate", "--poses", poses_csv, "--out", out_dir, "--camera", "palm", "--size",
+        "64x64", "--mesh", "none", "--backend", "tbb", "--hands", "2", "--sensor-seed", "6",
+        "--quiet")
+    records = handsynth.read_manifest(out_dir)
+    dofs = handsynth.dofs()
+    poses = np.array([[r["dofs"][d] for d in dofs] for r in records], dtype=np.float32)
+    synth = handsynth.Synthesizer(backend="tbb")
+    out = synth.render(poses, cameras="palm", height=64, width=64, hands=2, sensor_seed=6)
+    assert out["keypoints_2d"].shape == (len(records), 1, 42, 2)
+    for i, record in enumerate(records):
+        view = record["views"][0]
+        maps = handsynth.read_maps(os.path.join(out_dir, view["file"]))
+        assert out["depth"][i, 0].tobytes() == maps["depth"].tobytes()
+        assert np.array_equal(out["part"][i, 0], maps["part"])
+        assert out["visible"][i, 0].tolist() == view["visible"]
+        assert out["bbox"][i, 0].tolist() == (view["bbox"] or [-1] * 4)
+        assert out["bbox_left"][i, 0].tolist() == (view["bbox_left"] or [-1] * 4)
+        second = record["second_hand"]
+        assert out["second_poses"][i].tolist() == [np.float32(second["dofs"][d]) for d in dofs]
+        assert out["second_arrangement"][i] == second["arrangement"]
+    with pytest.raises(ValueError, match="hands"):
+        synth.render(poses[:1], cameras="palm", hands=3)
+
+
 def test_hand_dataset_over_a_two_hand_run(cli, source_dir, tmp_path):
     """HandDataset over a generate --hands 2 run: every item has both hands' 42 keypoints, as
     the manifest (right 21, then left 21)."""
