@@ -247,9 +247,10 @@ PipelineStats runPipeline(PipelineInput& in) {
     Penetration depth;
     if (penetration) {
       // With a second hand: both hands' parts in each other and in themselves.
-      depth = pose.second ? in.second_hands->measure(pose.dofs_file, pose.second->dofs_file)
-                          : measureHandPenetration(*penetration, *pose.rig, pose.dofs_file, topo,
-                                                   right_positions);
+      depth = pose.second
+                  ? in.second_hands->measure(pose.dofs_file, *pose.rig, pose.second->dofs_file)
+                  : measureHandPenetration(*penetration, *pose.rig, pose.dofs_file, topo,
+                                           right_positions);
       pose.penetration = &depth;
     }
     // The object, placed in the right hand's frame against its mesh and keypoints at the model's
@@ -484,7 +485,8 @@ PipelineStats runPipeline(PipelineInput& in) {
           // Each pose's second hand, placed against it, evaluated and mirrored (a left hand).
           ch->second.resize(n);
           tbb::parallel_for(size_t(0), n, [&](size_t i) {
-            ch->second[i] = in.second_hands->draw(ch->first + i, ch->poses.pose(i));
+            ch->second[i] = in.second_hands->draw(ch->first + i, ch->poses.pose(i),
+                                                  ch->rigs.empty() ? in.profile->rig : ch->rigs[i]);
           });
           ch->second_dofs.resize(n * size_t(kNumDofs));
           for (size_t i = 0; i < n; ++i)

@@ -85,8 +85,10 @@ struct SecondHands::Impl {
   int parts = 0, bodies = 0;          // per hand
 
   // Both hands' positions at kPenetrationTess: the first's, then the second's mirrored.
-  std::vector<float> positions(const float* first, const float* second) const {
-    const PosedBatch a = posedMesh(profile, *topo, first), b = posedMesh(profile, *topo, second);
+  std::vector<float> positions(const float* first, const HsRig& first_rig,
+                               const float* second) const {
+    const PosedBatch a = posedMesh(first_rig, *topo, first);
+    const PosedBatch b = posedMesh(profile, *topo, second);
     std::vector<float> out(a.positions);
     out.insert(out.end(), b.positions.begin(), b.positions.end());
     for (size_t v = a.positions.size() / 3; v < out.size() / 3; ++v) out[3 * v] = -out[3 * v];
@@ -113,7 +115,7 @@ SecondHands::SecondHands(const HandProfile& profile, uint64_t seed, PenetrationC
   const Topology& t = *m.topo;
   // The model of both hands, built from a reference pose with the second hand 2 m away (no
   // vertex of one at a position of the other: welding stays within each hand).
-  std::vector<float> rest = m.positions(profile.rest.data(), profile.rest.data());
+  std::vector<float> rest = m.positions(profile.rest.data(), profile.rig, profile.rest.data());
   for (size_t v = t.vertex_count; v < 2 * t.vertex_count; ++v) rest[3 * v] += 2000.0f;
   std::vector<uint32_t> indices(t.indices);
   for (uint32_t i : t.indices_mirrored) indices.push_back(uint32_t(t.vertex_count) + i);
@@ -141,12 +143,13 @@ SecondHands::SecondHands(const HandProfile& profile, uint64_t seed, PenetrationC
 
 SecondHands::~SecondHands() = default;
 
-Penetration SecondHands::measure(const float* first, const float* second) const {
-  const std::vector<float> p = impl_->positions(first, second);
+Penetration SecondHands::measure(const float* first, const HsRig& first_rig,
+                                 const float* second) const {
+  const std::vector<float> p = impl_->positions(first, first_rig, second);
   return measurePenetration(impl_->full, p.data());
 }
 
-SecondHand SecondHands::draw(size_t index, const float* first) const {
+SecondHand SecondHands::draw(size_t index, const float* first, const HsRig& first_rig) const {
   const Impl& m = *impl_;
   // The first hand's global motion: rotation R1 and translation t1.
   const M3 r1 = euler(first[HS_DOF_ROT_X] * kDeg, first[HS_DOF_ROT_X + 1] * kDeg,
@@ -208,7 +211,7 @@ SecondHand SecondHands::draw(size_t index, const float* first) const {
     h.dofs[HS_DOF_T_X] = float(-(ra[0] + t1[0]));
     h.dofs[HS_DOF_T_X + 1] = float(ra[1] + t1[1]);
     h.dofs[HS_DOF_T_X + 2] = float(ra[2] + t1[2]);
-    const std::vector<float> p = m.positions(first, h.dofs);
+    const std::vector<float> p = m.positions(first, first_rig, h.dofs);
     h.penetration_mm = measurePenetration(m.cross, p.data()).depth_mm;
     h.attempts = attempt + 1;
     if (h.penetration_mm <= m.allowance) return h;

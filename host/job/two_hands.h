@@ -56,11 +56,12 @@ public:
   SecondHands(const HandProfile& profile, uint64_t seed, PenetrationCheck check, int tess,
               double max_penetration_mm = 1.0, int attempts = 32);
   ~SecondHands();
-  // Pose `index`'s second hand beside the first hand posed by `first` (file units).
-  SecondHand draw(size_t index, const float* first) const;
+  // Pose `index`'s second hand beside the first hand posed by `first` (file units) with
+  // `first_rig` (the profile's, or a shaped one; the second hand has the profile's).
+  SecondHand draw(size_t index, const float* first, const HsRig& first_rig) const;
   // Both hands' penetration (the first's parts, then the second's) for the first hand `first`
-  // and the second `second` (DOFs of its right-hand mirror image), at kPenetrationTess.
-  Penetration measure(const float* first, const float* second) const;
+  // and the second `second` (DOFs of its right-hand mirror image), at the model's tessellation.
+  Penetration measure(const float* first, const HsRig& first_rig, const float* second) const;
 
 private:
   struct Impl;

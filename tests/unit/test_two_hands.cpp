@@ -8,6 +8,7 @@
 #include "host/job/pipeline.h"
 #include "host/job/sample.h"
 #include "host/job/two_hands.h"
+#include "host/model/shape.h"
 #include "host/poses/pose_io.h"
 #include "host/poses/sampler.h"
 #include "host/render/mesh_audit.h"
@@ -115,9 +116,8 @@ double depthInside(const Mesh& a, const Mesh& b) {
   return deepest;
 }
 
-Mesh handMesh(const hs::HandProfile& prof, const hs::Topology& topo, const float* pose,
-              bool mirror) {
-  const hs::PosedBatch m = hs::posedMesh(prof, topo, pose);
+Mesh handMesh(const HsRig& rig, const hs::Topology& topo, const float* pose, bool mirror) {
+  const hs::PosedBatch m = hs::posedMesh(rig, topo, pose);
   Mesh out;
   for (size_t v = 0; v < topo.vertex_count; ++v) {
     D3 p = hs_test::loadD3(m.positionsOf(0, topo) + 3 * v);
@@ -148,23 +148,23 @@ TEST(TwoHands, SecondHandsStayOutOfTheFirstAndFollowItsGlobalMotion) {
   {
     std::vector<float> overlap(prof.rest.begin(), prof.rest.end());
     overlap[size_t(hs::kNumDofs - 3)] = -30; // tx of the mirror image: +30 mm in the scene
-    const Mesh a = handMesh(prof, topo, prof.rest.data(), false);
-    const Mesh b = handMesh(prof, topo, overlap.data(), true);
+    const Mesh a = handMesh(prof.rig, topo, prof.rest.data(), false);
+    const Mesh b = handMesh(prof.rig, topo, overlap.data(), true);
     EXPECT_GT(std::max(depthInside(a, b), depthInside(b, a)), 5.0);
-    EXPECT_GT(second.measure(prof.rest.data(), overlap.data()).depth_mm, 5.0);
+    EXPECT_GT(second.measure(prof.rest.data(), prof.rig, overlap.data()).depth_mm, 5.0);
   }
   size_t unresolved = 0, arrangements[4] = {0, 0, 0, 0};
   double deepest = 0;
   for (size_t i = 0; i < firsts.size(); ++i) {
-    const hs::SecondHand h = second.draw(i, firsts[i].data());
+    const hs::SecondHand h = second.draw(i, firsts[i].data(), prof.rig);
     ++arrangements[int(h.arrangement)];
     if (h.unresolved) {
       ++unresolved;
       continue;
     }
     EXPECT_LE(h.penetration_mm, 1.0) << i;
-    const Mesh a = handMesh(prof, topo, firsts[i].data(), false);
-    const Mesh b = handMesh(prof, topo, h.dofs, true);
+    const Mesh a = handMesh(prof.rig, topo, firsts[i].data(), false);
+    const Mesh b = handMesh(prof.rig, topo, h.dofs, true);
     const double d = std::max(depthInside(a, b), depthInside(b, a));
     EXPECT_LE(d, 1.0 + 1e-3) << "pose " << i << " ("
                              << hs::handArrangementNames()[size_t(h.arrangement)] << ")";
@@ -173,16 +173,35 @@ TEST(TwoHands, SecondHandsStayOutOfTheFirstAndFollowItsGlobalMotion) {
     // first at rest gives the second's rest-frame placement, which the first's motion moves.
     std::vector<float> at_rest = firsts[i];
     for (int k = 0; k < 6; ++k) at_rest[size_t(hs::kNumDofs - 6 + k)] = 0;
-    const hs::SecondHand r = second.draw(i, at_rest.data());
+    const hs::SecondHand r = second.draw(i, at_rest.data(), prof.rig);
     ASSERT_EQ(r.arrangement, h.arrangement);
     if (r.attempts != h.attempts) continue; // another attempt was accepted: another draw
-    const Mesh ra = handMesh(prof, topo, at_rest.data(), false);
-    const Mesh rb = handMesh(prof, topo, r.dofs, true);
+    const Mesh ra = handMesh(prof.rig, topo, at_rest.data(), false);
+    const Mesh rb = handMesh(prof.rig, topo, r.dofs, true);
     // Rigid: distances between the two hands' keypoints-like vertices agree.
     for (size_t v = 0; v < topo.vertex_count; v += 997)
       for (size_t w = 0; w < topo.vertex_count; w += 1009)
         ASSERT_NEAR(hs_test::dist(a.p[v], b.p[w]), hs_test::dist(ra.p[v], rb.p[w]), 0.05)
             << "pose " << i;
+  }
+  // A first hand of a sampled shape is measured with its own rig: the exact reference holds
+  // against that hand too.
+  {
+    hs::SamplerOptions so;
+    so.count = 6;
+    so.seed = 12;
+    so.shapes = hs::ShapeMode::kSample;
+    const hs::PoseSampler shaped(prof, so, hs::makePenetrationCheck(prof));
+    for (size_t k = 0; k < so.count; ++k) {
+      float pose[hs::kNumDofs], shape[hs::kShapeDims];
+      shaped.draw(k, pose, shape);
+      const HsRig rig = hs::shapedRig(prof, shape);
+      const hs::SecondHand h = second.draw(100 + k, pose, rig);
+      if (h.unresolved) continue;
+      const Mesh a = handMesh(rig, topo, pose, false);
+      const Mesh b = handMesh(prof.rig, topo, h.dofs, true);
+      EXPECT_LE(std::max(depthInside(a, b), depthInside(b, a)), 1.0 + 1e-3) << "shaped " << k;
+    }
   }
   std::printf("  %zu second hands (facing %zu, stacked %zu, side %zu, crossing %zu): %zu "
               "unresolved, the rest at most %.3f mm into each other\n",
