@@ -6,6 +6,7 @@
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,22 @@ inline std::vector<float> readZ(const std::string& path, int& width, int& height
   file.setFrameBuffer(fb);
   file.readPixels(dw.min.y, dw.max.y);
   return z;
+}
+
+// A UINT channel (e.g. "part", "part.amodal") of a map file (row-major), and its size.
+inline std::vector<uint32_t> readUintChannel(const std::string& path, const char* channel,
+                                             int& width, int& height) {
+  Imf::InputFile file(path.c_str());
+  Imath::Box2i dw = file.header().dataWindow();
+  width = dw.max.x - dw.min.x + 1;
+  height = dw.max.y - dw.min.y + 1;
+  std::vector<uint32_t> v(size_t(width) * size_t(height));
+  Imf::FrameBuffer fb;
+  fb.insert(channel, Imf::Slice(Imf::UINT, reinterpret_cast<char*>(v.data()), sizeof(uint32_t),
+                                sizeof(uint32_t) * size_t(width)));
+  file.setFrameBuffer(fb);
+  file.readPixels(dw.min.y, dw.max.y);
+  return v;
 }
 
 } // namespace hs_test

@@ -201,6 +201,25 @@ inline double norm(D3 a) {
 inline double dist(D3 a, D3 b) {
   return norm(a - b);
 }
+
+// The depth (camera z) at which the ray from the camera centre through pixel (u, v) of a pinhole
+// (fx, fy, cx, cy) meets triangle abc (camera space), or +infinity (Moller-Trumbore; the ray's
+// direction has z = 1, so its parameter is the depth).
+inline double rayDepth(double u, double v, double fx, double fy, double cx, double cy, D3 a, D3 b,
+                       D3 c) {
+  const D3 d = {(u - cx) / fx, (v - cy) / fy, 1.0};
+  const D3 e1 = b - a, e2 = c - a, pv = cross(d, e2);
+  const double det = dot(e1, pv);
+  if (std::fabs(det) < 1e-12) return INFINITY;
+  const D3 tv = D3{0, 0, 0} - a;
+  const double s = dot(tv, pv) / det;
+  if (s < 0 || s > 1) return INFINITY;
+  const D3 qv = cross(tv, e1);
+  const double t = dot(d, qv) / det;
+  if (t < 0 || s + t > 1) return INFINITY;
+  const double w = dot(e2, qv) / det;
+  return w > 0 ? w : INFINITY;
+}
 inline D3 unit(D3 a) {
   return (1.0 / norm(a)) * a;
 }

@@ -124,22 +124,10 @@ TEST(ObjectRuns, ObjectAddsOnlyNearerPixelsAndAmodalIsTheHandAlone) {
   }
 }
 
-// Ray from the camera centre through pixel (u, v) against triangle abc (camera space):
-// the hit's z, or +inf (Moller-Trumbore).
+// The depth at which the ray through pixel (u, v) of camera `cam` (a manifest record) meets
+// triangle abc (camera space), or +infinity.
 double rayZ(double u, double v, const nlohmann::json& cam, D3 a, D3 b, D3 c) {
-  const double fx = cam["fx"], fy = cam["fy"], cx = cam["cx"], cy = cam["cy"];
-  const D3 d = {(u - cx) / fx, (v - cy) / fy, 1.0};
-  const D3 e1 = b - a, e2 = c - a, pv = hs_test::cross(d, e2);
-  const double det = hs_test::dot(e1, pv);
-  if (std::fabs(det) < 1e-12) return INFINITY;
-  const D3 tv = D3{0, 0, 0} - a;
-  const double s = hs_test::dot(tv, pv) / det;
-  if (s < 0 || s > 1) return INFINITY;
-  const D3 qv = hs_test::cross(tv, e1);
-  const double t = hs_test::dot(d, qv) / det;
-  if (t < 0 || s + t > 1) return INFINITY;
-  const double w = hs_test::dot(e2, qv) / det;
-  return w > 0 ? w : INFINITY; // d.z = 1: the ray parameter is z
+  return hs_test::rayDepth(u, v, cam["fx"], cam["fy"], cam["cx"], cam["cy"], a, b, c);
 }
 
 TEST(ObjectRuns, KeypointsBehindTheObjectAreNotVisible) {

@@ -12,10 +12,6 @@
 
 #include <gtest/gtest.h>
 
-#include <ImfFrameBuffer.h>
-#include <ImfHeader.h>
-#include <ImfInputFile.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -30,17 +26,7 @@ using hs_test::TempDir;
 namespace {
 
 std::vector<uint32_t> readPart(const std::string& path, int& w, int& h) {
-  Imf::InputFile file(path.c_str());
-  const Imath::Box2i dw = file.header().dataWindow();
-  w = dw.max.x - dw.min.x + 1;
-  h = dw.max.y - dw.min.y + 1;
-  std::vector<uint32_t> part(size_t(w) * size_t(h));
-  Imf::FrameBuffer fb;
-  fb.insert("part", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(part.data()), sizeof(uint32_t),
-                               sizeof(uint32_t) * size_t(w)));
-  file.setFrameBuffer(fb);
-  file.readPixels(dw.min.y, dw.max.y);
-  return part;
+  return hs_test::readUintChannel(path, "part", w, h);
 }
 
 std::vector<float> dofsOf(const nlohmann::json& dofs) {
@@ -105,22 +91,10 @@ TEST(TwoHandRuns, BothHandsAreRecordedWithTheirPartsBoxesAndMeshes) {
   EXPECT_EQ(ds["hands"]["left_part_offset"], offset);
 }
 
-// Ray from the camera centre through pixel (u, v) against triangle abc (camera space): the hit's
-// z, or +inf (Moller-Trumbore; the ray's direction has z = 1).
+// The depth at which the ray through pixel (u, v) of camera `cam` (a manifest record) meets
+// triangle abc (camera space), or +infinity.
 double rayZ(double u, double v, const nlohmann::json& cam, D3 a, D3 b, D3 c) {
-  const double fx = cam["fx"], fy = cam["fy"], cx = cam["cx"], cy = cam["cy"];
-  const D3 d = {(u - cx) / fx, (v - cy) / fy, 1.0};
-  const D3 e1 = b - a, e2 = c - a, pv = hs_test::cross(d, e2);
-  const double det = hs_test::dot(e1, pv);
-  if (std::fabs(det) < 1e-12) return INFINITY;
-  const D3 tv = D3{0, 0, 0} - a;
-  const double s = hs_test::dot(tv, pv) / det;
-  if (s < 0 || s > 1) return INFINITY;
-  const D3 qv = hs_test::cross(tv, e1);
-  const double t = hs_test::dot(d, qv) / det;
-  if (t < 0 || s + t > 1) return INFINITY;
-  const double w = hs_test::dot(e2, qv) / det;
-  return w > 0 ? w : INFINITY;
+  return hs_test::rayDepth(u, v, cam["fx"], cam["fy"], cam["cx"], cam["cy"], a, b, c);
 }
 
 TEST(TwoHandRuns, KeypointsBehindTheOtherHandAreNotVisible) {
