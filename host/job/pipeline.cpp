@@ -262,9 +262,21 @@ PipelineStats runPipeline(PipelineInput& in) {
       own_object = pose.left ? object.mirrored() : object;
       pose.object = &own_object;
     } else if (object_model) {
-      const PosedBatch hand16 = posedMesh(*pose.rig, *object_model->topo, pose.dofs_file);
-      object = placeObject(in.object, in.object_seed, pose.index, hand16.positions.data(),
-                           object_model->topo->vertex_count, hand16.jointsOf(0));
+      PosedBatch hand16 = posedMesh(*pose.rig, *object_model->topo, pose.dofs_file);
+      size_t vertices = object_model->topo->vertex_count;
+      if (pose.second) {
+        // Against both hands: the second's mesh (mirrored) after the first's.
+        const PosedBatch second =
+            posedMesh(*pose.second->rig, *object_model->topo, pose.second->dofs_file);
+        const size_t at = hand16.positions.size();
+        hand16.positions.insert(hand16.positions.end(), second.positions.begin(),
+                                second.positions.end());
+        for (size_t k = at; k < hand16.positions.size(); k += 3)
+          hand16.positions[k] = -hand16.positions[k];
+        vertices *= 2;
+      }
+      object = placeObject(in.object, in.object_seed, pose.index, hand16.positions.data(), vertices,
+                           hand16.jointsOf(0));
       own_object = pose.left ? object.mirrored() : object;
       pose.object = &own_object;
     }

@@ -39,8 +39,8 @@ void RunSpec::validate() const {
     if (opt.hand != HandSide::kRight)
       throw Error("--hands 2: the first hand is a right hand and the second a left one (leave "
                   "out --hand)");
-    if (opt.object != ObjectKind::kNone)
-      throw Error("--hands 2 with --object: not yet (two hands, or one hand with an object)");
+    if (opt.grasp)
+      throw Error("--hands 2 with --grasp: not yet (a grasp closes one hand onto its object)");
     if (opt.outputs.controlnets) throw Error("--hands 2: --controlnets are not written for it");
     if (opt.outputs.mesh == MeshFormat::kNpy)
       throw Error("--hands 2: --mesh npy holds one hand per pose (use ply or obj)");

@@ -47,9 +47,9 @@ void Synthesizer::run(const PoseArrays& poses, const ViewOptions* views, ArrayTa
   if (grasp && object == ObjectKind::kNone)
     throw Error("grasp= closes the fingers onto an object: give object= too");
   if (hands != 1 && hands != 2) throw Error("hands= must be 1 or 2");
-  if (hands == 2 && (options_.hand != HandSide::kRight || object != ObjectKind::kNone))
+  if (hands == 2 && (options_.hand != HandSide::kRight || grasp))
     throw Error("hands=2: the first hand is a right hand (the Synthesizer's hand=\"right\") and "
-                "takes no object= yet");
+                "takes no grasp= yet");
   if (targets.hands != hands) throw std::logic_error("synthesizer: targets.hands != hands");
   if (targets.first != poses.first_index || targets.count != poses.count)
     throw std::logic_error("synthesizer: targets do not match the poses");

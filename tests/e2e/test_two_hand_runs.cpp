@@ -7,6 +7,8 @@
 #include "host/io/mesh_io.h"
 #include "host/model/dofs.h"
 #include "host/model/topology.h"
+#include "host/render/mesh_audit.h"
+#include "host/render/scene_object.h"
 #include "tests/exr_test_support.h"
 #include "tests/test_support.h"
 
@@ -173,11 +175,58 @@ TEST(TwoHandRuns, SameBytesForThreadsChunksAndShardsSameHandsForBackEnds) {
   }
 }
 
+// Two hands and an object: the object is placed against both (no vertex of either hand inside
+// its mesh: winding numbers), and part.amodal is both hands without the object, bit for bit.
+TEST(TwoHandRuns, AnObjectBesideTwoHandsStaysOutOfBoth) {
+  TempDir dir;
+  const std::string base = "generate --poses " + hs_test::dataFile("gestures.csv") +
+                           " --hands 2 --camera palm --mesh none --quiet --backend tbb ";
+  ASSERT_EQ(hs_test::runCli(base + "--object mixed --out " + (dir / "o")).status, 0);
+  ASSERT_EQ(hs_test::runCli(base + "--out " + (dir / "n")).status, 0);
+  const hs::HandProfile& prof = hs_test::defaultProfile();
+  const hs::Topology topo = hs::buildTopology(16, prof.rig);
+  const std::vector<nlohmann::json> recs = hs_test::readManifestRecords(dir / "o");
+  ASSERT_EQ(recs.size(), 13u);
+  for (const nlohmann::json& r : recs) {
+    const nlohmann::json& o = r["object"];
+    hs::SceneObject obj;
+    obj.kind = hs::parseObjectKind(o["kind"]);
+    for (size_t k = 0; k < o["size_mm"].size(); ++k) obj.size[k] = o["size_mm"][k];
+    for (int k = 0; k < 3; ++k) obj.centre[k] = o["centre_mm"][k];
+    for (int k = 0; k < 9; ++k) obj.rotation[k] = o["rotation"][k];
+    hs::ObjectMesh mesh;
+    hs::objectMesh(obj, mesh);
+    const hs::AuditMesh om{mesh.positions.data(), mesh.positions.size() / 3, mesh.indices.data(),
+                           mesh.indices.size() / 3, nullptr};
+    // Farther from its centre than this, a point is outside the object.
+    const double reach = std::sqrt(obj.size[0] * obj.size[0] + obj.size[1] * obj.size[1] +
+                                   obj.size[2] * obj.size[2]) +
+                         obj.size[0] + 2;
+    for (int hand = 0; hand < 2; ++hand) {
+      const std::vector<float> dofs = dofsOf(hand ? r["second_hand"]["dofs"] : r["dofs"]);
+      const hs::PosedBatch m = hs::posedMesh(prof, topo, dofs.data());
+      for (size_t v = 0; v < topo.vertex_count; ++v) {
+        const double p[3] = {(hand ? -1.0 : 1.0) * m.positions[3 * v], m.positions[3 * v + 1],
+                             m.positions[3 * v + 2]};
+        const double dx = p[0] - obj.centre[0], dy = p[1] - obj.centre[1],
+                     dz = p[2] - obj.centre[2];
+        if (std::sqrt(dx * dx + dy * dy + dz * dz) > reach) continue;
+        ASSERT_LT(hs::windingNumber(om, p), 0.5) << r["id"] << " hand " << hand << " vertex " << v;
+      }
+    }
+    const std::string file = r["views"][0]["file"];
+    int w = 0, h = 0;
+    EXPECT_EQ(hs_test::readUintChannel((dir / "o") + "/" + file, "part.amodal", w, h),
+              hs_test::readUintChannel((dir / "n") + "/" + file, "part", w, h))
+        << file;
+  }
+}
+
 TEST(TwoHandRuns, CombinationsItDoesNotTakeAreRefused) {
   TempDir dir;
   const std::string base =
       "generate --poses " + hs_test::dataFile("gestures.csv") + " --hands 2 --out " + (dir / "x");
-  for (const char* extra : {"--hand left", "--object sphere", "--mesh npy", "--hands 3"}) {
+  for (const char* extra : {"--hand left", "--object sphere --grasp", "--mesh npy", "--hands 3"}) {
     const hs_test::CliRun r = hs_test::runCli(base + " " + extra);
     EXPECT_NE(r.status, 0) << extra;
     EXPECT_NE(r.output.find("--hands"), std::string::npos) << extra << ": " << r.output;
