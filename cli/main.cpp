@@ -570,6 +570,11 @@ int main(int argc, char** argv) {
   sample->add_option("--threads", threads, "Worker threads (0 = all cores, at most 1024)")
       ->transform(wholeNumber(0, 1024));
   sample->add_flag("--quiet", samp.quiet, "No summary on stderr");
+  sample
+      ->add_option("--hands", samp.hands,
+                   "1 (default) or 2: also a second hand per sample, as generate --hands 2 draws "
+                   "it, in left_* columns (.csv only; docs/scenes.md)")
+      ->check(CLI::Range(1, 2));
   addSamplerFlags(sample, samp_flags);
 
   std::vector<std::string> merge_dirs;

@@ -167,6 +167,9 @@ GenerateReport runGenerate(const RunSpec& spec, std::FILE* log) {
   std::unique_ptr<PoseSource> source = poses.open(poses.lo);
   PoseBatch first_chunk;
   source->next(first_chunk, spec.chunk);
+  // A pose file's second hand is rendered with --hands 2 only (without it: drawn per pose).
+  if (source->hasSecondHand() && spec.hands != 2)
+    throw Error(spec.poses_path + ": has a second hand's columns (left_*): give --hands 2");
   // Claim the directory; continue after what an earlier run of the same command completed.
   const RunDirectory dir(spec.out_dir, spec.shard, runRecord(spec, parts, poses), claimOf(spec),
                          notes);

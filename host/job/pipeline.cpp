@@ -497,8 +497,12 @@ PipelineStats runPipeline(PipelineInput& in) {
           // Each pose's second hand, placed against it, evaluated and mirrored (a left hand).
           ch->second.resize(n);
           tbb::parallel_for(size_t(0), n, [&](size_t i) {
-            ch->second[i] = in.second_hands->draw(ch->first + i, ch->poses.pose(i),
-                                                  ch->rigs.empty() ? in.profile->rig : ch->rigs[i]);
+            // The pose file's second hand, or one drawn for the pose.
+            const HsRig& rig = ch->rigs.empty() ? in.profile->rig : ch->rigs[i];
+            ch->second[i] =
+                ch->poses.second.empty()
+                    ? in.second_hands->draw(ch->first + i, ch->poses.pose(i), rig)
+                    : in.second_hands->given(ch->poses.secondPose(i), ch->poses.pose(i), rig);
           });
           ch->second_dofs.resize(n * size_t(kNumDofs));
           for (size_t i = 0; i < n; ++i)

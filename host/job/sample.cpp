@@ -3,6 +3,7 @@
 #include "host/eval/posed_mesh.h"
 #include "host/job/interrupt.h"
 #include "host/job/pipeline.h"
+#include "host/job/two_hands.h"
 #include "host/model/dofs.h"
 #include "host/model/shape.h"
 #include "host/model/topology.h"
@@ -130,6 +131,13 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   const bool named = opt.sampler.mode == SampleMode::kGestures || sequence;
   const bool shaped = opt.sampler.shapes == ShapeMode::kSample;
   const size_t row_floats = size_t(kNumDofs) + (shaped ? size_t(kShapeDims) : 0);
+  if (opt.hands != 1 && opt.hands != 2) throw Error("--hands: 1 or 2");
+  if (opt.hands == 2 && !csv)
+    throw Error("--hands 2: the second hand is written as left_* columns of a .csv (not .npy)");
+  std::unique_ptr<SecondHands> second_hands;
+  if (opt.hands == 2)
+    second_hands = std::make_unique<SecondHands>(profile, opt.sampler.seed,
+                                                 makePenetrationCheck(profile), kPenetrationTess);
 
   checkWritable(opt.out);
   checkWritable(opt.out + ".json");
@@ -153,6 +161,9 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
     for (int d = 0; d < kNumDofs; ++d) header += std::string(",") + dofTable()[size_t(d)].name;
     if (shaped)
       for (const ShapeInfo& f : shapeTable()) header += std::string(",") + f.name;
+    if (second_hands)
+      for (int d = 0; d < kNumDofs; ++d)
+        header += std::string(",left_") + dofTable()[size_t(d)].name;
     out.write(header + "\n");
   } else {
     out.write(npyHeader(NpyType::kFloat32, {count, row_floats}));
@@ -161,16 +172,21 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   std::string rows; // NPY: ids (and times) of named samples, for the record
   std::vector<float> values;
   std::vector<SampleInfo> info;
+  std::vector<SecondHand> second; // per sample of the chunk, with --hands 2
   for (size_t first = 0; first < count; first += kChunk) {
     const size_t n = std::min(kChunk, count - first);
     // Rows of row_floats: the DOFs, then the shape factors (the .npy column order).
     values.assign(n * row_floats, 0.0f);
     info.assign(n, SampleInfo());
+    second.assign(second_hands ? n : 0, SecondHand());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i < r.end(); ++i) {
         if (interruptSignal()) return; // the chunk is dropped below
         float* row = &values[i * row_floats];
         info[i] = sampler.draw(first + i, row, shaped ? row + kNumDofs : nullptr);
+        if (second_hands)
+          second[i] = second_hands->draw(first + i, row,
+                                         shaped ? shapedRig(profile, row + kNumDofs) : profile.rig);
       }
     });
     stopIfAsked(first);
@@ -189,6 +205,11 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
           text += ',';
           appendFloat(text, values[i * row_floats + d]);
         }
+        if (second_hands)
+          for (int d = 0; d < kNumDofs; ++d) {
+            text += ',';
+            appendFloat(text, second[i].dofs[d]);
+          }
         text += '\n';
       } else if (named) {
         if (!rows.empty()) rows += ',';
@@ -208,6 +229,8 @@ SampleReport runSample(const SampleJobOptions& opt, std::FILE* log) {
   }
   std::string extra;
   if (npy && named) extra = ",\"rows\":[" + rows + "]";
+  if (second_hands)
+    extra += ",\"hands\":{\"count\":2,\"seed\":" + std::to_string(opt.sampler.seed) + "}";
   record.write(samplerRecordJson(sampler, totals, extra));
   // Both or neither: both are flushed and fsynced before either is renamed (every write error
   // first), then the record goes in first, then the pose file; if that last rename fails, the

@@ -35,6 +35,9 @@ struct SampleJobOptions {
   std::string profile = "default";
   std::string out; // .csv or .npy
   bool quiet = false;
+  // 2: every sample gets a second hand (host/job/two_hands.h, seeded by the sampler's seed, as
+  // `generate --sample ... --hands 2` draws it), written as left_* columns (.csv only).
+  int hands = 1;
 };
 
 struct SampleReport {

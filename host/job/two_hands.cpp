@@ -70,7 +70,7 @@ enum Stream : uint64_t { kKind = 0, kDistance = 1, kTurn = 2, kJitter0 = 3 /* ..
 } // namespace
 
 const std::vector<std::string>& handArrangementNames() {
-  static const std::vector<std::string> names = {"facing", "stacked", "side", "crossing"};
+  static const std::vector<std::string> names = {"facing", "stacked", "side", "crossing", "file"};
   return names;
 }
 
@@ -147,6 +147,17 @@ Penetration SecondHands::measure(const float* first, const HsRig& first_rig,
                                  const float* second) const {
   const std::vector<float> p = impl_->positions(first, first_rig, second);
   return measurePenetration(impl_->full, p.data());
+}
+
+SecondHand SecondHands::given(const float* second, const float* first,
+                              const HsRig& first_rig) const {
+  SecondHand h;
+  std::copy(second, second + kNumDofs, h.dofs);
+  h.arrangement = HandArrangement::kFile;
+  const std::vector<float> p = impl_->positions(first, first_rig, h.dofs);
+  h.penetration_mm = measurePenetration(impl_->cross, p.data()).depth_mm;
+  h.unresolved = h.penetration_mm > impl_->allowance;
+  return h;
 }
 
 SecondHand SecondHands::draw(size_t index, const float* first, const HsRig& first_rig) const {

@@ -33,8 +33,10 @@ namespace hs {
 //            below it: it hides part of the first from a camera on the palm side;
 // each with a further rotation of up to +-15 deg about every axis and an offset of up to +-15 mm
 // along every axis.
-enum class HandArrangement { kFacing, kStacked, kSide, kCrossing };
-const std::vector<std::string>& handArrangementNames(); // "facing", "stacked", "side", "crossing"
+// kFile: a pose file's second hand (its left_* columns), placed as the file says.
+enum class HandArrangement { kFacing, kStacked, kSide, kCrossing, kFile };
+// "facing", "stacked", "side", "crossing", "file"
+const std::vector<std::string>& handArrangementNames();
 
 // The second hand of one pose.
 struct SecondHand {
@@ -59,6 +61,10 @@ public:
   // Pose `index`'s second hand beside the first hand posed by `first` (file units) with
   // `first_rig` (the profile's, or a shaped one; the second hand has the profile's).
   SecondHand draw(size_t index, const float* first, const HsRig& first_rig) const;
+  // A pose file's second hand `second` (its left_* columns) beside `first`: arrangement kFile,
+  // one draw, its penetration into the first measured (never redrawn: unresolved when over the
+  // allowance).
+  SecondHand given(const float* second, const float* first, const HsRig& first_rig) const;
   // Both hands' penetration (the first's parts, then the second's) for the first hand `first`
   // and the second `second` (DOFs of its right-hand mirror image), at the model's tessellation.
   Penetration measure(const float* first, const HsRig& first_rig, const float* second) const;

@@ -26,6 +26,9 @@ constexpr std::string_view kTimeColumn = "time_s";
 constexpr int kTimeDof = -2;
 // Hand-shape factor k (host/model/shape.h) is column code kShapeDof - k.
 constexpr int kShapeDof = -100;
+// DOF d of the second hand (the left_* columns) is column code kSecondDof + d.
+constexpr int kSecondDof = 1000;
+constexpr std::string_view kSecondPrefix = "left_";
 constexpr size_t kReadBufferBytes = size_t(1) << 16;
 
 bool isBlankChar(char c) {
@@ -238,6 +241,7 @@ public:
 
   size_t rowsInFile() const override { return rows_in_file_; }
   bool hasShapes() const override { return has_shapes_; }
+  bool hasSecondHand() const override { return has_second_; }
   bool hasTimes() const override { return has_times_; }
 
 private:
@@ -270,6 +274,7 @@ private:
     column_name_.resize(num_fields_);
     std::array<bool, kNumDofs> seen{};
     std::array<bool, kShapeDims> shape_seen{};
+    std::array<bool, kNumDofs> second_seen{};
     int id_column = -1, time_column = -1;
     for (size_t k = 0; k < num_fields_; ++k) {
       std::string_view name = fields_[k];
@@ -295,6 +300,15 @@ private:
         column_dof_[k] = kShapeDof - shape;
         continue;
       }
+      if (name.substr(0, kSecondPrefix.size()) == kSecondPrefix) {
+        const int second = findDof(name.substr(kSecondPrefix.size()));
+        if (second < 0) throw Error(where + "unknown DOF after left_ (see 'handsynth dofs')");
+        if (second_seen[size_t(second)]) throw Error(where + "duplicate column");
+        second_seen[size_t(second)] = true;
+        has_second_ = true;
+        column_dof_[k] = kSecondDof + second;
+        continue;
+      }
       int dof = findDof(name);
       if (dof < 0)
         throw Error(where + "unknown DOF (see 'handsynth dofs') or shape factor (shape_*)");
@@ -302,6 +316,13 @@ private:
       seen[dof] = true;
       column_dof_[k] = dof;
     }
+    // A second hand is all of it or nothing: every left_* column, or none.
+    if (has_second_)
+      for (int d = 0; d < kNumDofs; ++d)
+        if (!second_seen[size_t(d)])
+          throw Error(path_ + ": header: the second hand's column 'left_" +
+                      std::string(dofTable()[size_t(d)].name) +
+                      "' is missing (a second hand needs every left_* DOF column)");
   }
 
   // Growing a large batch row by row costs more than parsing it (copies and page faults), so
@@ -321,6 +342,7 @@ private:
     out.values.reserve(out.values.size() + rows * kNumDofs);
     out.ids.reserve(out.ids.size() + rows);
     if (has_shapes_) out.shapes.reserve(out.shapes.size() + rows * kShapeDims);
+    if (has_second_) out.second.reserve(out.second.size() + rows * kNumDofs);
   }
 
   // Moves to the next non-blank line, counting the blank lines skipped; false at the end.
@@ -349,8 +371,10 @@ private:
       throw Error(where(line_no_) + ": expected " + std::to_string(num_fields_) +
                   " fields, found " + std::to_string(fields_.size()));
     const size_t base = out.values.size(), shape_base = out.shapes.size();
+    const size_t second_base = out.second.size();
     out.values.insert(out.values.end(), rest_.begin(), rest_.end());
     if (has_shapes_) out.shapes.insert(out.shapes.end(), size_t(kShapeDims), 1.0f);
+    if (has_second_) out.second.insert(out.second.end(), rest_.begin(), rest_.end());
     float* pose = out.values.data() + base;
     std::string id;
     double time = 0;
@@ -359,6 +383,9 @@ private:
       if (column_dof_[k] == kTimeDof) {
         problem = parseNumber(fields_[k], time);
         if (!problem && !(time >= 0)) problem = "a timestamp must be >= 0";
+      } else if (column_dof_[k] >= kSecondDof) {
+        problem =
+            parseNumber(fields_[k], out.second[second_base + size_t(column_dof_[k] - kSecondDof)]);
       } else if (column_dof_[k] <= kShapeDof) {
         problem =
             parseNumber(fields_[k], out.shapes[shape_base + size_t(kShapeDof - column_dof_[k])]);
@@ -375,6 +402,7 @@ private:
       if (problem) {
         out.values.resize(base);
         out.shapes.resize(shape_base);
+        out.second.resize(second_base);
         std::string what = problem;
         if (!fields_[k].empty() && std::strcmp(problem, "empty field") != 0 &&
             std::strncmp(problem, "not valid UTF-8", 15) != 0) // never echo invalid bytes
@@ -388,6 +416,7 @@ private:
       if (!fresh) {
         out.values.resize(base);
         out.shapes.resize(shape_base);
+        out.second.resize(second_base);
         throw Error(where(line_no_) + ", column 'id': duplicate id '" + id + "' (first at row " +
                     std::to_string(it->second) + "; --allow-duplicate-ids to accept)");
       }
@@ -406,6 +435,7 @@ private:
   std::string_view line_; // the next data line (valid until lines_ moves on)
   bool have_line_ = false;
   bool has_shapes_ = false, has_times_ = false; // a shape_* / the time_s column is present
+  bool has_second_ = false;                     // the left_* columns are
   bool allow_duplicate_ids_ = false;
   std::unordered_map<std::string, size_t> first_row_of_id_; // id -> its 1-based data row
   size_t line_no_ = 0, blanks_ = 0, first_blank_line_ = 0;

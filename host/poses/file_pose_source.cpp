@@ -61,8 +61,53 @@ LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& l
                        const std::string& path, size_t first_row) {
   const auto& table = dofTable();
   LimitCheck result;
+  // One hand's DOFs of row r (the second hand's columns are named with `prefix`): false, with
+  // `result` filled, at the first bad value.
+  auto checkPose = [&](float* pose, size_t r, const char* prefix) {
+    for (int i = 0; i < kNumDofs; ++i) {
+      const DofLimit lim = limits[i];
+      float& v = pose[i];
+      if (v >= lim.lo && v <= lim.hi) continue;
+      std::string where = path + ": row " + std::to_string(first_row + r + 1) + ", column '" +
+                          prefix + table[i].name + "': ";
+      // A NaN cannot be clamped meaningfully (the parsers never return one).
+      if (!std::isfinite(v) || !clamp) {
+        result.bad_row = r;
+        result.out_of_range = std::isfinite(v);
+        result.message = !std::isfinite(v) ? where + "not finite"
+                                           : where + "value " + floatText(v) +
+                                                 " outside the joint limits [" + floatText(lim.lo) +
+                                                 ", " + floatText(lim.hi) + "] (clamping is off)";
+        return false;
+      }
+      v = std::clamp(v, lim.lo, lim.hi);
+      ++result.clamped;
+    }
+    // Coupled limits, after the single ones (the `by` value is inside its own limits, clamped
+    // when clamping is on): clamping lowers the coupled DOF to its limit at that `by` value.
+    for (const CoupledLimit& c : coupled) {
+      float& v = pose[c.dof];
+      const float by = pose[c.by];
+      const DofLimit& own = limits[size_t(c.dof)];
+      const float hi = std::max(own.lo, std::min(own.hi, c.upperAt(by)));
+      if (v <= hi) continue;
+      if (!clamp) {
+        const std::string name = std::string(prefix) + table[size_t(c.dof)].name;
+        const std::string by_name = std::string(prefix) + table[size_t(c.by)].name;
+        result.bad_row = r;
+        result.out_of_range = true;
+        result.message = path + ": row " + std::to_string(first_row + r + 1) + ", columns '" +
+                         name + "' and '" + by_name + "': " + name + " " + floatText(v) +
+                         " above its coupled limit " + floatText(hi) + " at " + by_name + " " +
+                         floatText(by) + " (clamping is off)";
+        return false;
+      }
+      v = hi;
+      ++result.clamped;
+    }
+    return true;
+  };
   for (size_t r = 0; r < batch.count; ++r) {
-    float* pose = batch.pose(r);
     // Shape factors (host/model/shape.h) first: they come after the DOFs only in .npy rows.
     if (!batch.shapes.empty()) {
       float* shape = batch.shapes.data() + r * kShapeDims;
@@ -85,47 +130,8 @@ LimitCheck checkLimits(PoseBatch& batch, const std::array<DofLimit, kNumDofs>& l
         ++result.clamped;
       }
     }
-    for (int i = 0; i < kNumDofs; ++i) {
-      const DofLimit lim = limits[i];
-      float& v = pose[i];
-      if (v >= lim.lo && v <= lim.hi) continue;
-      std::string where = path + ": row " + std::to_string(first_row + r + 1) + ", column '" +
-                          table[i].name + "': ";
-      // A NaN cannot be clamped meaningfully (the parsers never return one).
-      if (!std::isfinite(v) || !clamp) {
-        result.bad_row = r;
-        result.out_of_range = std::isfinite(v);
-        result.message = !std::isfinite(v) ? where + "not finite"
-                                           : where + "value " + floatText(v) +
-                                                 " outside the joint limits [" + floatText(lim.lo) +
-                                                 ", " + floatText(lim.hi) + "] (clamping is off)";
-        return result;
-      }
-      v = std::clamp(v, lim.lo, lim.hi);
-      ++result.clamped;
-    }
-    // Coupled limits, after the single ones (the `by` value is inside its own limits, clamped
-    // when clamping is on): clamping lowers the coupled DOF to its limit at that `by` value.
-    for (const CoupledLimit& c : coupled) {
-      float& v = pose[c.dof];
-      const float by = pose[c.by];
-      const DofLimit& own = limits[size_t(c.dof)];
-      const float hi = std::max(own.lo, std::min(own.hi, c.upperAt(by)));
-      if (v <= hi) continue;
-      if (!clamp) {
-        const char* name = table[size_t(c.dof)].name;
-        const char* by_name = table[size_t(c.by)].name;
-        result.bad_row = r;
-        result.out_of_range = true;
-        result.message = path + ": row " + std::to_string(first_row + r + 1) + ", columns '" +
-                         name + "' and '" + by_name + "': " + name + " " + floatText(v) +
-                         " above its coupled limit " + floatText(hi) + " at " + by_name + " " +
-                         floatText(by) + " (clamping is off)";
-        return result;
-      }
-      v = hi;
-      ++result.clamped;
-    }
+    if (!checkPose(batch.pose(r), r, "")) return result;
+    if (!batch.second.empty() && !checkPose(batch.secondPose(r), r, "left_")) return result;
   }
   return result;
 }
@@ -150,6 +156,7 @@ void truncateBatch(PoseBatch& batch, size_t count) {
   batch.ids.resize(count);
   if (!batch.shapes.empty()) batch.shapes.resize(count * kShapeDims);
   if (!batch.times.empty()) batch.times.resize(count);
+  if (!batch.second.empty()) batch.second.resize(count * kNumDofs);
 }
 
 FilePoseSource::FilePoseSource(const std::string& path, const HandProfile& profile,
@@ -184,6 +191,7 @@ void FilePoseSource::next(PoseBatch& out, size_t max_poses) {
   out.ids.clear();
   out.shapes.clear();
   out.times.clear();
+  out.second.clear();
   if (error_) raiseLimitError(*error_, error_out_of_range_);
   // All or nothing per chunk: a chunk with a bad row throws and returns none of its rows, so a
   // consumer never sees part of the chunk the error is in (generate writes nothing for it).

@@ -21,6 +21,11 @@ struct PoseBatch {
   // count extra manifest fields from the source (",\"key\":value..."), or empty: the sampler's
   // draws per sample
   std::vector<std::string> record_fields;
+  // count * kNumDofs: a second hand per pose (a pose file's left_* columns: the DOFs of the right
+  // hand whose mirror image it is; host/job/two_hands.h), or empty (PoseSource::hasSecondHand).
+  std::vector<float> second;
+  const float* secondPose(size_t i) const { return second.data() + i * kNumDofs; }
+  float* secondPose(size_t i) { return second.data() + i * kNumDofs; }
   const float* pose(size_t i) const { return values.data() + i * kNumDofs; }
   float* pose(size_t i) { return values.data() + i * kNumDofs; }
   // Pose i's shape factors, or null (the mean shape) when the batch has none.

@@ -32,6 +32,8 @@ public:
   // Whether every batch carries shapes (PoseBatch::shapes) and timestamps (PoseBatch::times).
   virtual bool hasShapes() const { return false; }
   virtual bool hasTimes() const { return false; }
+  // The poses carry a second hand (PoseBatch::second: a CSV's left_* columns).
+  virtual bool hasSecondHand() const { return false; }
   // Values clamped to the joint limits so far (0 for sources that never clamp).
   virtual size_t clampedCount() const { return 0; }
   // The input's name for messages (a file path).

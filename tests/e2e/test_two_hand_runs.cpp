@@ -222,6 +222,90 @@ TEST(TwoHandRuns, AnObjectBesideTwoHandsStaysOutOfBoth) {
   }
 }
 
+// Pose files with a second hand: `sample --hands 2` writes its left_* columns, and rendering
+// that file with --hands 2 gives the sampled run's maps and meshes byte for byte (the second
+// hands the file's: arrangement "file", one draw); bad second-hand columns are refused naming
+// the file, row and column, before anything is written.
+TEST(TwoHandRuns, PoseFilesCarryTheSecondHand) {
+  TempDir dir;
+  const std::string csv = dir / "two.csv";
+  ASSERT_EQ(hs_test::runCli("sample --mode prior --count 8 --seed 4 --hands 2 --quiet --out " + csv)
+                .status,
+            0);
+  const std::string header = hs_test::readBytes(csv).substr(0, hs_test::readBytes(csv).find('\n'));
+  EXPECT_NE(header.find(",left_thumb_ip_flex"), std::string::npos) << header;
+  const std::string common = " --hands 2 --camera palm --backend tbb --quiet ";
+  ASSERT_EQ(hs_test::runCli("generate --poses " + csv + common + "--out " + (dir / "file")).status,
+            0);
+  ASSERT_EQ(hs_test::runCli("generate --sample prior --count 8 --seed 4" + common + "--out " +
+                            (dir / "sampled"))
+                .status,
+            0);
+  auto a = hs_test::tree(dir / "file"), b = hs_test::tree(dir / "sampled");
+  size_t compared = 0;
+  for (const auto& [rel, bytes] : a)
+    if (rel.rfind("maps/", 0) == 0 || rel.rfind("meshes/", 0) == 0) {
+      EXPECT_TRUE(b.count(rel) && b[rel] == bytes) << rel;
+      ++compared;
+    }
+  EXPECT_EQ(compared, 8u * 3); // a map and two meshes per pose
+  const std::vector<nlohmann::json> f = hs_test::readManifestRecords(dir / "file");
+  const std::vector<nlohmann::json> g = hs_test::readManifestRecords(dir / "sampled");
+  ASSERT_EQ(f.size(), 8u);
+  for (size_t i = 0; i < f.size(); ++i) {
+    EXPECT_EQ(f[i]["second_hand"]["arrangement"], "file");
+    EXPECT_EQ(f[i]["second_hand"]["dofs"], g[i]["second_hand"]["dofs"]);
+    EXPECT_EQ(f[i]["keypoints_hand"], g[i]["keypoints_hand"]);
+  }
+  // Refused, nothing written: the file without --hands 2; a header short of one left_ column; a
+  // second hand's value beyond its limits; --hands 2 into a .npy.
+  const hs_test::CliRun one = hs_test::runCli("generate --poses " + csv + " --out " + (dir / "x"));
+  EXPECT_NE(one.status, 0);
+  EXPECT_NE(one.output.find("give --hands 2"), std::string::npos) << one.output;
+  const std::string text = hs_test::readBytes(csv);
+  std::vector<std::string> lines;
+  for (size_t at = 0, next; at < text.size(); at = next + 1) {
+    next = text.find('\n', at);
+    lines.push_back(text.substr(at, next - at));
+    if (next == std::string::npos) break;
+  }
+  // Without its last column (left_tz) in every line.
+  std::string cut;
+  for (const std::string& l : lines)
+    if (!l.empty()) cut += l.substr(0, l.rfind(',')) + "\n";
+  hs_test::writeBytes(dir / "cut.csv", cut);
+  const hs_test::CliRun missing =
+      hs_test::runCli("generate --poses " + (dir / "cut.csv") + " --hands 2 --out " + (dir / "x"));
+  EXPECT_NE(missing.status, 0);
+  EXPECT_NE(missing.output.find("'left_tz' is missing"), std::string::npos) << missing.output;
+  // Row 2's left_index_mcp_flex (column 28: after the id and 26 DOFs) beyond its limits.
+  std::vector<std::string> cols;
+  for (size_t at = 0, next;; at = next + 1) {
+    next = lines[2].find(',', at);
+    cols.push_back(lines[2].substr(at, next == std::string::npos ? next : next - at));
+    if (next == std::string::npos) break;
+  }
+  cols[27] = "500";
+  std::string row;
+  for (size_t k = 0; k < cols.size(); ++k) row += (k ? "," : "") + cols[k];
+  lines[2] = row;
+  std::string bad;
+  for (const std::string& l : lines)
+    if (!l.empty()) bad += l + "\n";
+  hs_test::writeBytes(dir / "bad.csv", bad);
+  const hs_test::CliRun limit =
+      hs_test::runCli("generate --poses " + (dir / "bad.csv") + " --hands 2 --out " + (dir / "x"));
+  EXPECT_NE(limit.status, 0);
+  EXPECT_NE(limit.output.find("row 2, column 'left_index_mcp_flex'"), std::string::npos)
+      << limit.output;
+  const hs_test::CliRun npy =
+      hs_test::runCli("sample --count 2 --hands 2 --out " + (dir / "two.npy"));
+  EXPECT_NE(npy.status, 0);
+  EXPECT_NE(npy.output.find(".csv"), std::string::npos) << npy.output;
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  EXPECT_FALSE(fs::exists(dir / "two.npy"));
+}
+
 TEST(TwoHandRuns, CombinationsItDoesNotTakeAreRefused) {
   TempDir dir;
   const std::string base =
